@@ -1,28 +1,69 @@
 # The two commands of the README: `make run` and `make test`. Both set up from nothing.
+#
+# Set-up, all of it here: a venv with the project and its tested versions (constraints.txt),
+# and the system tools from Debian (apt-get, when running as root where apt exists). A tool
+# that cannot be installed (no root, no apt) is not a make error: the checks it feeds are
+# skipped, each with one line naming the tool and the command that installs it, and the last
+# line of `make test` lists every skip.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 FW     := build/firmware
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+SKIPS  := build/skips.txt
 
-.PHONY: setup run test lint firmware firmware-host pytest bench clean
+# command:debian-package[,package...]: what `make tools` installs when the command is missing
+TOOLS := \
+  cmake:cmake \
+  cppcheck:cppcheck \
+  arm-none-eabi-gcc:gcc-arm-none-eabi,libnewlib-arm-none-eabi \
+  qemu-system-arm:qemu-system-arm \
+  linux.uml:user-mode-linux \
+  candump:can-utils \
+  unshare:util-linux \
+  ip:iproute2 \
+  valgrind:valgrind
 
-$(STAMP): pyproject.toml
+.PHONY: setup tools run test lint firmware firmware-host pytest bench \
+        summary clean
+
+$(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[dev]'
 	@touch $(STAMP)
 
-setup: $(STAMP)
+setup: $(STAMP) tools
+
+## tools: the system tools from Debian; what cannot be installed is written to build/skips.txt
+tools:
+	@mkdir -p build; : > $(SKIPS)
+	@missing=""; \
+	for t in $(TOOLS); do cmd=$${t%%:*}; pk=$${t#*:}; \
+	  command -v $$cmd >/dev/null 2>&1 || missing="$$missing $$(echo $$pk | tr , ' ')"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "tools: apt-get install$$missing"; \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    { apt-get update -qq && apt-get install -y -qq --no-install-recommends $$missing \
+	      >build/apt.log 2>&1; } || echo "tools: apt-get failed (build/apt.log)"; \
+	  else echo "tools: not root or no apt-get: not installing$$missing"; fi; \
+	fi; \
+	for t in $(TOOLS); do cmd=$${t%%:*}; pk=$${t#*:}; \
+	  command -v $$cmd >/dev/null 2>&1 || \
+	    echo "$$cmd (apt-get install $$(echo $$pk | tr , ' '))" >> $(SKIPS); \
+	done; \
+	if [ -s $(SKIPS) ]; then sed 's/^/tools: missing, its checks are skipped: /' $(SKIPS); fi
 
 ## run: the main job: Table 7.2 flown by plant-server and autopilot across processes
 run: setup firmware-host
 	$(VENV)/bin/hil reproduce --no-doc
 	$(VENV)/bin/hil run hil/scenarios/table_7_2.toml --transport auto --out runs/table_7_2
 
-## test: lint, the firmware (C build and tests), then every Python test
-test: setup lint firmware pytest
+## test: lint, the firmware (C build and tests), generated files, then every Python test
+test: setup lint firmware pytest summary
 
 lint: setup
 	$(VENV)/bin/ruff check .
@@ -34,7 +75,7 @@ firmware-host: setup
 
 ## firmware: firmware_c/ for the host, each of double, float and Q16.16: build, ctest, the
 ## same under ASan+UBSan, cppcheck with MISRA; then the Cortex-M4 builds and their size and
-## stack report (skipped, saying so, without arm-none-eabi-gcc; .ci/run installs it)
+## stack report (each tool-dependent step skipped, saying so, when its tool is missing)
 firmware: setup
 	cmake -S firmware_c -B $(FW)/host -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(FW)/host -j $(JOBS)
@@ -42,16 +83,24 @@ firmware: setup
 	cmake -S firmware_c -B $(FW)/sanitize -DCMAKE_BUILD_TYPE=Release -DAP_SANITIZE=ON
 	cmake --build $(FW)/sanitize -j $(JOBS)
 	ctest --test-dir $(FW)/sanitize --output-on-failure -j $(JOBS)
-	cmake --build $(FW)/host --target cppcheck
+	@if command -v cppcheck >/dev/null 2>&1; then \
+	  cmake -S firmware_c -B $(FW)/host >/dev/null && \
+	  cmake --build $(FW)/host --target cppcheck; \
+	else echo "firmware: cppcheck missing: static analysis skipped (apt-get install cppcheck)"; fi
 	@if command -v arm-none-eabi-gcc >/dev/null 2>&1; then \
 	  cmake -S firmware_c -B $(FW)/arm -DCMAKE_BUILD_TYPE=Release \
 	    -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake && \
 	  cmake --build $(FW)/arm -j $(JOBS) && \
 	  $(PY) firmware_c/tools/target_report.py --json $(FW)/arm/report.json; \
-	else echo "firmware: arm-none-eabi-gcc not found: Cortex-M4 builds skipped"; fi
+	else echo "firmware: arm-none-eabi-gcc missing: Cortex-M4 builds skipped" \
+	  "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi)"; fi
 
 pytest: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=10
+
+## summary: one line naming every skip of this `make test` (tools and pytest)
+summary:
+	@$(PY) -m hil.skips $(SKIPS) build/pytest-skips.txt
 
 ## bench: speed and memory targets (measured, never asserted in tests)
 bench: setup firmware-host

@@ -1,11 +1,16 @@
-"""Shared fixtures."""
+"""Shared fixtures, and the skip record for the last line of ``make test`` (hil/skips.py)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from plant_server.model import default_params
+
+ROOT = Path(__file__).resolve().parents[1]
+SKIP_RECORD = ROOT / "build" / "pytest-skips.txt"
 
 
 @pytest.fixture(scope="session")
@@ -16,3 +21,20 @@ def params():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20170614)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Write one line per skipped test (its reason) for ``make summary``."""
+    reasons = []
+    for rep in terminalreporter.stats.get("skipped", []):
+        longrepr = rep.longrepr
+        if isinstance(longrepr, tuple) and len(longrepr) == 3:
+            reasons.append(str(longrepr[2]).removeprefix("Skipped: "))
+        else:
+            reasons.append(str(longrepr))
+    try:
+        SKIP_RECORD.parent.mkdir(parents=True, exist_ok=True)
+        SKIP_RECORD.write_text("".join(r.replace("\n", " ") + "\n" for r in reasons),
+                               encoding="utf-8")
+    except OSError:
+        pass

@@ -22,7 +22,8 @@ TEXT_BUDGET = 32 * 1024
 STACK_BUDGET = 1024
 pytestmark = pytest.mark.skipif(
     not (fwbuild.have("arm-none-eabi-gcc") and fwbuild.have("cmake")),
-    reason="arm-none-eabi-gcc not installed (.ci/run installs gcc-arm-none-eabi)")
+    reason="arm-none-eabi-gcc missing (apt-get install gcc-arm-none-eabi "
+           "libnewlib-arm-none-eabi)")
 
 
 @pytest.fixture(scope="module")

@@ -62,7 +62,8 @@ def test_mavlink_headers_warn_without_the_wrapper(tmp_path):
     assert proc.returncode != 0 and "address-of-packed-member" in proc.stderr
 
 
-@pytest.mark.skipif(ARM is None, reason="arm-none-eabi-gcc not installed (.ci/run installs it)")
+@pytest.mark.skipif(ARM is None, reason="arm-none-eabi-gcc missing (apt-get install gcc-arm-none-eabi "
+                    "libnewlib-arm-none-eabi)")
 @pytest.mark.parametrize("name", ["tork_e2e.c", "generated tork.c", "mavlink"])
 def test_cortex_m4_build_is_warning_free(name, tmp_path):
     src = _mavlink_user(tmp_path) if name == "mavlink" else SOURCES[name]
