@@ -7,14 +7,23 @@ tables (see :mod:`plant_server.decoupled`), which the caller hands over as array
 
 Equations: %OS/Tp to (zeta, omega_n) and the cascaded depth PD/P design of Sec. 5.2.2; surge PI
 error dynamics (4.8); SIMS sliding surface (6.10)-(6.16).
+
+Numerics: a design runs at every autopilot start, so its numbers must be the same on every CPU
+(docs/numerics.md). Nothing here calls LAPACK, BLAS or libm's transcendental functions: the
+pole placement, the SIMS null vector and the depth gain are exact rational arithmetic
+(:mod:`autopilot.exact`) rounded once; the rest is IEEE + - * / and sqrt (squares are x * x,
+not x ** 2, which is libm's pow), and ln comes from decimal arithmetic.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
+
+from autopilot import exact
 
 
 def zeta_from_overshoot(os_percent: float) -> float:
@@ -25,20 +34,20 @@ def zeta_from_overshoot(os_percent: float) -> float:
     (The thesis prints ln(5) where ln(5/100) is meant; its value 0.6901 is the right one.)"""
     if not 0.0 < os_percent < 100.0:
         raise ValueError(f"overshoot must be in (0, 100) %, got {os_percent}")
-    lo = math.log(os_percent / 100.0)
-    return -lo / math.sqrt(math.pi**2 + lo**2)
+    lo = exact.ln(os_percent / 100.0)
+    return -lo / math.sqrt(math.pi * math.pi + lo * lo)
 
 
 def omega_n_from_peak_time(tp_s: float, zeta: float) -> float:
     """Natural frequency for peak time ``tp_s``: omega_n = pi / (Tp sqrt(1 - zeta^2))."""
     if tp_s <= 0.0 or not 0.0 <= zeta < 1.0:
         raise ValueError(f"need Tp > 0 and 0 <= zeta < 1, got Tp={tp_s}, zeta={zeta}")
-    return math.pi / (tp_s * math.sqrt(1.0 - zeta**2))
+    return math.pi / (tp_s * math.sqrt(1.0 - zeta * zeta))
 
 
 def second_order_poles(zeta: float, omega_n: float) -> complex:
     """The upper pole -zeta omega_n + j omega_n sqrt(1 - zeta^2)."""
-    return complex(-zeta * omega_n, omega_n * math.sqrt(max(0.0, 1.0 - zeta**2)))
+    return complex(-zeta * omega_n, omega_n * math.sqrt(max(0.0, 1.0 - zeta * zeta)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,7 +68,7 @@ def pitch_pd_gains(A32: float, A33: float, B3: float, zeta: float, omega_n: floa
     if B3 == 0.0:
         raise ValueError("B3 = 0: the pitch loop has no control authority")
     return PitchPDGains(
-        K_theta_p=float((omega_n**2 + A32) / B3),
+        K_theta_p=float((omega_n * omega_n + A32) / B3),
         K_theta_d=float((2.0 * zeta * omega_n + A33) / B3),
         zeta=zeta,
         omega_n=omega_n,
@@ -84,7 +93,8 @@ def depth_cascade_matrix(A: np.ndarray, B: np.ndarray, K_theta_p: float, K_theta
     k = np.array([-K_theta_p * K_pz, -K_theta_p, -K_theta_d])
     if derivative_on_error:
         k = k + np.array([0.0, K_theta_d * K_pz * u0, 0.0])
-    return np.asarray(A, dtype=float) + np.asarray(B, dtype=float).reshape(3, 1) @ k.reshape(1, 3)
+    # np.outer is elementwise (one rounding per entry); a matrix product would go through BLAS
+    return np.asarray(A, dtype=float) + np.outer(np.asarray(B, dtype=float).ravel(), k)
 
 
 def surge_pi_gains(zeta: float, omega_n: float) -> tuple[float, float]:
@@ -92,7 +102,7 @@ def surge_pi_gains(zeta: float, omega_n: float) -> tuple[float, float]:
     K_i = omega_n^2."""
     if zeta <= 0.0 or omega_n <= 0.0:
         raise ValueError("zeta and omega_n must be > 0")
-    return 2.0 * zeta * omega_n, omega_n**2
+    return 2.0 * zeta * omega_n, omega_n * omega_n
 
 
 # --- from the design model to controller parameters ------------------------------------------
@@ -166,28 +176,49 @@ def depth_switched_params(model, mu: tuple[float, float, float], mu_t: tuple[flo
 def depth_kpz_for_ratio(pl, gains: PitchPDGains, u0: float, ratio: float = 5.0) -> float:
     """K_pz (< 0) of the outer depth loop such that the slowest closed-loop pole is ``ratio``
     times closer to the origin than the pitch loop's omega_n (Sec 5.2.2: "at least five
-    times"). Bisection on the cascade of (5.7) with the PD law on the measured rate."""
+    times"), on the cascade of (5.7) with the PD law on the measured rate.
+
+    Exact, no eigenvalue solver: the closed loop's characteristic polynomial
+    s^3 + c1 s^2 + c2 s + c3 has c1, c2 from the pitch loop and c3 linear in K_pz, so
+    "a real pole at -rho" (rho = omega_n / ratio) is one linear equation for K_pz. The other
+    two poles, the roots of the exactly deflated quadratic, are then checked to be stable and
+    at least rho from the origin (Routh-Hurwitz and the quadratic's roots, in exact
+    arithmetic): then -rho is the slowest pole and no smaller |K_pz| reaches it (c3 -> 0 moves
+    the real pole to the origin). ValueError if that does not hold, or |K_pz| > 20."""
     A = np.array([[0.0, -u0, 0.0], [0.0, 0.0, 1.0], [0.0, pl.A32, pl.A33]])
-    B = np.array([[0.0], [0.0], [pl.B3]])
-    target = gains.omega_n / ratio
+    B = np.array([0.0, 0.0, pl.B3])
 
-    def slowest(kpz: float) -> float:
-        ev = np.linalg.eigvals(depth_cascade_matrix(A, B, gains.K_theta_p, gains.K_theta_d, kpz,
-                                                    u0, derivative_on_error=False))
-        if np.max(ev.real) >= 0.0:
-            return math.inf
-        return float(np.min(np.abs(ev)))
+    def coeffs(kpz: float) -> list[Fraction]:
+        return _charpoly3(exact.matrix(depth_cascade_matrix(
+            A, B, gains.K_theta_p, gains.K_theta_d, kpz, u0, derivative_on_error=False)))
 
-    lo, hi = 1e-6, 20.0
-    if slowest(-hi) < target:
+    rho = exact.frac(gains.omega_n / ratio)
+    c0, c1 = coeffs(0.0), coeffs(1.0)
+    slope = c1[3] - c0[3]  # c3 = c0[3] + slope K_pz (the other coefficients do not move)
+    if slope == 0 or c0[1] != c1[1] or c0[2] != c1[2]:
+        raise ValueError("K_pz does not act on the depth loop's constant term alone")
+    # p(-rho) = -rho^3 + c1 rho^2 - c2 rho + c3 = 0
+    kpz = (rho * rho * rho - c0[1] * rho * rho + c0[2] * rho - c0[3]) / slope
+    d1 = c0[1] - rho  # p(s) = (s + rho)(s^2 + d1 s + d0)
+    d0 = c0[2] - rho * d1
+    stable = d1 > 0 and d0 > 0
+    if d1 * d1 < 4 * d0:  # a complex pair: |s|^2 = d0
+        fast = d0 >= rho * rho
+    else:  # two real roots, both <= -rho
+        fast = d1 >= 2 * rho and rho * rho - d1 * rho + d0 >= 0
+    if not (kpz < 0 and stable and fast and -kpz <= 20):
         raise ValueError("no K_pz reaches the requested depth-loop speed")
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if slowest(-mid) < target:
-            lo = mid
-        else:
-            hi = mid
-    return -hi
+    return float(kpz)
+
+
+def _charpoly3(a: list[list[Fraction]]) -> list[Fraction]:
+    """[1, c1, c2, c3] of det(sI - A) for a 3x3 A, exactly."""
+    tr = a[0][0] + a[1][1] + a[2][2]
+    minors = sum(a[i][i] * a[j][j] - a[i][j] * a[j][i] for i in range(3) for j in range(i + 1, 3))
+    det = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+           - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+           + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+    return [Fraction(1), -tr, minors, -det]
 
 
 def depth_cascaded_params(model, os_percent: float, tp_s: float, theta_max_rad: float,
@@ -212,19 +243,35 @@ def heading_cascaded_params(model, K_psi: float, K_r: float, r_max_rad_s: float)
                                  model.lateral)
 
 
+def _ackermann_exact(A: exact.Matrix, b: list[Fraction], poles) -> list[Fraction]:
+    n = len(A)
+    cols = [b]
+    for _ in range(n - 1):
+        cols.append(exact.matvec(A, cols[-1]))
+    ctrb = [[cols[j][i] for j in range(n)] for i in range(n)]
+    try:
+        ctrb_inv = exact.inverse(ctrb)
+    except ZeroDivisionError:
+        raise ValueError("(A, B) is not controllable") from None
+    coeffs = exact.poly_from_roots(poles)  # s^n + c1 s^(n-1) + ... + cn
+    if len(coeffs) != n + 1:
+        raise ValueError(f"{len(coeffs) - 1} poles for a system of order {n}")
+    phi = [[Fraction(0)] * n for _ in range(n)]  # phi(A) by Horner: ((A + c1) A + c2) A ...
+    for c in coeffs:
+        phi = exact.matmul(phi, A) if any(any(r) for r in phi) else phi
+        for i in range(n):
+            phi[i][i] += c
+    # K = e_n^T ctrb^-1 phi(A): the last row of ctrb^-1 times phi(A)
+    return [sum((ctrb_inv[-1][k] * phi[k][j] for k in range(n)), Fraction(0)) for j in range(n)]
+
+
 def ackermann(A: np.ndarray, B: np.ndarray, poles: list[complex]) -> np.ndarray:
-    """Single-input pole placement: K with eig(A - B K) = poles (Ackermann's formula)."""
-    A = np.asarray(A, dtype=float)
-    b = np.asarray(B, dtype=float).reshape(-1, 1)
-    n = A.shape[0]
-    ctrb = np.hstack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
-    if np.linalg.matrix_rank(ctrb) < n:
-        raise ValueError("(A, B) is not controllable")
-    coeffs = np.real(np.poly(poles))  # s^n + c1 s^(n-1) + ... + cn
-    phi = sum(c * np.linalg.matrix_power(A, n - k) for k, c in enumerate(coeffs))
-    e_n = np.zeros((1, n))
-    e_n[0, -1] = 1.0
-    return (e_n @ np.linalg.solve(ctrb, phi)).ravel()
+    """Single-input pole placement: K with eig(A - B K) = poles (Ackermann's formula),
+    K = e_n^T ctrb(A, B)^-1 phi(A), in exact arithmetic; each gain rounded once. The poles
+    must come in exact conjugate pairs."""
+    K = _ackermann_exact(exact.matrix(np.asarray(A, dtype=float)),
+                         exact.vector(np.asarray(B, dtype=float).ravel()), poles)
+    return np.array([float(k) for k in K])
 
 
 @dataclass(frozen=True, slots=True)
@@ -232,28 +279,36 @@ class SIMSDesign:
     K: np.ndarray
     h: np.ndarray
     A_c: np.ndarray
+    hB: float = math.nan  # h^T B, from the exact h and B
 
 
 def sims_design(A, B, poles: tuple[float, float]) -> SIMSDesign:
     """(6.12)-(6.13): K by pole placement with one pole at 0 (the psi integrator), and h the
-    eigenvector of A_c^T for the eigenvalue 0, scaled to h_psi = 1."""
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float).reshape(-1, 1)
-    K = ackermann(A, B, [0.0, *poles])
-    A_c = A - B @ K.reshape(1, -1)
-    w, V = np.linalg.eig(A_c.T)
-    h = np.real(V[:, int(np.argmin(np.abs(w)))])
-    if abs(h[2]) < 1e-12:
+    left null vector of A_c = A - B K (the eigenvector of A_c^T for the eigenvalue 0),
+    scaled to h_psi = 1. Exact: the placed pole is exactly 0, so A_c^T is exactly singular
+    and h is its null vector by elimination (no eigen solver)."""
+    Ae = exact.matrix(np.asarray(A, dtype=float))
+    b = exact.vector(np.asarray(B, dtype=float).ravel())
+    n = len(Ae)
+    K = _ackermann_exact(Ae, b, [0.0, *poles])
+    A_c = [[Ae[i][j] - b[i] * K[j] for j in range(n)] for i in range(n)]
+    try:
+        h = exact.null_vector([[A_c[j][i] for j in range(n)] for i in range(n)])
+    except ValueError as exc:
+        raise ValueError(f"the closed loop has no single zero mode: {exc}") from None
+    if h[-1] == 0:
         raise ValueError("the sliding surface has no heading term")
-    h = h / h[2]
-    return SIMSDesign(K, h, A_c)
+    h = [x / h[-1] for x in h]
+    hB = sum((hi * bi for hi, bi in zip(h, b)), Fraction(0))
+    return SIMSDesign(np.array([float(k) for k in K]), np.array([float(x) for x in h]),
+                      np.array([[float(x) for x in row] for row in A_c]), float(hB))
 
 
 def sims_eta_for_bound(hB: float, d_max_rad: float, speed_ratio: float,
                        margin: float = 1.25) -> float:
     """(6.15): eta > |h^T f~|. A disturbance d(t) at the rudder input, |d| <= d_max, enters as
     f~ = B d with B growing as u^2, so |h^T f~| <= |h^T B| (u/u0)^2 d_max."""
-    return margin * abs(hB) * speed_ratio**2 * d_max_rad
+    return margin * abs(hB) * (speed_ratio * speed_ratio) * d_max_rad
 
 
 def heading_sims_params(model, poles: tuple[float, float], eta: float, phi: float,
@@ -266,7 +321,7 @@ def heading_sims_params(model, poles: tuple[float, float], eta: float, phi: floa
         raise ValueError("eta and the boundary layer phi must be > 0")
     A, B = model.lateral_AB()
     d = sims_design(A, B, poles)
-    hB = float(d.h @ np.asarray(B))
+    hB = d.hB
     if disturbance_bound_rad > 0.0:
         ratio = (max_speed_m_s or model.u0) / model.u0
         eta = max(eta, sims_eta_for_bound(hB, disturbance_bound_rad, ratio))

@@ -15,6 +15,10 @@ Every record computes its value from the model (:mod:`plant_server.decoupled`,
              model): recomputed from those printed numbers; tolerance from their printed digits.
 
 A record whose difference exceeds its tolerance is a ``mismatch``, and its note says why.
+
+Every number here comes from exact or IEEE-deterministic code (the exact decoupling, the exact
+trim, eigenvalues from the exact characteristic polynomial: :mod:`plant_server.exact`), so the
+generated tables of docs/reproduction.md are the same on every CPU (docs/numerics.md).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from autopilot import design
 from hil import docsplice, thesis
 from hil.thesis import PRINTED as P
 from plant_server import decoupled as dc
+from plant_server import exact
 from plant_server.model import trim_surge
 from plant_server.params import VehicleParams, default_params
 
@@ -267,10 +272,10 @@ def _printed_model_values() -> tuple[dict[str, float], dict[str, float], dict[st
     g_hi = design.pitch_pd_from_specs(A32, A33, B3 + dB3, PITCH_OS_PERCENT, PITCH_TP_S)
     g_lo = design.pitch_pd_from_specs(A32, A33, B3 - dB3, PITCH_OS_PERCENT, PITCH_TP_S)
     Acl = design.depth_cascade_matrix(A_pr, B_pr, g.K_theta_p, g.K_theta_d, K_PZ, U0)
-    ev = np.linalg.eigvals(Acl)
+    ev = exact.eigvals(Acl)
     pair = ev[np.argmax(ev.imag)]
     real = ev[np.argmin(np.abs(ev.imag))]
-    alt = np.roots([1.0, -A33, -A32 + K_PZ * B3])  # 1 + K_pz G_theta(s) = 0
+    alt = np.array(exact.quadratic_roots(-A33, -A32 + K_PZ * B3))  # 1 + K_pz G_theta(s) = 0
     alt_up = alt[np.argmax(alt.imag)]
     values = {
         "pitch.K_theta_p": g.K_theta_p,
@@ -298,6 +303,7 @@ def _printed_model_values() -> tuple[dict[str, float], dict[str, float], dict[st
 def _note_values(p: VehicleParams, comp: dict[str, float]) -> dict[str, float]:
     """Numbers the notes quote, computed here so that no note carries a typed-in result."""
     from plant_server import dynamics
+    from plant_server.kernel import block_inverse
 
     A_pr, B_pr = thesis.pitch_linear_printed()
     Jq = p.I_y - p.M_qdot
@@ -308,7 +314,7 @@ def _note_values(p: VehicleParams, comp: dict[str, float]) -> dict[str, float]:
         "X_u": X_u,
         "X_u_a": -1.0 / e_ss_printed,  # G(0) = 1/(-X_u) = e_ss
         "X_u_b": -1.0 / (1.0 / e_ss_printed - 1.0),  # 1/(1 + G(0)) = e_ss
-        "minv_pp": float(np.linalg.inv(dynamics.M(p))[3, 3]),
+        "minv_pp": float(block_inverse(dynamics.M(p))[3, 3]),
         "fvv_131": dc.lat_coefficients(U0, p.replace(Y_vv=-131.0))["f_v"]["v|v|"],
         "Jq": Jq,
         "A32_55": -p.W * p.z_G / Jq,
@@ -396,7 +402,7 @@ def eigen_rows(p: VehicleParams | None = None) -> list[tuple[str, str, str]]:
     A, _ = dc.linearize_full(s0, _trim(U0, p), p)
 
     def eig(M: np.ndarray) -> str:
-        ev = sorted(np.linalg.eigvals(M), key=lambda z: (z.real, z.imag))
+        ev = sorted(exact.eigvals(M), key=lambda z: (z.real, z.imag))
         return ", ".join(f"{round(z.real, 4) + 0.0:+.4f}"
                          + (f"{round(z.imag, 4) + 0.0:+.4f}i" if abs(z.imag) > 1e-9 else "")
                          for z in ev)

@@ -7,7 +7,8 @@ dominates at 6x6, so this module writes the same equation out as straight-line P
 * the momentum h = M v, then C(v) v from the Kirchhoff form of (3.39)/(3.52):
   C(v) v = [w x h1 ; v1 x h1 + w x h2] with h1 = (M v)[0:3], h2 = (M v)[3:6], w = (p, q, r);
 * D(v) v (3.48), L(v) v (3.69), T(u) Gamma (3.73) and g(eta) (3.44) term by term;
-* v_dot = M^-1 (...) with M^-1 inverted block by block on M's sparsity pattern;
+* v_dot = M^-1 (...) with M^-1 inverted block by block on M's sparsity pattern, exactly
+  (rational arithmetic, each entry rounded once: CPU-independent, docs/numerics.md);
 * eta_dot = J(eta) v with (2.5) and (2.8).
 
 Coefficients that are exactly zero for the given parameters are left out of the generated code;
@@ -22,7 +23,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from plant_server import dynamics
+from plant_server import dynamics, exact
 from plant_server.params import VehicleParams
 
 #: |cos(theta)| below this is refused: (2.8) is singular at theta = +-90 deg (here: +-89 deg).
@@ -59,7 +60,9 @@ def _sum(terms: list[tuple[float, str]]) -> str:
 
 def block_inverse(Mx: np.ndarray) -> np.ndarray:
     """Inverse of M computed on each connected block of its sparsity pattern, so that entries
-    that are structurally zero stay exactly zero."""
+    that are structurally zero stay exactly zero. Each block is inverted in exact rational
+    arithmetic and each entry rounded once (:func:`plant_server.exact.inverse`): the same bits
+    on every CPU, where LAPACK's inverse differs in the last bits between OpenBLAS kernels."""
     n = Mx.shape[0]
     parent = list(range(n))
 
@@ -79,7 +82,7 @@ def block_inverse(Mx: np.ndarray) -> np.ndarray:
         groups.setdefault(find(i), []).append(i)
     for idx in groups.values():
         ix = np.ix_(idx, idx)
-        out[ix] = np.linalg.inv(Mx[ix])
+        out[ix] = exact.to_float(exact.inverse(exact.matrix(Mx[ix])))
     return out
 
 
