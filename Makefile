@@ -20,6 +20,7 @@ TOOLS := \
   arm-none-eabi-gcc:gcc-arm-none-eabi,libnewlib-arm-none-eabi \
   qemu-system-arm:qemu-system-arm \
   linux.uml:user-mode-linux \
+  insmod:kmod \
   candump:can-utils \
   unshare:util-linux \
   ip:iproute2 \

@@ -1,4 +1,5 @@
-"""`hil`: the command line of the project (reproduce, run, compare, view, bench)."""
+"""`hil`: the command line of the project (reproduce, run, compare, view, bench,
+vcan-shell)."""
 
 from __future__ import annotations
 
@@ -55,6 +56,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return main_bench(args)
 
 
+def _cmd_vcan_shell(args: argparse.Namespace) -> int:
+    from hil.vcan_guest import main as vcan_shell
+
+    return vcan_shell(args.argv, args.timeout)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hil", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -103,6 +110,17 @@ def build_parser() -> argparse.ArgumentParser:
     bp = sub.add_parser("bench", help="speed targets (model step, mission, transports)")
     bp.add_argument("--quick", action="store_true", help="fewer repetitions")
     bp.set_defaults(fn=_cmd_bench)
+
+    vs = sub.add_parser("vcan-shell", help="run a command in a user-mode Linux guest whose "
+                        "kernel has vcan0 (for socketcan where the host has no CAN)",
+                        description="Boots linux.uml (hil/vcan_guest.py) with the host's root "
+                        "read-only, the checkout and the venv read-write and a private /tmp, "
+                        "runs COMMAND in the checkout with the venv on PATH, and exits with "
+                        "its status (124: timeout, 125: the guest failed, e.g. no vcan0).")
+    vs.add_argument("--timeout", type=float, default=3600.0, metavar="S",
+                    help="kill the guest after S seconds, boot included (default 3600)")
+    vs.add_argument("argv", nargs=argparse.REMAINDER, metavar="-- COMMAND...")
+    vs.set_defaults(fn=_cmd_vcan_shell)
     return ap
 
 

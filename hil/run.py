@@ -88,7 +88,9 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                                                  controllers, faults or [], progress,
                                                  can_server=can_server)
         except TransportUnavailable as exc:
-            print(f"hil run: {exc}", file=sys.stderr)
+            from hil.vcan_guest import run_hint
+
+            print(f"hil run: {exc}{run_hint(transport)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("hil run: interrupted; every child stopped", file=sys.stderr)

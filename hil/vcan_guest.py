@@ -1,0 +1,395 @@
+"""One command in a user-mode Linux guest whose kernel has CAN (vcan0), for hosts without it.
+
+Where the host kernel has no CAN (``socket.AF_CAN`` unsupported), the socketcan transport and
+its tests run in a Linux kernel that runs as a process: Debian's ``user-mode-linux`` (the
+kernel ``/usr/bin/linux.uml`` and its modules under ``/usr/lib/uml/modules/VERSION``, with
+``can``, ``can-raw``, ``can-dev`` and ``vcan``; ``insmod`` from ``kmod`` loads them).
+:func:`run_in_guest` boots it, runs ONE command and passes back its exit status and output:
+
+    linux.uml mem=1536M root=/dev/root rootfstype=hostfs rootflags=/ ro
+              init=TMP/init quiet con=null con0=null,fd:2 ssl=null
+              ssl0=null,fd:OUT ssl1=null,fd:ERR uml_dir=TMP umid=vcan-PID-TAG
+
+- ``root=/dev/root rootfstype=hostfs rootflags=/ ro``: the guest's root is the host's ``/``
+  through hostfs, mounted read-only. ``init=TMP/init`` is a shell script written for this call
+  in a host temporary folder TMP (no systemd): it mounts proc, sysfs, a tmpfs on ``/tmp``
+  (the guest's private temporary directory, gone with the guest), ``/run`` and ``/dev/shm``,
+  mounts the checkout and the venv read-write over themselves (``mount -t hostfs -o PATH none
+  PATH``) and TMP on ``/run/ctl`` (where it writes the status), sets ``lo`` up, loads the CAN
+  modules with ``insmod`` and brings vcan0 up (``ip link add dev vcan0 type vcan``, ``ip link
+  set vcan0 up``). A vcan0 that is not up is an error of the call (:class:`GuestError`, with
+  the guest's message), never a skip. Then it runs the command in the checkout (or ``cwd``)
+  with a clean environment (the venv's ``bin`` first on PATH, ``HOME=/tmp``,
+  ``TORK_VCAN_GUEST=1``), stdin ``/dev/null``, writes its exit status to ``/run/ctl/status``,
+  syncs and powers off (``echo o > /proc/sysrq-trigger``).
+- ``ssl0``/``ssl1``: the guest's serial lines ``/dev/ttyS0`` and ``ttyS1`` (set raw, so bytes
+  pass unchanged) are the command's stdout and stderr; on the host they are the write ends of
+  two pipes (``fd:N``) that this module reads while the guest runs (echoed live and kept).
+- ``con=null con0=null,fd:2``: the kernel's console (its messages, and init's before the serial
+  lines are set) goes to ``TMP/kernel.log``, with linux.uml's own stdout and stderr; its tail
+  is shown when the guest fails. ``quiet`` keeps it short.
+- ``mem=``: the guest's RAM, a sparse file that linux.uml maps from ``$TMPDIR`` (set to
+  ``/dev/shm`` when it has room, else TMP); untouched pages cost nothing.
+- ``uml_dir=TMP umid=vcan-PID-TAG``: linux.uml's pid file and mconsole socket go to TMP, not
+  ``~/.uml``.
+
+No guest process outlives the call. linux.uml makes itself a session (and process group)
+leader and keeps its helper processes (one host process per guest address space, and its I/O
+helpers) in that group; every one of them carries the call's unique ``umid=`` in its command
+line. Every exit path (the guest powered off, a timeout, Ctrl-C, an error) ends in SIGKILL to
+the group and to each process with that ``umid=``, repeated until none runs. linux.uml runs
+under a small shell (:data:`WATCHDOG`): if this process dies outright, the kernel sends the
+shell SIGTERM (PR_SET_PDEATHSIG) and the shell SIGKILLs linux.uml's group (its I/O helpers
+would otherwise stay, polling, after their kernel process is gone). The call is time-limited
+(``timeout_s``, boot included: :class:`GuestTimeout`). The guest kernel's clock is the host's.
+
+``hil vcan-shell -- COMMAND...`` (:func:`main`) is the same for a user, e.g.
+``hil vcan-shell -- .venv/bin/hil run hil/scenarios/table_7_2.toml --transport socketcan``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import selectors
+import shlex
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO
+
+from hil.orchestrate import _group_running, _killpg
+from hil.transports.netns import pdeathsig
+
+ROOT = Path(__file__).resolve().parents[1]
+KERNEL = Path("/usr/bin/linux.uml")
+MODULE_DIR = Path("/usr/lib/uml/modules")
+#: in load order (vcan needs can-dev; can-raw needs can)
+MODULES = ("net/can/can.ko", "net/can/can-raw.ko", "drivers/net/can/dev/can-dev.ko",
+           "drivers/net/can/vcan.ko")
+MEM = "1536M"
+EXIT_TIMEOUT = 124  # as timeout(1)
+EXIT_GUEST = 125  # the guest itself failed (no vcan0, no boot): not the command's status
+#: linux.uml runs under this shell: when this process dies (PR_SET_PDEATHSIG sends the shell
+#: SIGTERM) it SIGKILLs linux.uml's process group (linux.uml calls setsid), then its own
+WATCHDOG = "trap 'kill -KILL -$p $p; kill -KILL 0' TERM HUP; \"$@\" & p=$!; wait $p"
+INSTALL_HINT = "apt-get install user-mode-linux kmod (or `make tools` as root)"
+
+
+class GuestError(RuntimeError):
+    """The guest failed (did not boot, no vcan0 in it, ...); the message says why."""
+
+    def __init__(self, message: str, stdout: bytes = b"", stderr: bytes = b"") -> None:
+        super().__init__(message)
+        self.stdout, self.stderr = stdout, stderr
+
+
+class GuestTimeout(GuestError):
+    """The call ran out of time; the guest was killed."""
+
+
+@dataclass
+class GuestResult:
+    returncode: int
+    stdout: bytes
+    stderr: bytes
+    boot_s: float | None  # from starting linux.uml to vcan0 up, just before the command
+    wall_s: float
+
+
+def guest_reason() -> str | None:
+    """None when the guest can boot here, else what is missing."""
+    if not KERNEL.exists():
+        return f"{KERNEL} is missing ({INSTALL_HINT})"
+    if shutil.which("insmod", path=f"{os.environ.get('PATH', '')}:/usr/sbin:/sbin") is None:
+        return f"insmod is missing ({INSTALL_HINT})"
+    if not any((d / "kernel" / MODULES[-1]).exists() for d in _module_dirs()):
+        return f"no vcan module under {MODULE_DIR} ({INSTALL_HINT})"
+    return None
+
+
+def _module_dirs() -> list[Path]:
+    return sorted(MODULE_DIR.glob("*")) if MODULE_DIR.is_dir() else []
+
+
+def venv_dir() -> Path | None:
+    """The project's venv: ``.venv`` of the checkout, else the running one."""
+    if (ROOT / ".venv" / "bin" / "python").exists():
+        return ROOT / ".venv"
+    return Path(sys.prefix) if sys.prefix != sys.base_prefix else None
+
+
+def rw_dirs() -> list[Path]:
+    """What the guest may write: the checkout, and the venv when it lies outside it."""
+    out = [ROOT]
+    v = venv_dir()
+    if v is not None and not v.resolve().is_relative_to(ROOT):
+        out.append(v.resolve())
+    return out
+
+
+def _mem_bytes(mem: str) -> int:
+    units = {"K": 1 << 10, "M": 1 << 20, "G": 1 << 30}
+    return int(mem[:-1]) * units[mem[-1].upper()] if mem[-1].upper() in units else int(mem)
+
+
+def init_script(argv: list[str], cwd: Path, env: dict[str, str], ctl: Path,
+                setup_vcan: bool = True) -> str:
+    """The guest's init (``init=``): mounts, vcan0, the command, its status, power off."""
+    for d in [*rw_dirs(), cwd]:
+        if "," in str(d) or not str(d).startswith("/"):
+            raise GuestError(f"cannot share {d} with the guest (an absolute path without ',')")
+    q = shlex.quote
+    mounts = "\n".join(f"mount -t hostfs -o {q(str(d))} none {q(str(d))} || "
+                       f"fail 'cannot mount {d} read-write'" for d in rw_dirs())
+    mods = " ".join(q(m) for m in MODULES)
+    vcan = (f"""for m in {mods}; do
+  n=$(basename "$m" .ko); [ -d /sys/module/$(echo "$n" | tr - _) ] && continue
+  insmod "$M/$m" || fail "insmod $m failed"
+done
+ip link add dev vcan0 type vcan || fail "ip link add dev vcan0 type vcan failed"
+ip link set vcan0 up || fail "ip link set vcan0 up failed"
+""" if setup_vcan else "")
+    envs = " ".join(f"{k}={q(v)}" for k, v in sorted(env.items()))
+    return f"""#!/bin/sh
+# the init of one hil.vcan_guest call (written by hil/vcan_guest.py)
+PATH=/usr/sbin:/usr/bin:/sbin:/bin; export PATH
+off() {{ sync; echo o > /proc/sysrq-trigger; sleep 30; }}
+fail() {{ echo "vcan-guest: $*" >&2; echo "guest-error $*" > /run/ctl/status; off; }}
+mount -t proc proc /proc; mount -t sysfs sysfs /sys
+stty -F /dev/ttyS0 raw -echo && stty -F /dev/ttyS1 raw -echo && exec >/dev/ttyS0 2>/dev/ttyS1
+mount -t tmpfs -o mode=1777 tmpfs /tmp && mount -t tmpfs tmpfs /run && mkdir /run/ctl
+mount -t hostfs -o {q(str(ctl))} none /run/ctl || {{ echo "vcan-guest: no /run/ctl" >&2; off; }}
+mkdir -p /dev/shm && mount -t tmpfs -o mode=1777 tmpfs /dev/shm
+{mounts}
+ip link set lo up
+M=/usr/lib/uml/modules/$(uname -r)/kernel
+{vcan}ip -o link show vcan0 2>/dev/null | grep -q '[<,]UP[,>]' || \\
+  fail "vcan0 is missing inside the guest (kernel $(uname -r)): no socketcan here"
+date +%s.%N > /run/ctl/ready
+cd {q(str(cwd))} || fail "cannot cd to {cwd}"
+env -i {envs} {" ".join(q(a) for a in argv)} </dev/null
+echo $? > /run/ctl/status
+off
+"""
+
+
+def guest_env(extra: dict[str, str] | None = None) -> dict[str, str]:
+    v = venv_dir()
+    path = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
+    env = {"PATH": f"{v}/bin:{path}" if v else path, "HOME": "/tmp", "TMPDIR": "/tmp",
+           "LANG": "C.UTF-8", "TERM": "dumb", "MPLBACKEND": "Agg", "TORK_VCAN_GUEST": "1"}
+    if v is not None:
+        env["VIRTUAL_ENV"] = str(v)
+    env.update(extra or {})
+    return env
+
+
+def umid_of(tmp: Path) -> str:
+    """The guest's name (linux.uml's ``umid=``): this process's pid and the call's folder."""
+    return f"vcan-{os.getpid()}-{tmp.name.removeprefix('vcan-guest-')}"
+
+
+def uml_command(tmp: Path, out_fd: int, err_fd: int, mem: str = MEM) -> list[str]:
+    return [str(KERNEL), f"mem={mem}", "root=/dev/root", "rootfstype=hostfs", "rootflags=/",
+            "ro", f"init={tmp / 'init'}", "quiet", "con=null", "con0=null,fd:2", "ssl=null",
+            f"ssl0=null,fd:{out_fd}", f"ssl1=null,fd:{err_fd}", f"uml_dir={tmp}",
+            f"umid={umid_of(tmp)}"]
+
+
+def run_in_guest(argv: list[str], cwd: Path | None = None, timeout_s: float = 600.0,
+                 echo: bool = False, env: dict[str, str] | None = None, mem: str = MEM,
+                 setup_vcan: bool = True) -> GuestResult:
+    """Run ``argv`` in a fresh guest with vcan0 up; its exit status and output.
+
+    ``echo`` copies the command's output to this process's stdout/stderr as it comes.
+    ``setup_vcan=False`` leaves the CAN modules out (to test that a missing vcan0 fails).
+    Raises :class:`GuestError` when the guest fails, :class:`GuestTimeout` after
+    ``timeout_s``; the guest is gone when this returns or raises."""
+    reason = guest_reason()
+    if reason:
+        raise GuestError(f"no user-mode Linux guest: {reason}")
+    cwd = Path(cwd or ROOT).resolve()
+    tmp = Path(tempfile.mkdtemp(prefix="vcan-guest-"))
+    out_r, out_w = os.pipe()
+    err_r, err_w = os.pipe()
+    t0 = time.time()
+    proc = None
+    chunks: dict[int, list[bytes]] = {out_r: [], err_r: []}
+    try:
+        (tmp / "init").write_text(init_script(argv, cwd, guest_env(env), tmp, setup_vcan))
+        (tmp / "init").chmod(0o755)
+        uenv = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"),
+                "TMPDIR": "/dev/shm" if _shm_room(mem) else str(tmp)}
+        with open(tmp / "kernel.log", "wb") as klog:
+            proc = subprocess.Popen(["/bin/sh", "-c", WATCHDOG, "vcan-guest",
+                                     *uml_command(tmp, out_w, err_w, mem)],
+                                    stdin=subprocess.DEVNULL, stdout=klog, stderr=klog,
+                                    pass_fds=(out_w, err_w), start_new_session=True, env=uenv,
+                                    preexec_fn=pdeathsig(signal.SIGTERM))
+        os.close(out_w)
+        os.close(err_w)
+        out_w = err_w = -1
+        _pump(chunks, {out_r: sys.stdout.buffer, err_r: sys.stderr.buffer} if echo else {},
+              t0 + timeout_s, proc)
+        proc.wait(timeout=max(1.0, t0 + timeout_s - time.time()))
+    except (subprocess.TimeoutExpired, _Deadline) as exc:
+        raise GuestTimeout(f"the guest ran out of its {timeout_s:.0f} s (killed)",
+                           b"".join(chunks[out_r]), b"".join(chunks[err_r])) from exc
+    finally:
+        if proc is not None:
+            _kill_guest(proc, umid_of(tmp))
+        for fd in (out_r, err_r, out_w, err_w):
+            if fd >= 0:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        status, ready, klog_tail = _read_ctl(tmp)
+        shutil.rmtree(tmp, ignore_errors=True)
+    wall = time.time() - t0
+    out, err = b"".join(chunks[out_r]), b"".join(chunks[err_r])
+    if status is None:
+        raise GuestError(f"the guest stopped without running the command (exit code "
+                         f"{proc.returncode}); kernel log:\n{klog_tail}", out, err)
+    if status.startswith("guest-error"):
+        raise GuestError(f"the guest failed: {status.removeprefix('guest-error ')}", out, err)
+    return GuestResult(int(status), out, err, (ready - t0) if ready else None, wall)
+
+
+class _Deadline(Exception):
+    pass
+
+
+def _pump(chunks: dict[int, list[bytes]], copy: dict[int, BinaryIO], deadline: float,
+          proc: subprocess.Popen) -> None:
+    """Read both pipes until the guest closes them (it exits), keeping (and echoing) all."""
+    sel = selectors.DefaultSelector()
+    for fd in chunks:
+        sel.register(fd, selectors.EVENT_READ)
+    open_fds = set(chunks)
+    while open_fds:
+        left = deadline - time.time()
+        if left <= 0:
+            raise _Deadline()
+        for key, _ in sel.select(timeout=min(left, 0.5)):
+            data = os.read(key.fd, 65536)
+            if not data:
+                sel.unregister(key.fd)
+                open_fds.discard(key.fd)
+                continue
+            chunks[key.fd].append(data)
+            if key.fd in copy:
+                copy[key.fd].write(data)
+                copy[key.fd].flush()
+    sel.close()
+
+
+def guest_pids(umid: str) -> list[int]:
+    """Running processes (zombies aside) of the guest with that ``umid``."""
+    needle = f"umid={umid}".encode() + b"\0"
+    out = []
+    for e in os.listdir("/proc"):
+        if not e.isdigit():
+            continue
+        try:
+            with open(f"/proc/{e}/cmdline", "rb") as fh:
+                if needle not in fh.read() + b"\0":
+                    continue
+            with open(f"/proc/{e}/stat", "rb") as fh:
+                stat = fh.read()
+        except OSError:
+            continue
+        if stat[stat.rfind(b")") + 2:][:1] not in (b"Z", b"X"):
+            out.append(int(e))
+    return out
+
+
+def _kill_guest(proc: subprocess.Popen, umid: str) -> None:
+    """SIGKILL to the watchdog's group, linux.uml's group and every process of the guest,
+    until none of them runs."""
+    deadline = time.monotonic() + 10.0
+    while True:
+        pids = guest_pids(umid)
+        for pid in pids:
+            with contextlib.suppress(OSError):
+                _killpg(os.getpgid(pid), signal.SIGKILL)
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+        _killpg(proc.pid, signal.SIGKILL)
+        if (not pids and not _group_running(proc.pid)) or time.monotonic() > deadline:
+            break
+        time.sleep(0.01)
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        proc.wait(timeout=10)
+
+
+def _shm_room(mem: str) -> bool:
+    try:
+        return shutil.disk_usage("/dev/shm").free > _mem_bytes(mem) + (256 << 20)
+    except OSError:
+        return False
+
+
+def _read_ctl(tmp: Path) -> tuple[str | None, float | None, str]:
+    def read(name: str) -> str | None:
+        try:
+            return (tmp / name).read_text(errors="replace").strip()
+        except OSError:
+            return None
+
+    ready = read("ready")
+    klog = read("kernel.log") or ""
+    with contextlib.suppress(ValueError, TypeError):
+        return read("status"), float(ready), "\n".join(klog.splitlines()[-30:])
+    return read("status"), None, "\n".join(klog.splitlines()[-30:])
+
+
+def run_hint(transport: str) -> str:
+    """For ``hil run``: how to run a socketcan run in the guest where the host cannot (appended
+    to the reason, one line)."""
+    if transport != "socketcan" or os.environ.get("TORK_VCAN_GUEST") == "1":
+        return ""
+    v = venv_dir()
+    hil = Path(v, "bin", "hil") if v else Path("hil")
+    with contextlib.suppress(ValueError):
+        hil = hil.relative_to(Path.cwd())
+    args = sys.argv[1:] if sys.argv[1:2] == ["run"] else ["run", "SCENARIO", "--transport",
+                                                           "socketcan"]
+    cmd = shlex.join([str(hil), "vcan-shell", "--", str(hil), *args])
+    missing = guest_reason()
+    if missing:
+        return f"; or in a user-mode Linux guest ({INSTALL_HINT}): {cmd}"
+    return f"; run it in a user-mode Linux guest with kernel CAN: {cmd}"
+
+
+def main(argv: list[str], timeout_s: float = 3600.0) -> int:
+    """``hil vcan-shell -- COMMAND...``: the command's exit status (124 timeout, 125 guest)."""
+    if argv[:1] == ["--"]:
+        argv = argv[1:]
+    if not argv:
+        print("usage: hil vcan-shell [--timeout S] -- COMMAND...", file=sys.stderr)
+        return 2
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        r = run_in_guest(argv, Path.cwd() if Path.cwd().resolve().is_relative_to(ROOT)
+                         else ROOT, timeout_s, echo=True)
+    except GuestTimeout as exc:
+        print(f"hil vcan-shell: {exc}", file=sys.stderr)
+        return EXIT_TIMEOUT
+    except GuestError as exc:
+        print(f"hil vcan-shell: {exc}", file=sys.stderr)
+        return EXIT_GUEST
+    except KeyboardInterrupt:
+        print("hil vcan-shell: interrupted; the guest was killed", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    return r.returncode
