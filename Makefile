@@ -26,7 +26,7 @@ TOOLS := \
   ip:iproute2 \
   valgrind:valgrind
 
-.PHONY: setup tools run test lint firmware firmware-host pytest bench \
+.PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench \
         summary clean
 
 $(STAMP): pyproject.toml constraints.txt
@@ -64,7 +64,7 @@ run: setup firmware-host
 	$(VENV)/bin/hil run hil/scenarios/table_7_2.toml --transport auto --out runs/table_7_2
 
 ## test: lint, the firmware (C build and tests), generated files, then every Python test
-test: setup lint firmware pytest summary
+test: setup lint firmware check-generated pytest summary
 
 lint: setup
 	$(VENV)/bin/ruff check .
@@ -95,6 +95,11 @@ firmware: setup
 	  $(PY) firmware_c/tools/target_report.py --json $(FW)/arm/report.json; \
 	else echo "firmware: arm-none-eabi-gcc missing: Cortex-M4 builds skipped" \
 	  "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi)"; fi
+
+## check-generated: every committed generated file regenerated into a temporary folder and
+## compared (design model, C defaults, golden vectors, docs tables, protocol/generated)
+check-generated: setup
+	$(PY) -m hil.generated --check
 
 pytest: setup
 	$(PY) -m pytest -q --durations=10
