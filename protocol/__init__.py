@@ -1,7 +1,6 @@
-"""TORK AUV protocols: the CAN bus (``tork.dbc``) and the MAVLink HIL link (``mavlink/tork.xml``).
+"""TORK AUV protocols: the CAN bus (``can/tork.dbc``) and the MAVLink HIL link
+(``mavlink/tork.xml``), their codecs, E2E, the kind table, the mixer and the geometry.
 
-Pure codecs, no I/O: ``can_codec`` (typed frames, E2E sender/receiver), ``e2e`` (CRC-8 0x2F CRC8H2F
-and counters), ``mixer`` (fins <-> paired deflections), ``mavlink_codec`` (HIL link and ground
-station messages), ``busload`` and ``frametable`` (tables of README.md), ``codegen`` (generated
-C and Python under ``generated/``), ``cbuild`` (C builds and the cffi test binding). See README.md.
+The lowest layer: imports nothing of the project's other packages and does no I/O (it reads
+only its own definition files at load). Layout and the lockstep protocol: README.md.
 """

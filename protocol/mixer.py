@@ -1,4 +1,5 @@
-"""Fin mixer of the TORK bus: thesis deflections (delta_r, delta_s) <-> the four fin angles.
+"""The fin mixer of both links and both sides: thesis deflections (delta_r, delta_s) <-> the
+four fin angles (:func:`mix`, :func:`unmix`), and the fins' mechanical limit (:func:`within_limit`).
 
 Convention (written down once, here and in protocol/README.md): every fin angle is positive in
 the same sense as the thesis's paired deflection it belongs to, so
@@ -19,8 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from protocol.can_codec import FinCommand, FinFeedback
 from protocol.errors import ProtocolError
+from protocol.messages import FinCommand, FinFeedback
 
 __all__ = ["FIN_LIMIT_RAD", "Deflection", "mix", "unmix", "within_limit"]
 

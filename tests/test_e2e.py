@@ -124,7 +124,7 @@ def test_sensor_loss_enters_failsafe_and_says_so_on_the_bus(smoke, tmp_path):
     after = tr.cmd[int(ev[0]["t_s"] / tr.dt) + 1:]
     assert np.all(after == 0.0)  # the safe setting: no thrust, fins neutral
     out = subprocess.run([sys.executable, "-m", "cantools", "decode", "--single-line",
-                          str(ROOT / "protocol" / "tork.dbc")],
+                          str(ROOT / "protocol" / "can" / "tork.dbc")],
                          stdin=open(tmp_path / "bus.log"), capture_output=True, text=True)
     status = [ln for ln in out.stdout.splitlines() if "AP_Status(" in ln]
     assert any("Mode: RUNNING" in ln for ln in status)
@@ -341,7 +341,7 @@ def test_actuator_nodes_go_neutral_when_commands_stop(smoke, tmp_path):
     before = tr.gamma[int(1.9 / tr.dt)]
     assert abs(before[0]) > 1.0  # it was pushing before the commands stopped
     out = subprocess.run([sys.executable, "-m", "cantools", "decode", "--single-line",
-                          str(ROOT / "protocol" / "tork.dbc")],
+                          str(ROOT / "protocol" / "can" / "tork.dbc")],
                          stdin=open(tmp_path / "bus.log"), capture_output=True, text=True)
     fin = [ln for ln in out.stdout.splitlines() if "FIN_Status(" in ln]
     ok = [i for i, ln in enumerate(fin) if "State: OK" in ln]

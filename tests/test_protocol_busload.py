@@ -1,4 +1,4 @@
-"""Bus load from the DBC (protocol/busload.py) and the README tables that must match the code."""
+"""Bus load from the DBC (protocol/can/busload.py) and the README tables that match the code."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from protocol import busload, frametable
+from protocol.can import busload, frametable
 
-README = Path(busload.__file__).with_name("README.md").read_text(encoding="utf-8")
+README = Path(busload.__file__).parents[1].joinpath("README.md").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize("dlc,bits", [(0, 55), (1, 65), (2, 75), (4, 95), (5, 105), (8, 135)])

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol import cbuild
+from hil.protocol_tools import cbuild
 
 C_DIR = cbuild.C_DIR
 SOURCES = {
@@ -62,8 +62,8 @@ def test_mavlink_headers_warn_without_the_wrapper(tmp_path):
     assert proc.returncode != 0 and "address-of-packed-member" in proc.stderr
 
 
-@pytest.mark.skipif(ARM is None, reason="arm-none-eabi-gcc missing (apt-get install gcc-arm-none-eabi "
-                    "libnewlib-arm-none-eabi)")
+@pytest.mark.skipif(ARM is None, reason="arm-none-eabi-gcc missing (apt-get install "
+                    "gcc-arm-none-eabi libnewlib-arm-none-eabi)")
 @pytest.mark.parametrize("name", ["tork_e2e.c", "generated tork.c", "mavlink"])
 def test_cortex_m4_build_is_warning_free(name, tmp_path):
     src = _mavlink_user(tmp_path) if name == "mavlink" else SOURCES[name]

@@ -13,6 +13,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from protocol.can.e2e import e2e_crc
+from protocol.can.golden import GOLDEN_MESSAGES, golden_frames
 from protocol.can_codec import (
     ActuatorState,
     ApMode,
@@ -44,9 +46,7 @@ from protocol.can_codec import (
     round_half_away,
     tick_echo_of,
 )
-from protocol.e2e import e2e_crc
 from protocol.errors import ProtocolError
-from protocol.golden import GOLDEN_MESSAGES, golden_frames
 
 CODEC = default_codec()
 DEG = math.radians

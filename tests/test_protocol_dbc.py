@@ -14,7 +14,7 @@ import canmatrix.formats
 import cantools
 import pytest
 
-from protocol import e2e
+from protocol.can import e2e
 from protocol.can_codec import DBC_PATH, TorkCanCodec
 from protocol.errors import DefinitionError
 

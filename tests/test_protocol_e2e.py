@@ -1,4 +1,4 @@
-"""E2E CRC8H2F and counters (protocol/e2e.py): reference values and exhaustive bit flips.
+"""E2E CRC8H2F and counters (protocol/can/e2e.py): reference values and exhaustive bit flips.
 
 The requirement: the CRC-8 detects every 1-, 2- and 3-bit flip of every protected frame.
 Checked exhaustively here on the golden frame of every frame type through the codec (every
@@ -17,17 +17,17 @@ from math import comb
 
 import pytest
 
-from protocol import e2e
+from protocol.can import e2e
+from protocol.can.golden import golden_frames
 from protocol.can_codec import DecodeStatus, default_codec
 from protocol.errors import ProtocolError
-from protocol.golden import golden_frames
 
 CODEC = default_codec()
 GOLDEN = golden_frames(CODEC)
 
 
 def _crc_bitwise(data: bytes, poly: int = 0x2F, init: int = 0xFF, xor_out: int = 0xFF) -> int:
-    """Textbook MSB-first CRC-8, independent of the table in protocol.e2e."""
+    """Textbook MSB-first CRC-8, independent of the table in protocol.can.e2e."""
     crc = init
     for byte in data:
         crc ^= byte

@@ -13,6 +13,7 @@ edges of the ranges, odd types, and hostile frames and streams. The golden tests
 from __future__ import annotations
 
 import enum
+import inspect
 import math
 import random
 import struct
@@ -21,8 +22,9 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as stock_common
 
-from protocol import e2e
 from protocol import mavlink_codec as mc
+from protocol.can import e2e
+from protocol.can.binding import Conversion
 from protocol.can_codec import (
     ActuatorState,
     ApErrorFlags,
@@ -41,11 +43,12 @@ from protocol.can_codec import (
     ThrusterFeedback,
     Tick,
     TorkCanCodec,
-    _Kind,
     default_codec,
 )
 from protocol.errors import DefinitionError, ProtocolError
 from protocol.generated import mavlink_tork as mavlink
+from protocol.generated import tork_can_fast
+from protocol.mavlink import framing, layout
 
 FAST = default_codec()
 REF = TorkCanCodec(fast=False)
@@ -108,9 +111,9 @@ def _random_float_value(rng: random.Random, sig, valid: bool) -> object:
     if valid and (raw == lo and frac < 0 or raw == hi and frac > 0):
         frac = 0.0
     phys = (raw + frac) * sig.scale + sig.offset
-    if sig.bind.kind is _Kind.DEG_WRAP and rng.random() < 0.3:
+    if sig.bind.conversion is Conversion.DEG_WRAP and rng.random() < 0.3:
         phys += rng.choice([-720.0, -360.0, 360.0, 720.0])
-    value = phys if sig.bind.kind is _Kind.SI else math.radians(phys)
+    value = phys if sig.bind.conversion is Conversion.SI else math.radians(phys)
     if not valid and rng.random() < 0.3:
         return rng.choice([math.nan, math.inf, -math.inf, 1e308, -1e308, 10**400, 3, -0.0, 0,
                            True, False, "1.0", None, np.float64(value), np.float32(value),
@@ -139,12 +142,12 @@ def _random_enum_value(rng: random.Random, sig, valid: bool) -> object:
 def _random_message(rng: random.Random, info, valid: bool):
     values = {}
     for sig in _signals(info):
-        kind = sig.bind.kind
-        if kind in (_Kind.SI, _Kind.DEG, _Kind.DEG_WRAP):
+        kind = sig.bind.conversion
+        if kind in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP):
             v = _random_float_value(rng, sig, valid)
-        elif kind is _Kind.INT:
+        elif kind is Conversion.INT:
             v = _random_int_value(rng, sig, valid)
-        elif kind is _Kind.BOOL:
+        elif kind is Conversion.BOOL:
             v = rng.choice([True, False]) if valid else rng.choice([True, False, 1, 0, None])
         else:
             v = _random_enum_value(rng, sig, valid)
@@ -161,7 +164,7 @@ def test_fast_encode_equals_cantools_on_valid_messages(info):
         counter = rng.randrange(16)
         ref = REF.encode(msg, counter)
         if all(type(getattr(msg, s.bind.field)) is float for s in _signals(info)
-               if s.bind.kind in (_Kind.SI, _Kind.DEG, _Kind.DEG_WRAP)):
+               if s.bind.conversion in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP)):
             assert fast(msg, counter) == ref, msg  # taken by the fast path itself
         assert FAST.encode(msg, counter) == ref, msg
         assert repr(FAST.decode(*ref)) == repr(REF.decode(*ref))
@@ -288,7 +291,9 @@ def test_fast_codec_is_used_and_reference_codec_is_not():
     assert set(FAST._fast_encode) == {f.message_type for f in FRAMES}
     assert set(FAST._fast_decode) == {f.frame_id for f in FRAMES}
     assert FAST.fast and not REF.fast and not REF._fast_encode and not REF._fast_decode
-    assert "_crc(" in FAST._fast_encode[Attitude].source
+    encode = FAST._fast_encode[Attitude]
+    assert encode.__code__.co_filename == tork_can_fast.__file__  # a real file in tracebacks
+    assert "_crc(" in inspect.getsource(encode)
 
 
 # --- MAVLink: X.25 -----------------------------------------------------------------------------
@@ -298,18 +303,18 @@ def test_x25_python_table_equals_pymavlink():
     for n in range(0, 90, 7):
         data = rng.randbytes(n)
         want = mavlink._x25crc_slow(data).crc
-        assert mc._x25_py(data) == want
+        assert framing.x25_py(data) == want
         if mavlink.mcrf4xx is not None:
             assert mavlink.mcrf4xx(data) == want
         head = rng.randrange(n + 1)
-        assert mc._x25_py(data[head:], mc._x25_py(data[:head])) == want
+        assert framing.x25_py(data[head:], framing.x25_py(data[:head])) == want
 
 
 def test_wire_layout_is_checked_against_the_dialect():
     with pytest.raises(DefinitionError):
-        mc._wire(mavlink.MAVLink_tork_hil_tick_message, (("time_usec", 1), ("tick", 1)))
+        layout.wire(mavlink.MAVLink_tork_hil_tick_message, (("time_usec", 1), ("tick", 1)))
     with pytest.raises(DefinitionError):
-        mc._wire(mavlink.MAVLink_hil_actuator_controls_message,
+        layout.wire(mavlink.MAVLink_hil_actuator_controls_message,
                  (("time_usec", 1), ("controls", 16), ("mode", 1), ("flags", 1)))
 
 
@@ -492,7 +497,7 @@ def _forged(msg_id: int, payload: bytes, crc_extra: int | None, seq: int = 0,
     head = struct.pack("<BBBBBBBHB", 0xFD, len(payload), 0, 0, seq, *src, msg_id & 0xFFFF,
                        msg_id >> 16)
     body = head + payload
-    crc = mc._x25_py(body[1:] + bytes([crc_extra])) if crc_extra is not None else 0x1234
+    crc = framing.x25_py(body[1:] + bytes([crc_extra])) if crc_extra is not None else 0x1234
     return body + struct.pack("<H", crc)
 
 
@@ -518,7 +523,7 @@ def _link_packets(rng: random.Random) -> list[bytes]:
         out.append(raw.tork_hil_tick_encode(2**64 - 1, 2**32 - 1, 255).pack(raw))
         # forged lengths: payload longer than the dialect's, truncated to nothing, bad CRC,
         # an id the dialect lacks
-        for w in (mc._W_TICK, mc._W_STATE, mc._W_CONTROLS, mc._W_AP_STATUS):
+        for w in (layout.W_TICK, layout.W_STATE, layout.W_CONTROLS, layout.W_AP_STATUS):
             extra = w.crc_extra[0]
             full = rng.randbytes(w.struct.size)
             out.append(_forged(w.msg_id, full + rng.randbytes(rng.randrange(1, 9)), extra, k))
@@ -528,10 +533,10 @@ def _link_packets(rng: random.Random) -> list[bytes]:
         out.append(_forged(47899, rng.randbytes(10), 0, k))
     # every float field of every message non-finite in turn (in an otherwise valid message),
     # and each unused control set
-    bases = {mc._W_STATE: (7, 1.0, 0.0, 0.0, 0.0, 0.1, 0.2, 0.3) + (0,) * 11,
-             mc._W_NAV: (7, 7, 1.0, 0.1, 0.2, 10.0, 5.0, 6.0),
-             mc._W_FEEDBACK: (7, 7, 0.1, 0.1, -0.1, -0.1, 3.0, 0.3),
-             mc._W_CONTROLS: (7, 1, 3.0, 0.3, 0.1, 0.1) + (0.0,) * 12 + (137,)}
+    bases = {layout.W_STATE: (7, 1.0, 0.0, 0.0, 0.0, 0.1, 0.2, 0.3) + (0,) * 11,
+             layout.W_NAV: (7, 7, 1.0, 0.1, 0.2, 10.0, 5.0, 6.0),
+             layout.W_FEEDBACK: (7, 7, 0.1, 0.1, -0.1, -0.1, 3.0, 0.3),
+             layout.W_CONTROLS: (7, 1, 3.0, 0.3, 0.1, 0.1) + (0.0,) * 12 + (137,)}
     for w, base in bases.items():
         for i, v in enumerate(base):
             if type(v) is float:

@@ -10,7 +10,7 @@ For >= 10,000 random messages spread over all 15 frames (seeded, reproducible):
   physical value exactly, C ``_is_in_range`` agrees, and C ``tork_e2e_check`` says OK.
 
 Then random CRC-valid garbage: C and Python agree on every raw value and on in-range-ness.
-The C is bound with cffi in API mode (protocol/cbuild.py), built once per content hash.
+The C is bound with cffi in API mode (hil/protocol_tools/cbuild.py), built once per content hash.
 """
 
 from __future__ import annotations
@@ -22,9 +22,10 @@ import random
 import pytest
 from cantools.database.can.c_source import camel_to_snake_case
 
-from protocol import cbuild
-from protocol.can_codec import DecodeStatus, _Kind, default_codec
-from protocol.e2e import e2e_crc
+from hil.protocol_tools import cbuild
+from protocol.can.binding import Conversion
+from protocol.can.e2e import e2e_crc
+from protocol.can_codec import DecodeStatus, default_codec
 
 CODEC = default_codec()
 MESSAGES_PER_FRAME = 700  # x 15 frames = 10,500
@@ -72,12 +73,12 @@ def _random_message(rng: random.Random, info):
     values = {}
     for s in frame.signals:
         raw = rng.randint(s.raw_min, s.raw_max)
-        kind = s.bind.kind
-        if kind is _Kind.INT:
+        kind = s.bind.conversion
+        if kind is Conversion.INT:
             values[s.bind.field] = raw
-        elif kind is _Kind.BOOL:
+        elif kind is Conversion.BOOL:
             values[s.bind.field] = bool(raw)
-        elif kind is _Kind.ENUM:
+        elif kind is Conversion.ENUM:
             values[s.bind.field] = s.bind.enum_type(raw)
         else:
             tie = _tie(s, raw) if rng.random() < 0.2 and raw < s.raw_max else None
@@ -86,14 +87,14 @@ def _random_message(rng: random.Random, info):
                 continue
             jitter = rng.uniform(-0.499, 0.499) if s.raw_min < raw < s.raw_max else 0.0
             phys = (raw + jitter) * s.scale + s.offset
-            values[s.bind.field] = math.radians(phys) if kind is not _Kind.SI else phys
+            values[s.bind.field] = math.radians(phys) if kind is not Conversion.SI else phys
     return info.message_type(**values)
 
 
 def _tie(s, raw):
     """A value whose (phys - offset) / scale is exactly raw + 0.5 in double, if one is near:
     the case where C round() and Python's round() part ways."""
-    is_angle = s.bind.kind is not _Kind.SI
+    is_angle = s.bind.conversion is not Conversion.SI
     target = raw + 0.5
     value = (target * s.scale + s.offset)
     value = math.radians(value) if is_angle else value
@@ -108,7 +109,8 @@ def _tie(s, raw):
 
 def _phys_for_c(s, value) -> float:
     """The double the C encoder is given: the DBC-unit value Python rounds."""
-    return math.degrees(value) if s.bind.kind in (_Kind.DEG, _Kind.DEG_WRAP) else float(value)
+    angle = s.bind.conversion in (Conversion.DEG, Conversion.DEG_WRAP)
+    return math.degrees(value) if angle else float(value)
 
 
 def test_python_and_c_agree_on_10000_random_messages(c):
@@ -135,11 +137,11 @@ def test_python_and_c_agree_on_10000_random_messages(c):
             assert bytes(buf) == data, (info.name, msg)
             # the generated physical encoder rounds exactly as Python does
             for s, _field, enc, _dec, _rng in cf.signals[2:]:
-                if s.bind.kind in (_Kind.SI, _Kind.DEG, _Kind.DEG_WRAP):
+                if s.bind.conversion in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP):
                     phys = _phys_for_c(s, getattr(msg, s.bind.field))
                     ties += ((phys - s.offset) / s.scale) % 1.0 == 0.5
                     c_raw = enc(phys)
-                    if s.bind.kind is _Kind.DEG_WRAP:
+                    if s.bind.conversion is Conversion.DEG_WRAP:
                         assert (c_raw - raw[s.name]) % (s.raw_max - s.raw_min + 1) == 0
                     else:
                         assert c_raw == raw[s.name], (info.name, s.name)
@@ -188,7 +190,7 @@ def test_python_and_c_agree_on_crc_valid_garbage(c):
 
 def test_python_and_c_crc_agree_on_random_lengths(c):
     rng = random.Random(3)
-    from protocol.e2e import crc8_h2f
+    from protocol.can.e2e import crc8_h2f
 
     for n in range(0, 64):
         data = rng.randbytes(n)

@@ -16,7 +16,7 @@ import struct
 
 import pytest
 
-from protocol import cbuild
+from hil.protocol_tools import cbuild
 from protocol import mavlink_codec as mc
 from protocol.can_codec import (
     ApMode,

@@ -1,7 +1,7 @@
 /**
  * @file test_tork_e2e.c
  * @brief Host unit test of tork_e2e.[ch] and the generated CAN code on the shared golden
- *        frames (generated/c/can/tork_golden.h, written from protocol/golden.py).
+ *        frames (generated/c/can/tork_golden.h, written from protocol/can/golden.py).
  *
  * Build and run (tests/test_protocol_c.py does this):
  *   gcc -std=c11 -Wall -Wextra -Werror -Iprotocol/c -Iprotocol/generated/c/can \

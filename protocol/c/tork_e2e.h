@@ -1,9 +1,9 @@
 /**
  * @file tork_e2e.h
  * @brief E2E protection of TORK CAN frames, AUTOSAR E2E Profile 1 style (C twin of
- *        protocol/e2e.py and of E2ESender / E2EReceiver in protocol/can_codec.py).
+ *        protocol/can/e2e.py and of E2ESender / E2EReceiver in protocol/can/counters.py).
  *
- * Frame layout (declared in protocol/tork.dbc by E2E_CrcSignal / E2E_CounterSignal /
+ * Frame layout (declared in protocol/can/tork.dbc by E2E_CrcSignal / E2E_CounterSignal /
  * E2E_CrcPolynomial):
  *   byte 0        AUTOSAR CRC8H2F: poly 0x2F, init 0xFF, xor-out 0xFF, not reflected
  *   byte 1 b0..3  alive counter, +1 per frame sent, wraps 15 -> 0 (all 16 values valid)

@@ -1,6 +1,6 @@
 """End-to-end protection of TORK CAN frames, AUTOSAR E2E Profile 1 style (pure functions).
 
-Layout of every protected 8-byte frame (declared in ``tork.dbc`` by the attributes
+Layout of every protected 8-byte frame (declared in ``protocol/can/tork.dbc`` by the attributes
 ``E2E_CrcSignal = "Crc"``, ``E2E_CounterSignal = "Counter"`` and ``E2E_CrcPolynomial = 0x2F``;
 checked at codec load):
 

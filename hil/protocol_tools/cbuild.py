@@ -1,4 +1,4 @@
-"""Build the C side of the protocol for the host: compiler flags, the cffi binding, the C test.
+"""Builds the C side of the protocol for the host: compiler flags, the cffi binding, the C test.
 
 * :data:`STRICT_FLAGS` are the flags every hand-written and generated C file must pass
   (``-std=c11 -Wall -Wextra -Werror``); :func:`compile_object` runs gcc or arm-none-eabi-gcc.
@@ -13,7 +13,7 @@
   The cdef of the generated CAN code is read out of ``generated/c/can/tork.h`` itself.
 * :func:`build_c_unit_test` compiles ``protocol/c/test_tork_e2e.c`` with the strict flags.
 
-No I/O beyond the build directory; nothing here runs at import time.
+Writes only to the build directory; nothing here runs at import time.
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+import protocol
+
+PACKAGE_DIR = Path(protocol.__file__).resolve().parent  # protocol/
 REPO_ROOT = PACKAGE_DIR.parent
 BUILD_DIR = REPO_ROOT / "build"
 C_DIR = PACKAGE_DIR / "c"

@@ -1,7 +1,7 @@
 """Golden vectors of the TORK CAN bus: one fixed message per frame, encoded by the Python codec.
 
-``protocol/codegen.py`` writes them into ``generated/c/can/tork_golden.h``; the C unit test
-(``protocol/c/test_tork_e2e.c``) checks the same bytes with the C E2E code and the
+``hil/protocol_tools/codegen.py`` writes them into ``generated/c/can/tork_golden.h``; the C unit
+test (``protocol/c/test_tork_e2e.c``) checks the same bytes with the C E2E code and the
 cantools-generated pack/unpack, and pytest checks that the header matches :func:`golden_frames`
 (so a change of the DBC or of the codec shows up on both sides).
 """
@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 
-from protocol.can_codec import (
+from protocol.can.codec import TorkCanCodec, default_codec
+from protocol.messages import (
     ActuatorState,
     ApErrorFlags,
     ApMode,
@@ -33,8 +34,6 @@ from protocol.can_codec import (
     ThrusterFeedback,
     ThrusterStatus,
     Tick,
-    TorkCanCodec,
-    default_codec,
 )
 
 __all__ = ["GOLDEN_MESSAGES", "golden_frames"]

@@ -1,4 +1,4 @@
-"""Hot-path benchmark of the protocol codecs: ``python -m protocol.bench``.
+"""Hot-path benchmark of the protocol codecs: ``python -m hil.protocol_tools.bench``.
 
 Prints, per CAN frame, ``E2ESender.encode`` and ``E2EReceiver.receive`` (decode with E2E) and
 their sum, for every frame type and averaged over one lockstep tick's traffic; and per MAVLink
@@ -183,7 +183,8 @@ def _report_mavlink(title: str, times: dict[str, float]) -> float:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m protocol.bench", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m hil.protocol_tools.bench",
+                                description=__doc__.split("\n")[0])
     p.add_argument("--repeats", type=int, default=7, help="repeats per figure (best is kept)")
     p.add_argument("--reference", action="store_true",
                    help="also time the reference (cantools / pymavlink) paths")

@@ -1,11 +1,9 @@
-"""The frame and signal tables of protocol/README.md, rendered from ``tork.dbc``.
-
-    python -m protocol.frametable     # prints them; a test keeps the README equal to this
-"""
+"""The frame and signal tables of protocol/README.md, rendered from ``tork.dbc`` (text only;
+``python -m hil.protocol_tools.tables`` prints them, a test keeps the README equal to them)."""
 
 from __future__ import annotations
 
-from protocol.can_codec import TorkCanCodec, default_codec
+from protocol.can.codec import TorkCanCodec, default_codec
 
 __all__ = ["markdown_frames", "markdown_signals"]
 
@@ -41,14 +39,3 @@ def markdown_signals(codec: TorkCanCodec | None = None) -> str:
                 f"| {s.unit or '-'} | {_num(s.conversion.scale)} | {_num(s.minimum)} "
                 f"| {_num(s.maximum)} | {fields.get(s.name, 'E2E')} |")
     return "\n".join(rows)
-
-
-def main() -> int:
-    print(markdown_frames())
-    print()
-    print(markdown_signals())
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

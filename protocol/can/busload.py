@@ -10,7 +10,7 @@ analysis: refuted, revisited and revised", eq. (2) with g = 34 for standard ids)
 34 + 8n of them are exposed to stuffing, at worst one stuff bit per 4 after the first. The load
 is sum(bits(dlc) * 1000 / cycle_ms) / bitrate over every frame with a ``GenMsgCycleTime``.
 
-    python -m protocol.busload      # prints the table that protocol/README.md carries
+``python -m hil.protocol_tools.tables`` prints the table that protocol/README.md carries.
 """
 
 from __future__ import annotations
@@ -20,10 +20,11 @@ from pathlib import Path
 
 import cantools
 
+from protocol.can.dbc import DBC_PATH
+
 __all__ = ["BITRATES", "FrameLoad", "bus_load", "frame_bits", "markdown_table", "total_bits_per_s"]
 
 BITRATES = (500_000, 1_000_000)
-DBC_PATH = Path(__file__).resolve().with_name("tork.dbc")
 
 
 def frame_bits(dlc: int) -> int:
@@ -81,12 +82,3 @@ def markdown_table(rows: list[FrameLoad] | None = None) -> str:
     for rate in BITRATES:
         out.append(f"- load at {rate // 1000} kbit/s: **{100 * total / rate:.2f} %**")
     return "\n".join(out)
-
-
-def main() -> int:
-    print(markdown_table())
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,0 +1,119 @@
+"""The binding table of the CAN codec: for each message dataclass, which DBC signal carries each
+of its fields and how the value converts (SI as is, rad <-> deg, rad <-> deg wrapped, int, enum,
+bool). Which frame carries which dataclass is the kind table's (:mod:`protocol.kinds`)."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from protocol.messages import (
+    ActuatorState,
+    ApMode,
+    ApStatus,
+    Attitude,
+    BodyVelocity,
+    Depth,
+    FailsafeCause,
+    FinCommand,
+    FinFeedback,
+    FinStatus,
+    NavState,
+    NavStatus,
+    PlantState,
+    Position,
+    Rates,
+    SimStatus,
+    ThrusterCommand,
+    ThrusterFeedback,
+    ThrusterStatus,
+    Tick,
+)
+
+__all__ = ["BINDINGS", "Bind", "Conversion"]
+
+
+class Conversion(enum.Enum):
+    """How a dataclass field becomes its signal's physical value."""
+    SI = "si"            # python value == DBC physical value (units s, N, N.m, m, m/s)
+    DEG = "deg"          # python rad <-> DBC deg
+    DEG_WRAP = "wrap"    # python rad <-> DBC deg, raw wrapped into [min, max] (a full turn)
+    INT = "int"          # python int == raw
+    ENUM = "enum"        # python IntEnum == raw
+    BOOL = "bool"        # python bool == raw 0/1
+
+
+@dataclass(frozen=True)
+class Bind:
+    """Field ``field`` of the dataclass is DBC signal ``signal``, converted by ``conversion``."""
+    field: str
+    signal: str
+    conversion: Conversion
+    enum_type: type[enum.IntEnum] | None = None
+
+
+_S, _D, _W, _I, _B = (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP, Conversion.INT,
+                      Conversion.BOOL)
+
+
+def _E(field: str, signal: str, enum_type: type[enum.IntEnum]) -> Bind:
+    return Bind(field, signal, Conversion.ENUM, enum_type)
+
+
+_FINS = (
+    Bind("upper_rudder_rad", "UpperRudder", _D),
+    Bind("lower_rudder_rad", "LowerRudder", _D),
+    Bind("port_stern_rad", "PortStern", _D),
+    Bind("stbd_stern_rad", "StbdStern", _D),
+)
+_ACTUATOR_STATUS = (
+    _E("state", "State", ActuatorState),
+    Bind("rejected_e2e_count", "RejectedE2ECount", _I),
+    Bind("rejected_range_count", "RejectedRangeCount", _I),
+)
+
+#: the binds of every CAN message type, in the dataclass's field order (checked at load)
+BINDINGS: dict[type, tuple[Bind, ...]] = {
+    Tick: (
+        Bind("tick", "TickCounter", _I),
+        Bind("sim_time_s", "SimTime", _S),
+        Bind("version", "ProtocolVersion", _I),
+    ),
+    FinCommand: _FINS,
+    ThrusterCommand: (
+        Bind("x_prop_n", "XProp", _S),
+        Bind("k_prop_nm", "KProp", _S),
+        Bind("tick_echo", "TickEcho", _I),
+    ),
+    Attitude: (
+        Bind("phi_rad", "Phi", _W),
+        Bind("theta_rad", "Theta", _D),
+        Bind("psi_rad", "Psi", _W),
+    ),
+    Rates: (Bind("p_rad_s", "P", _D), Bind("q_rad_s", "Q", _D), Bind("r_rad_s", "R", _D)),
+    BodyVelocity: (Bind("u_m_s", "U", _S), Bind("v_m_s", "V", _S), Bind("w_m_s", "W", _S)),
+    Depth: (Bind("depth_m", "Depth", _S),),
+    Position: (Bind("x_m", "X", _S), Bind("y_m", "Y", _S)),
+    FinFeedback: _FINS,
+    ThrusterFeedback: (Bind("x_prop_n", "XProp", _S), Bind("k_prop_nm", "KProp", _S)),
+    ApStatus: (
+        _E("mode", "Mode", ApMode),
+        _E("failsafe_cause", "FailsafeCause", FailsafeCause),
+        Bind("error_flags", "ErrorFlags", _I),
+        Bind("overrun_count", "OverrunCount", _I),
+    ),
+    FinStatus: _ACTUATOR_STATUS,
+    ThrusterStatus: _ACTUATOR_STATUS,
+    NavStatus: (
+        _E("state", "State", NavState),
+        Bind("attitude_valid", "AttitudeValid", _B),
+        Bind("rates_valid", "RatesValid", _B),
+        Bind("velocity_valid", "VelocityValid", _B),
+        Bind("depth_valid", "DepthValid", _B),
+        Bind("position_valid", "PositionValid", _B),
+    ),
+    SimStatus: (
+        _E("state", "State", PlantState),
+        Bind("lockstep_timeouts", "LockstepTimeouts", _I),
+    ),
+}

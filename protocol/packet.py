@@ -1,0 +1,65 @@
+"""The one packet type of both links, and the interface of a link adapter.
+
+A :class:`Packet` is what a transport carries: a CAN frame (``id`` = arbitration id, ``data``
+= the 8 bytes) or a MAVLink datagram (``id`` = the message id of its first MAVLink packet,
+``data`` = the datagram, one or more packets back to back). A link adapter
+(:class:`protocol.can.link.CanLink`, :class:`protocol.mavlink.link.MavlinkLink`) is what a node
+calls to turn messages into packets and packets into decoded messages."""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+from typing import NamedTuple, Protocol
+
+from protocol.messages import Decoded, DecodeStatus, Tick
+
+__all__ = ["Link", "LinkAdapter", "Packet"]
+
+_MAGIC_V2 = 0xFD  # MAVLink 2 start marker (protocol.mavlink.framing checks it against mavgen)
+
+
+class Link(enum.Enum):
+    """The two links of the project."""
+    CAN = "can"
+    MAVLINK = "mavlink"
+
+
+class Packet(NamedTuple):
+    """One frame (CAN) or datagram (MAVLink) as a transport carries it."""
+    link: Link
+    id: int
+    data: bytes
+
+    @classmethod
+    def can(cls, arbitration_id: int, data: bytes) -> Packet:
+        return cls(Link.CAN, arbitration_id, bytes(data))
+
+    @classmethod
+    def mavlink(cls, datagram: bytes) -> Packet:
+        """A datagram; ``id`` read from the first packet's header (-1 if it has none)."""
+        d = bytes(datagram)
+        mid = d[7] | d[8] << 8 | d[9] << 16 if len(d) >= 10 and d[0] == _MAGIC_V2 else -1
+        return cls(Link.MAVLINK, mid, d)
+
+
+class LinkAdapter(Protocol):
+    """What both adapters offer (table-driven by :mod:`protocol.kinds`).
+
+    ``encode(messages, tick=None, lockstep=True)``: the packets of ``messages`` (the vocabulary
+    of :mod:`protocol.messages`), all or none (raises ProtocolError, nothing is counted);
+    ``tick`` is the tick the messages belong to or answer (a link that names it otherwise than
+    the messages do, MAVLink, needs it). ``decode(packet)``: a list of :class:`Decoded` whose
+    messages are in the same vocabulary on both links. ``components(packet)``: the fault
+    components (``hil.faults``) the packet carries. ``counts``: statuses seen."""
+    link: Link
+    counts: dict[DecodeStatus, int]
+
+    def carries(self, message_type: type) -> bool: ...
+
+    def encode(self, messages: Sequence[object], *, tick: Tick | None = None,
+               lockstep: bool = True) -> list[Packet]: ...
+
+    def decode(self, packet: Packet) -> list[Decoded]: ...
+
+    def components(self, packet: Packet) -> tuple[str, ...]: ...
