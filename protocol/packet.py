@@ -16,8 +16,6 @@ from protocol.messages import Decoded, DecodeStatus, Tick
 
 __all__ = ["Link", "LinkAdapter", "Packet"]
 
-_MAGIC_V2 = 0xFD  # MAVLink 2 start marker (protocol.mavlink.framing checks it against mavgen)
-
 
 class Link(enum.Enum):
     """The two links of the project."""
@@ -33,14 +31,8 @@ class Packet(NamedTuple):
 
     @classmethod
     def can(cls, arbitration_id: int, data: bytes) -> Packet:
+        """A received CAN frame (a MAVLink datagram: ``MavlinkLink.packet``)."""
         return cls(Link.CAN, arbitration_id, bytes(data))
-
-    @classmethod
-    def mavlink(cls, datagram: bytes) -> Packet:
-        """A datagram; ``id`` read from the first packet's header (-1 if it has none)."""
-        d = bytes(datagram)
-        mid = d[7] | d[8] << 8 | d[9] << 16 if len(d) >= 10 and d[0] == _MAGIC_V2 else -1
-        return cls(Link.MAVLINK, mid, d)
 
 
 class LinkAdapter(Protocol):

@@ -1,19 +1,26 @@
 """The committed generated code is what the generators make from the protocol files today.
 
-Regenerates everything (cantools C, the E2E id table, the golden header, mavgen C and Python)
-into a temporary directory and compares it byte for byte with protocol/generated/.
+Regenerates everything (cantools C, the E2E id, golden and kinds headers, the CAN fast path,
+mavgen C and Python) into a temporary directory and compares it byte for byte with
+protocol/generated/; the CAN codec refuses a fast path not generated from its DBC.
 """
 
 from __future__ import annotations
 
 import re
 import tomllib
+from pathlib import Path
 
+import pytest
 from packaging.requirements import Requirement
 
 from hil.protocol_tools import codegen
+from protocol.can import dbc, fastgen
+from protocol.can.codec import TorkCanCodec
 from protocol.can.golden import golden_frames
 from protocol.can_codec import default_codec
+from protocol.errors import DefinitionError
+from protocol.generated import tork_can_fast
 
 
 def test_generated_code_is_not_stale():
@@ -70,3 +77,37 @@ def test_constraints_pin_the_generator_versions_stamped_into_generated():
 def test_generated_c_comes_from_cantools_with_rounding():
     source = (codegen.GENERATED_DIR / "c" / "can" / "tork.c").read_text()
     assert "round(value / 0.01)" in source  # --use-round: half away from zero, as in Python
+
+
+# --- the CAN fast path: real generated source, refused when stale -------------------------------
+
+def test_can_fast_path_is_the_generators_output_for_the_dbc():
+    _, frames = dbc.load()
+    committed = (codegen.GENERATED_DIR / fastgen.GENERATED_NAME).read_text(encoding="utf-8")
+    assert committed == fastgen.module_source(frames)
+    assert set(tork_can_fast.FACTORIES) == {f.info.name for f in frames}
+
+
+def test_a_stale_fast_path_is_refused_at_load(monkeypatch, tmp_path):
+    old = tork_can_fast.SIGNATURES["NAV_Depth"]
+    monkeypatch.setitem(tork_can_fast.SIGNATURES, "NAV_Depth", old.replace("21763", "21999"))
+    with pytest.raises(DefinitionError, match="NAV_Depth.*tork_can_fast.py"):
+        TorkCanCodec()
+    monkeypatch.setitem(tork_can_fast.SIGNATURES, "NAV_Depth", old)
+    text = dbc.DBC_PATH.read_text()
+    old_id = 'BA_ "E2E_DataID" BO_ 259 21763;'
+    assert text.count(old_id) == 1
+    other = tmp_path / "other.dbc"
+    other.write_text(text.replace(old_id, 'BA_ "E2E_DataID" BO_ 259 21999;'))
+    with pytest.raises(DefinitionError, match="NAV_Depth"):
+        TorkCanCodec(other)  # a DBC the committed fast path was not generated from
+    codec = TorkCanCodec(other, fast=False)  # the reference path needs no generated code
+    assert codec.info("NAV_Depth").data_id == 21999
+
+
+def test_a_traceback_names_the_generated_file():
+    encode, decode = tork_can_fast.FACTORIES["NAV_Depth"](None)  # no CRC function: it fails
+    with pytest.raises(TypeError) as info:
+        decode(bytes(8))
+    last = info.traceback[-1]
+    assert Path(str(last.path)).name == fastgen.GENERATED_NAME and last.name == "decode"

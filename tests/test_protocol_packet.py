@@ -1,0 +1,176 @@
+"""The one Packet type and the two link adapters (protocol/packet.py, protocol/can/link.py,
+protocol/mavlink/link.py): messages -> packets -> the same messages on both links, the bytes
+the nodes send today, all-or-none encoding, fault components, and the command's tick."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.bus_nodes import MavlinkAutopilotNode
+from plant_server.actuators import ActuatorState
+from plant_server.bus_nodes import CanPlantNode, MavlinkPlantNode
+from plant_server.params import default_params
+from protocol import kinds
+from protocol.can import CanLink
+from protocol.can_codec import default_codec
+from protocol.errors import ProtocolError
+from protocol.mavlink import (
+    AUTOPILOT_ID,
+    PLANT_ID,
+    MavlinkEncoder,
+    MavlinkLink,
+    quantize_command,
+    quantize_sample,
+)
+from protocol.messages import (
+    ApMode,
+    ApStatus,
+    DecodeStatus,
+    FailsafeCause,
+    FinFeedback,
+    FinStatus,
+    HilActuatorFeedback,
+    HilCommand,
+    PlantSample,
+    ThrusterCommand,
+    ThrusterFeedback,
+    Tick,
+    tick_echo_of,
+)
+from protocol.mixer import mix
+from protocol.packet import Link, Packet
+
+SENSED = [1.0, 2.0, 3.0, 0.1, -0.05, 3.5, 1.5, 0.01, -0.02, 0.001, 0.002, -0.003]  # psi wraps
+
+
+NAN_DEPTH = SENSED[:2] + [math.nan] + SENSED[3:]
+
+
+def _sensors_and_tick(k: int, t: float, x=SENSED) -> list[object]:
+    return [*kinds.sensor_messages(x).values(), Tick(k, t)]
+
+
+def test_packet_is_a_small_named_tuple():
+    p = Packet.can(0x103, bytearray(8))
+    assert p == (Link.CAN, 0x103, bytes(8)) and p.link is Link.CAN and type(p.data) is bytes
+    assert p._fields == ("link", "id", "data")
+    with pytest.raises(AttributeError):
+        p.id = 1  # type: ignore[misc]
+    d = MavlinkLink.packet(MavlinkEncoder(*PLANT_ID).ap_status(
+        ApStatus(ApMode.INIT, FailsafeCause.NONE, 0, 0)))
+    assert d.link is Link.MAVLINK and d.id == kinds.kind("ap_status").mavlink_ids[0]
+    assert MavlinkLink.packet(b"garbage").id == -1
+
+
+def test_both_adapters_offer_the_same_interface():
+    for adapter in (CanLink(), MavlinkLink(PLANT_ID)):
+        for name in ("link", "counts", "carries", "encode", "decode", "components"):
+            assert hasattr(adapter, name), (adapter, name)
+
+
+# --- CAN -----------------------------------------------------------------------------------------
+
+def test_can_link_sends_the_plant_nodes_bytes():
+    """The frames of the sensor kinds and the tick, built from the kind table, are byte for
+    byte the CAN plant node's (tick 1: no position, feedback or heartbeats are due)."""
+    node = CanPlantNode(default_params(), 100.0)
+    link = CanLink()
+    node.publish(0, 0.0, SENSED, ActuatorState())
+    link.encode(_sensors_and_tick(0, 0.0))  # same counters as the node's after tick 0
+    sent = node.publish(1, 0.01, SENSED, ActuatorState())
+    msgs = [m for m in _sensors_and_tick(1, 0.01) if kinds.kind(type(m)).name != "position"]
+    assert [(p.id, p.data) for p in link.encode(msgs)] == sent
+
+
+def test_can_link_round_trip_and_components():
+    tx, rx = CanLink(), CanLink()
+    msgs = _sensors_and_tick(7, 0.07)
+    packets = tx.encode(msgs)
+    assert [p.id for p in packets] == [kinds.kind(type(m)).frame_id for m in msgs]
+    got = [d for p in packets for d in rx.decode(p)]
+    assert [d.message for d in got] == [default_codec().quantize(m) for m in msgs]
+    assert all(d.status is DecodeStatus.OK for d in got) and rx.counts[DecodeStatus.OK] == 6
+    assert [rx.components(p) for p in packets] == [
+        ("nav_attitude",), ("nav_rates",), ("nav_velocity",), ("nav_depth",), ("nav_position",),
+        ("sim_tick",)]
+    assert rx.components(Packet.can(0x7FF, bytes(8))) == ()
+    assert tx.carries(FinStatus) and not tx.carries(HilCommand)
+
+
+def test_can_link_encodes_all_or_none():
+    link = CanLink()
+    good = kinds.kind("depth").message_type(5.0)
+    with pytest.raises(ProtocolError):
+        link.encode([good, kinds.kind("depth").message_type(5000.0)])  # beyond the wire
+    assert link.sender.next_counter(type(good)) == 0
+    assert link.encode([good])[0].data[1] & 0x0F == 0
+
+
+# --- MAVLink -------------------------------------------------------------------------------------
+
+def test_mavlink_link_sends_the_plant_nodes_datagrams():
+    node = MavlinkPlantNode(default_params(), 100.0)
+    link = MavlinkLink(PLANT_ID)
+    a = ActuatorState(0.1, 0.12, -0.2, -0.21, 30.0, -1.5)
+    sent = node.publish(0, 0.0, SENSED, a)
+    fb = [FinFeedback(a.upper_rudder_rad, a.lower_rudder_rad, a.port_stern_rad,
+                      a.stbd_stern_rad), ThrusterFeedback(a.x_prop_n, a.k_prop_nm)]
+    packets = link.encode([*fb, *_sensors_and_tick(0, 0.0)])
+    assert [p.data for p in packets] == sent
+    assert [link.components(p) for p in packets] == [
+        ("fin_feedback", "thr_feedback"),
+        ("nav_attitude", "nav_rates", "nav_velocity", "nav_depth", "nav_position", "sim_tick")]
+
+
+def test_mavlink_link_decodes_to_the_can_vocabulary():
+    plant, ap = MavlinkLink(PLANT_ID), MavlinkLink(AUTOPILOT_ID)
+    msgs = _sensors_and_tick(4, 0.04)
+    (packet,) = plant.encode(msgs)
+    got = ap.decode(packet)
+    assert [type(d.message) for d in got] == [type(m) for m in msgs]  # as CanLink gives them
+    q = quantize_sample(PlantSample(msgs[-1], *msgs[:-1]))
+    assert [d.message for d in got] == [q.attitude, q.rates, q.velocity, q.depth, q.position,
+                                        q.tick]
+    assert all(d.status is DecodeStatus.OK for d in got)
+    fb = plant.encode([FinFeedback(0.1, 0.1, 0.2, 0.2), ThrusterFeedback(3.0, 0.5)],
+                      tick=Tick(4, 0.04))
+    assert [type(d.message) for d in ap.decode(fb[0])] == [FinFeedback, ThrusterFeedback]
+    (st,) = ap.encode([ApStatus(ApMode.RUNNING, FailsafeCause.NONE, 0, 3)])
+    assert plant.decode(st)[0].message == ApStatus(ApMode.RUNNING, FailsafeCause.NONE, 0, 3)
+
+
+def test_mavlink_command_answers_the_tick_by_its_time():
+    plant, ap = MavlinkLink(PLANT_ID), MavlinkLink(AUTOPILOT_ID)
+    tick = Tick(70_000, 700.0)
+    plant.encode(_sensors_and_tick(tick.tick, tick.sim_time_s))
+    fins, thr = mix(-0.05, 0.1), ThrusterCommand(30.0, -1.0, tick_echo_of(tick.tick))
+    (cmd,) = ap.encode([fins, thr], tick=tick)
+    # the bytes the MAVLink autopilot node sends for the same answer
+    node = MavlinkAutopilotNode(100.0)
+    assert [cmd.data] == node.commands((30.0, -1.0, 0.1, -0.05), tick.tick, tick.sim_time_s)
+    q = quantize_command(HilCommand(tick.sim_time_s, 30.0, -1.0, 0.1, -0.05))  # float32
+    assert [d.message for d in plant.decode(cmd)] == [
+        mix(q.delta_r_rad, q.delta_s_rad), ThrusterCommand(q.x_prop_n, q.k_prop_nm, 4464)]
+    assert tick_echo_of(tick.tick) == 4464
+    rt = ap.encode([fins, ThrusterCommand(30.0, -1.0, 0)], tick=tick, lockstep=False)
+    assert plant.decode(rt[0])[1].message.tick_echo == 0  # real time: no tick answered
+    stale = ap.encode([fins, thr], tick=Tick(9, 0.09))  # a time the plant never published
+    (d,) = plant.decode(stale[0])
+    assert d.status is DecodeStatus.OUT_OF_RANGE and d.message is None
+
+
+def test_mavlink_link_refuses_what_it_cannot_carry_and_spends_no_sequence_number():
+    link = MavlinkLink(PLANT_ID)
+    for bad, kw in [([FinStatus(0, 0, 0)], {}),  # CAN only
+                    (_sensors_and_tick(0, 0.0)[1:], {}),  # a sample without attitude
+                    ([FinFeedback(0.0, 0.0, 0.0, 0.0), ThrusterFeedback(0.0, 0.0)], {}),  # tick?
+                    ([*_sensors_and_tick(0, 0.0), Tick(1, 0.01)], {}),  # two ticks
+                    ([FinFeedback(0.0, 0.0, 0.0, 0.0), ThrusterFeedback(0.0, 0.0),
+                      *_sensors_and_tick(0, 0.0, NAN_DEPTH)], {})]:  # after the feedback
+        with pytest.raises(ProtocolError):
+            link.encode(bad, **kw)
+        assert link.encoder.seq == 0
+    assert not link.carries(FinStatus) and link.carries(ApStatus)
+    assert not link.carries(HilActuatorFeedback)  # the link's own types are not the vocabulary
