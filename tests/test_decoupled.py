@@ -80,3 +80,87 @@ def test_linear_forms_are_the_linear_parts():
     pitch = dc.pitch_linear()
     assert pitch.A[0, 1] == -1.54 and pitch.A[1, 2] == 1.0
     assert pitch.B[2, 0] == dc.lon_coefficients()["b_q"]
+
+
+def _expand(coef: dict[str, float], name: str, s: np.ndarray, angle: float) -> float:
+    """The basis expansion of a coefficient dict at the kept variables ``s`` and ``angle``."""
+    a, b = (s[0], s[1]) if len(s) == 2 else (s[0], 0.0)
+    values = {"const": 1.0, "sin_phi": np.sin(angle), "cos_phi": np.cos(angle),
+              "sin_theta": np.sin(angle), "cos_theta": np.cos(angle)}
+    var = dict(zip(dc._VELOCITY_NAMES[name], (a, b)))
+    for x, v in var.items():
+        values[x] = v
+        values[f"{x}|{x}|"] = v * abs(v)
+        values[f"{x}^2"] = v * v
+    if len(var) == 2:
+        values["".join(var)] = a * b
+    return sum(c * values[t] for t, c in coef.items())
+
+
+@pytest.mark.parametrize("name,u0", [("surge", 1.54), ("roll", 0.0), ("lon", 1.54),
+                                     ("lat", 2.2), ("lon", 0.7)])
+def test_exact_coefficients_reproduce_the_numpy_reference_f(name, u0, rng):
+    """The exact extraction against Subsystem.f (numpy, from dynamics) at random points."""
+    fn = {"surge": lambda: dc.surge_coefficients(u0), "roll": dc.roll_coefficients,
+          "lon": lambda: dc.lon_coefficients(u0), "lat": lambda: dc.lat_coefficients(u0)}[name]
+    c = fn()
+    keys = dc._VELOCITY_NAMES[name]
+    sub = dc.subsystem(name, u0)
+    angle_index = {"roll": 3, "lon": 4}.get(name)
+    for _ in range(25):
+        s = rng.uniform(-1.5, 1.5, size=len(keys))
+        ang = rng.uniform(-1.0, 1.0) if angle_index is not None else 0.0
+        eta = np.zeros(6)
+        if angle_index is not None:
+            eta[angle_index] = ang
+        ref = sub.f(list(s), eta)
+        for k, key in enumerate(keys):
+            got = _expand(c[f"f_{key}"], name, s, ang)
+            assert got == pytest.approx(ref[k], rel=1e-12, abs=1e-12), (name, key)
+
+
+def test_least_squares_on_samples_agrees_with_the_exact_extraction():
+    """The former method (a LAPACK least-squares fit on random samples) gives the same
+    coefficients to its round-off."""
+    sub = dc.subsystem("lat", 1.54)
+    basis = dict(dc.LAT_BASIS, const=lambda x: np.ones(len(x)))
+    samples = np.random.default_rng(7).uniform(-0.6, 0.6, size=(48, 2))
+    fit, resid = dc.fit_coefficients(lambda x: sub.f([x[0], x[1]]), basis, samples)
+    exact = dc.lat_coefficients(1.54)
+    assert resid < 1e-10
+    for term, v in fit.items():
+        assert v[0] == pytest.approx(exact["f_v"][term], abs=1e-10)
+        assert v[1] == pytest.approx(exact["f_r"][term], abs=1e-10)
+
+
+def test_a_term_outside_the_basis_is_the_residual(monkeypatch):
+    """Negative control: drop v|v| from the lateral basis and the residual is its size."""
+    full = dc._basis
+
+    def short(name):
+        b = full(name)
+        return {m: t for m, t in b.items() if t != "v|v|"} if name == "lat" else b
+
+    monkeypatch.setattr(dc, "_basis", short)
+    dc._exact.cache_clear()
+    c = dc.lat_coefficients(1.54)
+    monkeypatch.undo()
+    ref = dc.lat_coefficients(1.54)
+    assert c["residual"] == max(abs(ref["f_v"]["v|v|"]), abs(ref["f_r"]["v|v|"]))
+    with pytest.raises(ArithmeticError):
+        monkeypatch.setattr(dc, "_basis", short)
+        dc.speed_polynomials("lat")
+
+
+@pytest.mark.parametrize("name", ["lon", "lat"])
+def test_speed_polynomials_are_the_decoupling_at_any_speed(name):
+    poly = dc.speed_polynomials(name, trim_thrust=(name == "lon"))
+    for u0 in (0.8, 3.1):
+        at = (dc.lon_coefficients(u0, trim_thrust=True) if name == "lon"
+              else dc.lat_coefficients(u0))
+        for key, value in poly.items():
+            terms = value.items() if isinstance(value, dict) else [(None, value)]
+            for term, a in terms:
+                got = at[key][term] if term else at[key]
+                assert a[0] + a[1] * u0 + a[2] * u0 * u0 == pytest.approx(got, rel=1e-15,
+                                                                          abs=1e-300)

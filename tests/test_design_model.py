@@ -8,12 +8,16 @@ import pytest
 
 from autopilot.controllers.models import PITCH_SPEED_POWERS, pitch_model_at
 from autopilot.vehicle_model import DESIGN_PATH, DesignModelError, load_design_model
+from hil import generated
 from hil.design_model import build_design_toml
 from plant_server import decoupled as dc
 
 
 def test_design_model_file_is_current():
-    assert DESIGN_PATH.read_text() == build_design_toml(), "run `hil design-model`"
+    """The committed file is what hil/design_model.py writes now (hil.generated compares)."""
+    stale = generated.stale_files(["design-model"])
+    assert not stale, "\n".join(line for s in stale for line in s.report())
+    assert DESIGN_PATH.read_text() == build_design_toml()
 
 
 @pytest.mark.parametrize("u0", [0.8, 1.54, 2.2])

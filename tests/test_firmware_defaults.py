@@ -18,13 +18,14 @@ import gen_defaults  # noqa: E402
 
 from autopilot import c_binding as cb  # noqa: E402
 from autopilot.config import load_autopilot_config  # noqa: E402
+from hil import generated  # noqa: E402
 
 
 def test_generated_defaults_are_current():
-    """Run `.venv/bin/python firmware_c/tools/gen_defaults.py` after a design change."""
-    header, source = gen_defaults.render()
-    assert (gen_defaults.OUT_DIR / f"{gen_defaults.NAME}.h").read_text() == header
-    assert (gen_defaults.OUT_DIR / f"{gen_defaults.NAME}.c").read_text() == source
+    """Run `.venv/bin/python firmware_c/tools/gen_defaults.py` after a design change (the
+    comparison is hil.generated's, as in `make check-generated`)."""
+    stale = generated.stale_files(["c-defaults"])
+    assert not stale, "\n".join(line for s in stale for line in s.report())
     assert gen_defaults.main(["--check"]) == 0
 
 

@@ -3,9 +3,12 @@
 * golden vectors (tests/vectors/, recorded from the Python mirror over the Table 7.2 mission
   and the alternatives) replayed open loop through every C variant: outputs, fins and
   telemetry within firmware_c/tests/ap_tolerances.h, discrete telemetry exact;
-* the double build is bit-identical to Python (the tolerance allows 1e-12 of the scale);
+* the double build is bit-identical to the Python mirror on the same machine (both replay the
+  stored inputs; both call this machine's libm for sin, cos and tanh);
 * the vectors are current: regenerated in process they give the same bytes, and the Python
-  Autopilot fed the stored inputs gives the stored outputs;
+  Autopilot fed the stored inputs gives the stored outputs. No LAPACK or BLAS enters them, so
+  this holds under every OpenBLAS kernel; the plant and controllers call libm at run time, so
+  it holds where libm gives the results of the machine that wrote them (docs/numerics.md);
 * closed loop: Table 7.2 (and the three alternatives together) flown in process with each C
   variant passes the same acceptance as Python; c-double gives Python's trajectory bit for bit.
 """
@@ -28,6 +31,7 @@ import gen_vectors  # noqa: E402
 
 from autopilot import Autopilot  # noqa: E402
 from autopilot.c_binding import CAutopilot  # noqa: E402
+from hil import generated  # noqa: E402
 from hil.inproc import run_inproc  # noqa: E402
 from hil.summary import build_summary  # noqa: E402
 
@@ -146,14 +150,27 @@ def test_fixed_tolerances_are_the_derived_bounds():
         assert b <= stated[k] <= 1.1 * b, (k, b, stated[k])
 
 
+@pytest.fixture(scope="module")
+def python_replays(vectors):
+    """The stored inputs through a fresh Python Autopilot on this machine."""
+    out = {}
+    for name, (head, data) in vectors.items():
+        c_x = head["cols"].index("x")
+        seen = [(float(row[0]), row[c_x:c_x + 12].tolist()) for row in data]
+        out[name] = gen_vectors.replay(gen_vectors.scenario_for(name), seen)
+    return out
+
+
 @pytest.mark.parametrize("name", SETS)
-def test_double_build_is_bit_identical_to_python(name, vectors, replays):
-    head, data = vectors[name]
+def test_double_build_is_bit_identical_to_python(name, vectors, replays, python_replays):
+    """C double and the Python mirror, fed the same inputs on the same machine."""
+    head, _ = vectors[name]
+    py = python_replays[name]
     r = replays[("c-double", name)]
     c_out = head["cols"].index("x_prop")
-    assert np.array_equal(r["out"][:, :4], data[:, c_out:c_out + 4])
+    assert np.array_equal(r["out"][:, :4], py[:, c_out:c_out + 4])
     for col in TELEMETRY:
-        assert np.array_equal(r["tm"][:, TM_INDEX[col]], data[:, head["cols"].index(col)]), col
+        assert np.array_equal(r["tm"][:, TM_INDEX[col]], py[:, head["cols"].index(col)]), col
 
 
 def test_the_fixed_build_is_not_the_double_build(replays, vectors):
@@ -165,17 +182,23 @@ def test_the_fixed_build_is_not_the_double_build(replays, vectors):
     assert err > 100 * fwbuild.tolerance("c-double", "X_PROP")
 
 
-@pytest.mark.parametrize("name", SETS)
-def test_vectors_are_current(name):
-    """Regenerated in process (the plant, the Python controllers), byte for byte; run
-    `.venv/bin/python firmware_c/tools/gen_vectors.py` after changing either."""
-    header, data = gen_vectors.render(name)
-    assert (gen_vectors.VECTORS_DIR / f"{name}.txt").read_text() == header
-    assert (gen_vectors.VECTORS_DIR / f"{name}.f64").read_bytes() == data
+@pytest.fixture(scope="module")
+def stale_vectors():
+    return generated.stale_files(["vectors"])
 
 
 @pytest.mark.parametrize("name", SETS)
-def test_vectors_are_the_python_mirrors_outputs(name, vectors):
+def test_vectors_are_current(name, stale_vectors):
+    """Regenerated in process (the plant, the Python controllers), byte for byte, by the
+    comparison of `make check-generated`; run `.venv/bin/python firmware_c/tools/gen_vectors.py`
+    after changing either."""
+    mine = [s for s in stale_vectors if Path(s.path).stem == name]
+    assert not mine, "\n".join(line for s in mine for line in s.report())
+    assert (gen_vectors.VECTORS_DIR / f"{name}.txt").exists()
+
+
+@pytest.mark.parametrize("name", SETS)
+def test_vectors_are_the_python_mirrors_outputs(name, vectors, python_replays):
     head, data = vectors[name]
     sc = gen_vectors.scenario_for(name)
     ap = Autopilot(sc.autopilot, sc.schedule)
@@ -184,6 +207,7 @@ def test_vectors_are_the_python_mirrors_outputs(name, vectors):
     for k in range(0, len(data)):
         out = ap.step_values(float(data[k, 0]), data[k, c_x:c_x + 12].tolist())
         assert out == tuple(data[k, c_out:c_out + 4]), k
+    assert np.array_equal(python_replays[name], data)  # telemetry and flags too
     assert head["nrows"] == len(data) and len(cols) == len(gen_vectors.COLUMNS)
     assert len(data) * len(cols) * 8 < 4_000_000  # a few MB per set at most
 

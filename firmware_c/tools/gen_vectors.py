@@ -87,6 +87,19 @@ def scenario_for(name: str) -> Scenario:
     return replace(sc, duration_s=duration) if duration else sc
 
 
+def replay(sc: Scenario, seen: list[tuple[float, list[float]]]) -> np.ndarray:
+    """rows x len(COLUMNS): the inputs (t_k, the 12 states) through a fresh Python Autopilot,
+    with its outputs and telemetry."""
+    ap = Autopilot(sc.autopilot, sc.schedule)
+    rows = np.empty((len(seen), len(COLUMNS)))
+    for k, (t_k, state) in enumerate(seen):
+        out = ap.step_values(t_k, state)
+        tm = ap.telemetry
+        rows[k] = (t_k, *state, *out, tm.u_ref, tm.u_ref_dot, tm.depth_ref, tm.psi_ref,
+                   tm.theta_d, tm.sigma, flags_of(tm))
+    return rows
+
+
 def record(sc: Scenario) -> np.ndarray:
     """rows x len(COLUMNS): fly ``sc`` in process, then replay the inputs through a fresh
     Python Autopilot for the telemetry (checked against the run's commands)."""
@@ -94,15 +107,12 @@ def record(sc: Scenario) -> np.ndarray:
     tr = run_inproc(sc, link=link)
     if "error" in tr.meta:
         raise RuntimeError(f"the mission did not complete: {tr.meta['error']}")
-    ap = Autopilot(sc.autopilot, sc.schedule)
-    rows = np.empty((len(link.seen), len(COLUMNS)))
-    for k, (t_k, seen) in enumerate(link.seen):
-        out = ap.step_values(t_k, seen)
+    rows = replay(sc, link.seen)
+    c_out = COLUMNS.index("x_prop")
+    for k in range(len(rows)):
+        out = tuple(rows[k, c_out:c_out + 4])
         if out != tuple(tr.cmd[k]):
             raise RuntimeError(f"replay differs from the run at tick {k}: {out} vs {tr.cmd[k]}")
-        tm = ap.telemetry
-        rows[k] = (t_k, *seen, *out, tm.u_ref, tm.u_ref_dot, tm.depth_ref, tm.psi_ref,
-                   tm.theta_d, tm.sigma, flags_of(tm))
     if not np.all(np.isfinite(rows)):
         raise RuntimeError("non-finite value in the recording")
     return rows
