@@ -61,7 +61,7 @@ def step_array(step_values, t_s: float, state) -> np.ndarray:
     return np.array(step_values(float(t_s), s.tolist()))
 
 
-# Mode and FailsafeCause mirror AP_Status's value tables in protocol/tork.dbc (a test holds them
+# Mode and FailsafeCause mirror AP_Status's value tables in protocol/can/tork.dbc (a test holds them
 # equal) without making the controller core load the bus codec.
 class Mode(IntEnum):
     INIT = 0

@@ -36,6 +36,7 @@ def frame_bits(dlc: int) -> int:
 
 @dataclass(frozen=True)
 class FrameLoad:
+    """One cyclic frame's share of the bus: its DLC, cycle time and worst-case bits."""
     name: str
     frame_id: int
     dlc: int

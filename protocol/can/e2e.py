@@ -1,32 +1,12 @@
-"""End-to-end protection of TORK CAN frames, AUTOSAR E2E Profile 1 style (pure functions).
+"""End-to-end protection of TORK CAN frames, AUTOSAR E2E Profile 1 layout with CRC8H2F: the
+CRC and the alive-counter arithmetic (pure functions; the counter state is ``counters.py``).
 
-Layout of every protected 8-byte frame (declared in ``protocol/can/tork.dbc`` by the attributes
-``E2E_CrcSignal = "Crc"``, ``E2E_CounterSignal = "Counter"`` and ``E2E_CrcPolynomial = 0x2F``;
-checked at codec load):
+    byte 0       CRC8H2F: poly 0x2F, init 0xFF, xor-out 0xFF, not reflected
+    byte 1 b0-3  alive counter, +1 per frame sent, wraps 15 -> 0 (all 16 values valid)
+    crc = CRC8H2F(DataID & 0xFF, DataID >> 8, byte 1, ..., byte 7)
 
-    byte 0       AUTOSAR CRC8H2F (CRC-8): poly 0x2F, init 0xFF, xor-out 0xFF, not reflected
-    byte 1 b0-3  alive counter, +1 per frame sent, wraps 15 -> 0 (all 16 values are valid;
-                 AUTOSAR P01 reserves 15, this bus does not)
-
-    crc = CRC8H2F( DataID & 0xFF, DataID >> 8, byte 1, ..., byte 7 )
-
-i.e. the 16-bit data ID of the frame (attribute ``E2E_DataID``) is fed low byte first, then
-high byte (P01 "DATAID_BOTH"), then the payload without the CRC byte. AUTOSAR chains three
-``Crc_CalculateCRC8H2F`` calls with the xor-out undone between them; that equals one CRC over
-the concatenation, which is what is computed here. Check value: CRC8H2F(b"123456789") == 0xDF.
-
-Why CRC8H2F and not Profile 1's CRC-8 SAE J1850 (poly 0x1D): the project requires that the
-CRC-8 detect every 1-, 2- and 3-bit flip of every protected frame. Measured exhaustively on our
-64-bit frames (56 protected bits + 8 CRC bits; data ID not flipped), J1850 has Hamming distance
-3 there: it detects every 1- and 2-bit flip but misses exactly 198 of the 41,664 3-bit flips
-(the weight-3 codewords of the shortened code; the same bit positions for every frame and data
-ID). CRC8H2F (poly 0x2F, AUTOSAR's second CRC-8, the one of E2E Profile 2) has Hamming distance
-4 at this length: it detects all 64 + 2,016 + 41,664 1-, 2- and 3-bit flips (and misses 5,066
-of the 635,376 4-bit flips). Everything else is Profile 1 style, so the scheme is "P01 layout
-with CRC8H2F", not pure Profile 1 (DBC: ``E2E_Profile = "P01_CRC8H2F"``). The numbers are
-recomputed by ``tests/test_protocol_e2e.py`` and, for 0x2F, by the C unit test.
-
-The C twin is ``protocol/c/tork_e2e.[ch]``; both are tested against each other byte for byte.
+Declared per frame in the DBC (checked at codec load). Why CRC8H2F rather than Profile 1's
+J1850, and what is tested: protocol/README.md. The C twin is ``protocol/c/tork_e2e.[ch]``.
 """
 
 from __future__ import annotations
@@ -99,7 +79,10 @@ crc8_h2f_resume = _fast_crc8_h2f if _fast_crc8_h2f is not None else _crc8_h2f_re
 
 
 def e2e_crc(data_id: int, frame: bytes | bytearray | memoryview) -> int:
-    """The E2E CRC of ``frame`` (its byte 0 is ignored) under the 16-bit ``data_id``."""
+    """The E2E CRC of ``frame`` (its byte 0 is ignored) under the 16-bit ``data_id``.
+
+    AUTOSAR chains three ``Crc_CalculateCRC8H2F`` calls (data ID low byte, high byte, payload)
+    with the xor-out undone between them: that is one CRC over the concatenation, as here."""
     table = _TABLE
     crc = table[CRC_INIT ^ (data_id & 0xFF)]
     crc = table[crc ^ ((data_id >> 8) & 0xFF)]
