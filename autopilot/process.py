@@ -26,6 +26,11 @@ enters FAILSAFE with cause SENSOR_TIMEOUT (nothing arrived) or SENSOR_INVALID (f
 but failed E2E or range checks): thrust and roll moment zero, fins neutral, mode and cause in
 its status frames. The failsafe latches until the plant restarts.
 
+System calls per lockstep tick: one wait and one read for the tick's frames
+(:meth:`CanTransport.recv_batch`), the answer in one write, and no clock read (the compute time
+is timed on every tenth step; the idle timeout is the wait's own). The timeline is sent at the
+end only (and before a plant restart overwrites the records).
+
 It imports nothing of the plant: it sees only what the bus carries. Outputs in ``--out``:
 ``autopilot.npz`` (per tick: what it saw, what it commanded, references, timing),
 ``autopilot.json`` (statistics, events), ``autopilot.rrd`` (rerun).
@@ -56,6 +61,7 @@ from protocol import mavlink_codec as mc
 
 EXIT_OK, EXIT_USAGE, EXIT_PLANT_GONE, EXIT_TRANSPORT = 0, 2, 4, 5
 STATUS_PERIOD_S = 0.1
+COMPUTE_TIMED_EVERY = 10  # lockstep: steps between compute-time samples (nan between)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -138,7 +144,7 @@ class AutopilotProcess:
         self.rec_mode = np.zeros(n, dtype=np.int8)
         self.rec_sigma = np.zeros(n)
         self.rec_jitter = np.zeros(n)
-        self.rec_compute = np.zeros(n)
+        self.rec_compute = np.full(n, math.nan)
         self.rec_rx = np.zeros(n)  # frames received so far
         self.rec_invalid = np.zeros(n)  # sensor frames rejected so far
         self.count = 0
@@ -157,9 +163,8 @@ class AutopilotProcess:
         a = self.args
         if a.link == "can":
             opts = parse_can_options(a.can_option)
-            if a.can_interface == "torkhub" and a.spin_us:
-                opts["spin_us"] = a.spin_us
-            return CanTransport(a.can_interface, a.can_channel, **opts)
+            return CanTransport(a.can_interface, a.can_channel, spin_s=a.spin_us * 1e-6,
+                                **opts)
         if not a.mavlink_port or not a.mavlink_peer_port:
             raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
         return UdpTransport(a.mavlink_port, a.mavlink_peer_port, a.spin_us * 1e-6)
@@ -177,14 +182,20 @@ class AutopilotProcess:
             pkts = self.faults.apply_packets(t_s, k, pkts, self._component)
         self.transport.send(pkts, t_s)
 
-    def _receive(self, timeout: float | None):
-        pkt = self.transport.recv(timeout)
-        if pkt is None:
-            return None, False
-        now = time.monotonic()
-        if isinstance(pkt, tuple):
-            return self.node.receive(pkt[0], pkt[1], now), True
-        return self.node.receive(pkt, now), True
+    def _events(self, pkts: list, now_s: float):
+        """The node's tick events of received frames, in order (each handled before the
+        frames after it are looked at); ``now_s``: the wall clock (real time; lockstep 0)."""
+        receive = self.node.receive
+        if self.args.link == "can":
+            for fid, data in pkts:
+                ev = receive(fid, data, now_s)
+                if ev is not None:
+                    yield ev
+        else:
+            for d in pkts:
+                ev = receive(d, now_s)
+                if ev is not None:
+                    yield ev
 
     # --- one control step ----------------------------------------------------------------------
     def _check_sensors(self, k: int, t_s: float, now_s: float | None) -> None:
@@ -211,7 +222,8 @@ class AutopilotProcess:
             import os
 
             os._exit(17)  # a test aid: die like a crashed process, without cleaning up
-        c0 = time.perf_counter()
+        timed = not lockstep or self.count % COMPUTE_TIMED_EVERY == 0
+        c0 = time.perf_counter() if timed else 0.0
         state = self.node.state()
         gamma = self.ap.step_values(t_s, state)
         if self.faults:
@@ -236,7 +248,8 @@ class AutopilotProcess:
             self.rec_mode[i] = tm.depth_mode
             self.rec_sigma[i] = tm.sigma
             self.rec_jitter[i] = jitter
-            self.rec_compute[i] = time.perf_counter() - c0
+            if timed:
+                self.rec_compute[i] = time.perf_counter() - c0
             self.rec_rx[i] = self.transport.received
             self.rec_invalid[i] = sum(self.node.invalid.values())
             self.count += 1
@@ -271,42 +284,51 @@ class AutopilotProcess:
 
     # --- loops ---------------------------------------------------------------------------------
     def run_lockstep(self) -> int:
+        """The clock is read only when a wait times out: frames since the previous timeout
+        mean the plant was heard at most one wait ago."""
         idle = self.args.idle_timeout_s
-        last_rx = time.monotonic()
-        last_progress = last_rx
+        clock = time.monotonic
+        last_rx = clock()
+        heard = False
         while True:
             finished = self._cached is not None and self._cached[0] >= self.n - 1
-            ev, got = self._receive(0.5 if finished else min(1.0, idle))
-            now = time.monotonic()
-            if got:
-                last_rx = now
-            elif finished and now - last_rx > 0.5:
-                return EXIT_OK
-            elif now - last_rx > idle:
-                self.events.append({"event": "plant gone", "idle_s": now - last_rx})
-                return EXIT_PLANT_GONE
-            if ev is None:
+            wait = 0.5 if finished else min(1.0, idle)
+            pkts = self.transport.recv_batch(wait)
+            if not pkts:
+                now = clock()
+                if heard:
+                    last_rx, heard = now - wait, False
+                if finished and now - last_rx >= 0.5:
+                    return EXIT_OK
+                if now - last_rx > idle:
+                    self.events.append({"event": "plant gone", "idle_s": now - last_rx})
+                    return EXIT_PLANT_GONE
                 continue
-            if ev.restarted:
-                self._restart(ev.tick, ev.sim_time_s)
-            if ev.tick >= self.n and not ev.restarted:  # the plant's end marker
-                return EXIT_OK
-            if self._cached is not None and ev.tick == self._cached[0]:
-                self.repeats += 1
-                k, gamma, t_s = self._cached
-                self._send(self._commands(k, gamma, t_s, True), k, t_s)
-                continue
-            missing = self._missing(ev.tick)
-            self._waited &= missing  # kinds that came back may be waited for again
-            if missing - self._waited:
-                self._waited |= missing
-                self.declined += 1
-                continue  # no answer: the plant will publish tick k again
-            self._check_sensors(ev.tick, ev.sim_time_s, None)
-            self._step(ev.tick, ev.sim_time_s, True)
-            if now - last_progress > 10.0:  # rarely: a crash still leaves a recording
-                last_progress = now
-                self._flush_timeline()
+            heard = True
+            for ev in self._events(pkts, 0.0):
+                if self._on_tick(ev):
+                    return EXIT_OK
+
+    def _on_tick(self, ev) -> bool:
+        """One lockstep tick marker; True at the plant's end marker."""
+        if ev.restarted:
+            self._restart(ev.tick, ev.sim_time_s)
+        if ev.tick >= self.n and not ev.restarted:  # the plant's end marker
+            return True
+        if self._cached is not None and ev.tick == self._cached[0]:
+            self.repeats += 1
+            k, gamma, t_s = self._cached
+            self._send(self._commands(k, gamma, t_s, True), k, t_s)
+            return False
+        missing = self._missing(ev.tick)
+        self._waited &= missing  # kinds that came back may be waited for again
+        if missing - self._waited:
+            self._waited |= missing
+            self.declined += 1
+            return False  # no answer: the plant will publish tick k again
+        self._check_sensors(ev.tick, ev.sim_time_s, None)
+        self._step(ev.tick, ev.sim_time_s, True)
+        return False
 
     def run_realtime(self) -> int:
         """Deadlines at t0 + n dt with t0 half a period after the plant's first tick (its
@@ -321,8 +343,8 @@ class AutopilotProcess:
         while t_sim is None:  # the loop starts with the plant's first tick
             if time.monotonic() > start_deadline:
                 return EXIT_PLANT_GONE
-            ev, _ = self._receive(0.5)
-            if ev is not None:
+            pkts = self.transport.recv_batch(0.5)
+            for ev in self._events(pkts, time.monotonic() if pkts else 0.0):
                 t_sim, tick = ev.sim_time_s, ev.tick
         t0 = time.monotonic() + 0.5 * self.dt
         last_rx = t0
@@ -336,13 +358,13 @@ class AutopilotProcess:
                     break
                 if rem <= spin_s:
                     continue  # spin: no packet handling this close to the deadline
-                ev, got = self._receive(rem - spin_s)
-                if got:
+                pkts = self.transport.recv_batch(rem - spin_s)
+                if pkts:
                     last_rx = time.monotonic()
-                if ev is not None:
-                    if ev.restarted:
-                        self._restart(ev.tick, ev.sim_time_s)
-                    t_sim, tick = ev.sim_time_s, ev.tick
+                    for ev in self._events(pkts, last_rx):
+                        if ev.restarted:
+                            self._restart(ev.tick, ev.sim_time_s)
+                        t_sim, tick = ev.sim_time_s, ev.tick
             now = time.monotonic()
             if now - last_rx > a.idle_timeout_s:
                 return EXIT_PLANT_GONE
@@ -371,7 +393,9 @@ class AutopilotProcess:
             tl.scalars(f"/autopilot/cmd/{name}", ticks, t, np.degrees(v) if i >= 2 else v)
         tl.scalars("/autopilot/depth_mode", ticks, t, self.rec_mode[:n].astype(float))
         tl.scalars("/autopilot/sigma", ticks, t, self.rec_sigma[:n])
-        tl.scalars("/autopilot/loop/compute_us", ticks, t, self.rec_compute[:n] * 1e6)
+        timed = np.isfinite(self.rec_compute[:n])
+        tl.scalars("/autopilot/loop/compute_us", ticks[timed], t[timed],
+                   self.rec_compute[:n][timed] * 1e6)
         if self.args.mode == "realtime":
             tl.scalars("/autopilot/loop/jitter_us", ticks, t, self.rec_jitter[:n] * 1e6)
         tl.scalars("/autopilot/bus/frames_received", ticks, t, self.rec_rx[:n])
@@ -399,9 +423,7 @@ class AutopilotProcess:
             "jitter_us": ({"p50": float(np.percentile(jit, 50)), "p99": float(
                 np.percentile(jit, 99)), "max": float(np.max(jit))} if jit is not None and n
                 else None),
-            "compute_us": {"p50": float(np.percentile(self.rec_compute[:n], 50) * 1e6),
-                           "p99": float(np.percentile(self.rec_compute[:n], 99) * 1e6),
-                           "max": float(np.max(self.rec_compute[:n]) * 1e6)} if n else None,
+            "compute_us": _stats_us(self.rec_compute[:n]),
             "realtime_setup": getattr(self, "rt_info", None),
             "mode_final": Mode(self.ap.mode).name,
             "failsafe_cause": FailsafeCause(self.ap.failsafe_cause).name,
@@ -411,6 +433,15 @@ class AutopilotProcess:
         }
         (self.out / "autopilot.json").write_text(json.dumps(info, indent=2) + "\n")
         self.transport.close()
+
+
+def _stats_us(seconds: np.ndarray) -> dict | None:
+    """p50, p99 and max in microseconds of the timed (finite) entries, or None."""
+    v = seconds[np.isfinite(seconds)]
+    if not len(v):
+        return None
+    return {"p50": float(np.percentile(v, 50) * 1e6), "p99": float(np.percentile(v, 99) * 1e6),
+            "max": float(np.max(v) * 1e6)}
 
 
 class GcsLink:

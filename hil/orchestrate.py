@@ -42,9 +42,12 @@ from hil.transports.netns import pdeathsig, unshare_available
 
 PY = sys.executable
 MULTICAST_GROUP = "239.74.163.2"
-#: lockstep: how long each process polls for the other's answer before it sleeps (the answer
-#: usually comes within it; a process that stays on its CPU skips the VM's wake-up latency)
-SPIN_US = 300.0
+#: lockstep: how long each process polls for the other's answer before it sleeps. 0: each
+#: waits in one ``select`` (one system call). Polling pays only on an idle machine with a CPU
+#: per polling process; with three processes (hub, plant, autopilot) on two CPUs, or anything
+#: else running, the pollers take the CPU from the process that has the work (measured:
+#: ``hil bench``), so they sleep at once.
+SPIN_US = 0.0
 
 
 class TransportUnavailable(RuntimeError):
@@ -181,16 +184,11 @@ def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "
         port_file = out / "canhub.port"
         with contextlib.suppress(FileNotFoundError):
             port_file.unlink()
-        # the hub does not spin (three polling processes on two CPUs starve each other), and
-        # it writes the bus capture, off the plant's critical path
-        hub = group.start("canhub", [PY, "-m", "hil.transports.canhub", "--port-file",
-                                     str(port_file), "--capture", str(out / "bus.log")])
-        deadline = time.monotonic() + 10.0
-        while not port_file.exists():
-            if hub.poll() is not None or time.monotonic() > deadline:
-                raise TransportUnavailable("the CAN hub did not start")
-            time.sleep(0.01)
-        port = int(port_file.read_text())
+        # the hub writes the bus capture, off the plant's critical path. It starts beside the
+        # plant and the autopilot (their clients retry the connection while it comes up)
+        (port,) = free_ports(1)
+        group.start("canhub", [PY, "-m", "hil.transports.canhub", "--port", str(port),
+                               "--port-file", str(port_file), "--capture", str(out / "bus.log")])
         info["can_server"] = f"torkhub 127.0.0.1:{port}"
         a = ["--link", "can", "--can-interface", "torkhub", "--can-channel", f"127.0.0.1:{port}"]
         return [*a, "--no-capture"], list(a), info

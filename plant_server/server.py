@@ -14,6 +14,11 @@ Real time: the plant runs on its own clock (``--speed`` times wall time), publis
 cycle times and applies the latest valid commands; an actuator whose commands stop for
 ``--command-timeout-s`` goes to neutral and reports TIMEOUT_NEUTRAL.
 
+System calls per lockstep tick: the tick's frames in one write, the answer in one wait and one
+read (:meth:`CanTransport.recv_batch`), and no clock read (the retransmit timer is the wait's
+timeout; the answer's wait is timed on every tenth tick, progress every 32nd). The timeline is
+sent at the end only.
+
 Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received commands),
 ``plant.json`` (bus and node statistics), ``plant.rrd`` (rerun), ``bus.log`` (candump) or
 ``link.tlog`` (MAVLink). Progress lines ``progress SIM_S`` go to stdout.
@@ -44,7 +49,8 @@ from protocol import mavlink_codec as mc
 
 EXIT_OK, EXIT_USAGE, EXIT_LOCKSTEP_LOST, EXIT_TRANSPORT, EXIT_SIM_ERROR = 0, 2, 4, 5, 6
 START_RETRY_S = 0.2  # tick 0 again while the autopilot starts
-FLUSH_EVERY_S = 10.0  # wall seconds between timeline flushes in lockstep (and at the end)
+WAIT_TIMED_EVERY = 10  # lockstep: the wait for the answer is timed on these ticks (nan between)
+PROGRESS_EVERY = 32  # lockstep: ticks between looks at the clock for the progress line
 #: fault components of the plant's MAVLink datagrams: one carries a tick's sensors and the
 #: tick, the other (every few ticks) the actuator feedback
 MAVLINK_SAMPLE_COMPONENTS = ("sim_tick", "nav_attitude", "nav_rates", "nav_velocity",
@@ -108,9 +114,8 @@ class PlantServer:
         if args.link == "can":
             self.node = CanPlantNode(self.params, self.rate, args.command_timeout_s)
             opts = parse_can_options(args.can_option)
-            if args.can_interface == "torkhub" and args.spin_us:
-                opts["spin_us"] = args.spin_us
-            self.transport = CanTransport(args.can_interface, args.can_channel, **opts)
+            self.transport = CanTransport(args.can_interface, args.can_channel,
+                                          spin_s=args.spin_us * 1e-6, **opts)
             self.transport.ignore_ids = set(self.node.own_ids)
             self._names = {i.frame_id: i.name.lower() for i in self.node.codec.frames}
             self.capture = None if args.no_capture else CandumpWriter(self.out / "bus.log")
@@ -127,11 +132,10 @@ class PlantServer:
         self.state = np.zeros((n + 1, 12))
         self.gamma = np.zeros((n, 4))
         self.cmd_rx = np.zeros((n, 6))
-        self.wait_s = np.zeros(n)
+        self.wait_s = np.full(n, math.nan)  # timed on every WAIT_TIMED_EVERY-th tick
         self.rx_total = np.zeros(n)  # frames received so far, per tick
         self.rejected_total = np.zeros(n)  # commands rejected (E2E or range) so far
         self.k_done = 0
-        self._last_flush = time.monotonic()
         self.error: str | None = None
         self.events: list[dict] = []
 
@@ -157,19 +161,19 @@ class PlantServer:
         elif self.capture is not None:
             self.capture.write(int(round(t_s * 1e6)), pkt)
 
-    def _receive(self, timeout: float, t_s: float) -> bool:
-        pkt = self.transport.recv(timeout)
-        if pkt is None:
-            return False
-        if isinstance(pkt, tuple):
-            if pkt[0] in self.node.own_ids:  # a bus that echoes our own frames
-                return True
-            self.node.receive(pkt[0], pkt[1], time.monotonic())
+    def _take(self, pkts: list, t_s: float, now_s: float) -> None:
+        """Hand received frames or datagrams to the node (``now_s``: the wall clock for the
+        real-time command timeout; lockstep passes 0)."""
+        node, cap = self.node, self.capture
+        if self.args.link == "can":
+            for fid, data in pkts:
+                node.receive(fid, data, now_s)
         else:
-            self.node.receive(pkt, time.monotonic())
-        if self.capture is not None:
-            self._capture(t_s, pkt)
-        return True
+            for d in pkts:
+                node.receive(d, now_s)
+        if cap is not None:
+            for p in pkts:
+                self._capture(t_s, p)
 
     # --- the loops -----------------------------------------------------------------------------
     def _sensed(self, t_s: float) -> list[float]:
@@ -179,76 +183,101 @@ class PlantServer:
         return s
 
     def run_lockstep(self) -> int:
-        a = self.args
+        clock = time.monotonic
         self.state[0] = self.plant.state
-        last_progress = time.monotonic()
+        last_progress = clock()
         for k in range(self.n):
             t_k = k * self.dt
             sensed = self._sensed(t_k)
             self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
-            t_wait = time.monotonic()
-            # before the first answer the autopilot may still be starting (and its port or
-            # connection not there yet): tick 0 is published again every START_RETRY_S until
-            # --start-timeout-s; later ticks every --lockstep-timeout-s, --lockstep-retries times
-            interval = START_RETRY_S if k == 0 else a.lockstep_timeout_s
-            limit = (int(a.start_timeout_s / START_RETRY_S) if k == 0
-                     else a.lockstep_retries)
-            deadline = t_wait + interval
-            retries = 0
-            while not self.node.command_ready(k):
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0:
-                    retries += 1
-                    if k > 0:
-                        self.node.lockstep_timeouts += 1
-                    if retries > limit:
-                        self.error = f"lockstep lost at tick {k}: no answer after {retries - 1} " \
-                                     f"retransmissions"
-                        return EXIT_LOCKSTEP_LOST
-                    if k > 0:
-                        self.events.append({"tick": k, "event": "lockstep retransmit"})
-                    self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
-                    deadline = time.monotonic() + interval
-                    continue
-                self._receive(remaining, t_k)
-            self.wait_s[k] = time.monotonic() - t_wait
+            timed = k % WAIT_TIMED_EVERY == 0
+            t_wait = clock() if timed else 0.0
+            if not self._await_answer(k, t_k, sensed):
+                return EXIT_LOCKSTEP_LOST
+            if timed:
+                self.wait_s[k] = clock() - t_wait
             self._apply_and_advance(k, self.node.command_now())
-            now = time.monotonic()
-            if now - last_progress > 0.5:
-                print(f"progress {t_k + self.dt:.3f}", flush=True)
-                last_progress = now
-                if now - self._last_flush > FLUSH_EVERY_S:
-                    self._last_flush = now
-                    self._flush_timeline()
+            if k % PROGRESS_EVERY == 0:
+                now = clock()
+                if now - last_progress > 0.5:
+                    print(f"progress {t_k + self.dt:.3f}", flush=True)
+                    last_progress = now
         # the end marker: the final state and tick n, which needs no answer
         t_n = self.n * self.dt
         self._send(self.node.publish(self.n, t_n, self._sensed(t_n), self.plant.actuators),
                    self.n, t_n)
         return EXIT_OK
 
+    def _await_answer(self, k: int, t_k: float, sensed: list[float]) -> bool:
+        """Wait for the complete answer to tick k, publishing tick k again when it does not
+        come in time; False when the retransmissions ran out (``self.error`` says so).
+
+        Before the first answer the autopilot may still be starting (and its port or
+        connection not there yet): tick 0 is published again every START_RETRY_S until
+        --start-timeout-s; later ticks every --lockstep-timeout-s, --lockstep-retries times.
+        The timer is the wait's own timeout; the clock is read only when frames came that did
+        not complete the answer."""
+        a, node, clock = self.args, self.node, time.monotonic
+        interval = START_RETRY_S if k == 0 else a.lockstep_timeout_s
+        limit = int(a.start_timeout_s / START_RETRY_S) if k == 0 else a.lockstep_retries
+        retries = 0
+        deadline = None
+        wait = interval
+        while True:
+            pkts = self.transport.recv_batch(wait)
+            if pkts:
+                self._take(pkts, t_k, 0.0)
+                if node.command_ready(k):
+                    return True
+                now = clock()  # frames, but not (all of) the answer: wait for the rest
+                if deadline is None:
+                    deadline = now + interval
+                wait = deadline - now
+                if wait > 0.0:
+                    continue
+            retries += 1  # the interval passed without the answer
+            if k > 0:
+                node.lockstep_timeouts += 1
+            if retries > limit:
+                self.error = (f"lockstep lost at tick {k}: no answer after {retries - 1} "
+                              f"retransmissions")
+                return False
+            if k > 0:
+                self.events.append({"tick": k, "event": "lockstep retransmit"})
+            self._send(node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
+            deadline = None
+            wait = interval
+
     def run_realtime(self) -> int:
-        """Timeline columns are sent at the end only: nothing in the loop may stall it."""
+        """Timeline columns are sent at the end only: nothing in the loop may stall it. One
+        wait per period (until the next tick is due) plus one read per batch of frames; the
+        clock is read once per batch."""
         a = self.args
         realtime_setup()
+        clock = time.monotonic
         self.state[0] = self.plant.state
         period = self.dt / a.speed
-        t0 = time.monotonic()
+        t0 = clock()
         last_progress = t0
+        tr = self.transport
+        now = t0
         for k in range(self.n):
             t_k = k * self.dt
             deadline = t0 + k * period
-            while True:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0:
-                    break
-                self._receive(remaining, t_k)
-            while self._receive(0.0, t_k):  # whatever is queued
-                pass
-            cmd = self.node.command_at(time.monotonic())
+            while (remaining := deadline - now) > 0.0:
+                pkts = tr.recv_batch(remaining)
+                now = clock()
+                if pkts:
+                    self._take(pkts, t_k, now)
+            pkts = tr.recv_batch(0.0)  # what came since the last read
+            if pkts:
+                now = clock()
+                self._take(pkts, t_k, now)
+            cmd = self.node.command_at(now)
             sensed = self._sensed(t_k)
             self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
             self._apply_and_advance(k, cmd)
-            now = time.monotonic()
+            now = clock()
             if now - last_progress > 0.5:
                 print(f"progress {t_k + self.dt:.3f}", flush=True)
                 last_progress = now
@@ -287,7 +316,9 @@ class PlantServer:
         for i, name in enumerate(("x_prop", "k_prop", "delta_s_deg", "delta_r_deg")):
             v = self.gamma[:n, i]
             tl.scalars(f"/plant/actuators/{name}", tk, tt, np.degrees(v) if i >= 2 else v)
-        tl.scalars("/plant/bus/lockstep_wait_ms", tk, tt, self.wait_s[:n] * 1e3)
+        timed = np.isfinite(self.wait_s[:n])
+        tl.scalars("/plant/bus/lockstep_wait_ms", tk[timed], tt[timed],
+                   self.wait_s[:n][timed] * 1e3)
         tl.scalars("/plant/bus/frames_received", tk, tt, self.rx_total[:n])
         tl.scalars("/plant/bus/commands_rejected", tk, tt, self.rejected_total[:n])
         tl.points("/world/vehicle", ticks, t, self.state[: n + 1, :3])
@@ -314,12 +345,14 @@ class PlantServer:
             "mode": self.args.mode, "link": self.args.link,
             "transport": self.transport.stats(), "node": self.node.stats(),
             "faults": dict(self.faults.counts), "events": self.events[:1000],
-            "lockstep_wait_ms_p50": float(np.median(self.wait_s[:n]) * 1e3) if n else None,
+            "lockstep_wait_ms_p50": (float(np.nanmedian(self.wait_s[:n]) * 1e3)
+                                     if n and self.args.mode == "lockstep" else None),
             "loop_wall_s": getattr(self, "t_loop1", 0.0) - getattr(self, "t_loop0", 0.0),
             "epoch_loop_start": getattr(self, "epoch_loop0", None),
             "epoch_finish_start": time.time() - (time.monotonic() - getattr(self, "t_loop1",
                                                                            time.monotonic())),
-            "first_answer_wait_s": float(self.wait_s[0]) if n else None,
+            "first_answer_wait_s": (float(self.wait_s[0]) if n and math.isfinite(self.wait_s[0])
+                                    else None),
             "actuator_state": {"fin": int(self.node.cmd.fin_state),
                                "thr": int(self.node.cmd.thr_state)},
         }

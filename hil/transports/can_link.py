@@ -2,10 +2,18 @@
 
 ``CanTransport(interface, channel, **options)`` opens ``can.Bus`` with python-can's own
 configuration rules (arguments first, then CAN_INTERFACE / CAN_CHANNEL and can.rc), sends a
-tick's frames as one batch where the backend can (``torkhub``), and receives (id, data)
-pairs. Backends used here: ``socketcan`` (vcan0, where the kernel has CAN), ``torkhub`` (the
-CAN bus server on 127.0.0.1), ``remote`` (python-can-remote), ``udp_multicast`` (netns only: a
+tick's frames in one go and receives (id, data) pairs. Backends used here: ``socketcan``
+(vcan0, where the kernel has CAN), ``torkhub`` (the CAN bus server on 127.0.0.1 of
+:mod:`hil.transports.canhub`), ``remote`` (python-can-remote), ``udp_multicast`` (netns only: a
 private network namespace; see :mod:`hil.transports.netns`), ``virtual`` (one process).
+
+System calls per tick are the cost that matters (a lockstep tick is ten frames each way, and
+a system call in a user-mode Linux guest costs 16-80 us), so the three backends the processes
+fly on get a direct path under python-can's bus (:mod:`hil.transports.fastpath`): the hub's
+records in one ``send`` and one ``recv``; socketcan and udp_multicast on the bus's own socket,
+a tick's frames in one ``sendmmsg`` and everything queued in one ``recvmmsg``. The others go
+through python-can's ``send`` / ``recv`` per frame. :meth:`CanTransport.recv_batch` hands over
+everything that is pending at once (waiting in one ``select`` when nothing is).
 
 python-can's ``udp_multicast`` (in the netns) delivers a node its own frames and does not
 isolate groups that share a port, so every node drops the ids it sends itself (the bus nodes
@@ -16,16 +24,18 @@ from __future__ import annotations
 
 import contextlib
 import os
+import select
 import time
+from collections import deque
 from typing import Any
 
 import can
 
+from hil.transports.fastpath import TransportError, fast_path
+
 MULTICAST_GROUP = "239.74.163.2"  # administratively scoped IPv4 group (with hop_limit = 0)
 
-
-class TransportError(RuntimeError):
-    pass
+__all__ = ["CanTransport", "TransportError", "multicast_allowed", "parse_can_options"]
 
 
 def parse_can_options(items: list[str]) -> dict[str, Any]:
@@ -45,10 +55,13 @@ def multicast_allowed() -> bool:
 
 
 class CanTransport:
+    """``spin_s``: in :meth:`recv_batch`, poll this long before sleeping in ``select``
+    (lockstep on an idle machine; 0: sleep at once)."""
+
     kind = "can"
 
     def __init__(self, interface: str | None = None, channel: str | None = None,
-                 **options: Any) -> None:
+                 spin_s: float = 0.0, **options: Any) -> None:
         cfg = can.util.load_config(config={k: v for k, v in
                                            (("interface", interface), ("channel", channel))
                                            if v is not None})
@@ -65,76 +78,137 @@ class CanTransport:
             raise TransportError(f"cannot open CAN bus {iface}:{cfg.get('channel')}: "
                                  f"{exc}") from exc
         self.interface, self.channel = iface, cfg.get("channel")
+        self.spin_s = max(0.0, float(spin_s))
         self.sent = 0
         self.received = 0
         self.echoes = 0
         self.ignore_ids: set[int] = set()  # our own frames, when the bus echoes them
-        self._batch = getattr(self.bus, "batch", None)
-        self._send_raw = getattr(self.bus, "send_raw", None)  # the hub's fast path
-        self._recv_raw = getattr(self.bus, "recv_raw", None)
+        self._fast = fast_path(self.bus, iface)
+        self._more = False  # the last read may have left frames queued
+        self._pending: deque[tuple[int, bytes]] = deque()  # read, not yet handed out
 
+    # --- sending --------------------------------------------------------------------------
     def send(self, frames: list[tuple[int, bytes]], timestamp: float = 0.0) -> None:
         """Send frames in order; a bus error (the hub or the interface lost) is a
         :class:`TransportError`."""
         try:
-            self._send(frames, timestamp)
+            if self._fast is not None:
+                self._fast.send(frames, timestamp)
+            else:
+                for fid, data in frames:
+                    self.bus.send(can.Message(arbitration_id=fid, data=data,
+                                              is_extended_id=False, timestamp=timestamp))
         except can.CanError as exc:
             raise TransportError(f"CAN send failed: {exc}") from exc
-
-    def recv(self, timeout: float | None) -> tuple[int, bytes] | None:
-        """The next frame from another node, or None after ``timeout``; a bus error is a
-        :class:`TransportError`."""
-        try:
-            return self._recv(timeout)
-        except can.CanError as exc:
-            raise TransportError(f"CAN receive failed: {exc}") from exc
-
-    def _send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
-        if self._send_raw is not None:
-            self._send_raw(frames, timestamp)
-            self.sent += len(frames)
-            return
-        ctx = self._batch() if self._batch else contextlib.nullcontext()
-        with ctx:
-            for fid, data in frames:
-                self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False,
-                                          timestamp=timestamp))
+        except OSError as exc:
+            raise TransportError(f"CAN send failed: {exc}") from exc
         self.sent += len(frames)
 
-    def _recv(self, timeout: float | None) -> tuple[int, bytes] | None:
-        deadline = None if timeout is None else time.monotonic() + timeout
-        if self._recv_raw is not None:
+    # --- receiving ------------------------------------------------------------------------
+    def recv(self, timeout: float | None) -> tuple[int, bytes] | None:
+        """The next frame from another node, or None after ``timeout``."""
+        if not self._pending:
+            self._pending.extend(self.recv_batch(timeout))
+        return self._pending.popleft() if self._pending else None
+
+    def recv_batch(self, timeout: float | None) -> list[tuple[int, bytes]]:
+        """Every frame from other nodes that is pending, waiting at most about ``timeout``
+        (None: for ever) for the first; [] when none came. A bus error is a
+        :class:`TransportError`."""
+        if self._pending:
+            out = list(self._pending)
+            self._pending.clear()
+            return out
+        try:
+            if self._fast is None:
+                return self._recv_generic(timeout)
+            return self._recv_fast(timeout)
+        except can.CanError as exc:
+            raise TransportError(f"CAN receive failed: {exc}") from exc
+        except OSError as exc:
+            raise TransportError(f"CAN receive failed: {exc}") from exc
+
+    def _keep(self, frames: list[tuple[int, bytes]]) -> list[tuple[int, bytes]]:
+        ignore = self.ignore_ids
+        if ignore:
+            n = len(frames)
+            frames = [f for f in frames if f[0] not in ignore]
+            self.echoes += n - len(frames)
+        self.received += len(frames)
+        return frames
+
+    def _recv_fast(self, timeout: float | None) -> list[tuple[int, bytes]]:
+        fast = self._fast
+        if self._more:  # frames may be queued already: no wait before the read
+            frames, self._more = fast.drain()
+            out = self._keep(frames)
+            if out or timeout == 0.0:
+                return out
+        elif timeout == 0.0:
+            frames, self._more = fast.drain()
+            return self._keep(frames)
+        if self.spin_s > 0.0:
+            end = time.perf_counter() + (self.spin_s if timeout is None
+                                         else min(self.spin_s, timeout))
             while True:
-                fr = self._recv_raw(timeout)
-                if fr is None:
-                    return None
-                if fr[0] not in self.ignore_ids:
-                    self.received += 1
-                    return fr
-                self.echoes += 1
-                if deadline is not None:
-                    timeout = deadline - time.monotonic()
-                    if timeout <= 0.0:
-                        return None
+                frames, self._more = fast.drain()
+                out = self._keep(frames)
+                if out:
+                    return out
+                if time.perf_counter() >= end:
+                    break
+        fd = fast.fileno()
+        deadline = None
+        wait = timeout
         while True:
-            msg = self.bus.recv(timeout)
+            if not select.select((fd,), (), (), wait)[0]:
+                return []
+            frames, self._more = fast.drain()
+            out = self._keep(frames)
+            if out or timeout == 0.0:
+                return out
+            # only our own echoes, error or foreign frames: wait on, against one deadline
+            # (taken now, so the whole call lasts at most about twice ``timeout``)
+            if timeout is not None:
+                if deadline is None:
+                    deadline = time.monotonic() + timeout
+                wait = deadline - time.monotonic()
+                if wait <= 0.0:
+                    return []
+
+    def _recv_generic(self, timeout: float | None) -> list[tuple[int, bytes]]:
+        """python-can's ``recv`` per frame: the first with ``timeout``, then what is queued."""
+        out: list[tuple[int, bytes]] = []
+        deadline = None if timeout is None else time.monotonic() + timeout
+        wait = timeout
+        while True:
+            msg = self.bus.recv(wait)
             if msg is None:
-                return None
+                if out:
+                    return out
+                if deadline is not None:
+                    wait = deadline - time.monotonic()
+                    if wait <= 0.0:
+                        return out
+                continue
             if msg.arbitration_id in self.ignore_ids:
                 self.echoes += 1
             elif not (msg.is_error_frame or msg.is_remote_frame):
                 self.received += 1
-                return msg.arbitration_id, bytes(msg.data)
-            if deadline is not None:
-                timeout = deadline - time.monotonic()
-                if timeout <= 0.0:
-                    return None
+                out.append((msg.arbitration_id, bytes(msg.data)))
+            if out:
+                wait = 0.0
+            elif deadline is not None:
+                wait = max(0.0, deadline - time.monotonic())
 
     def close(self) -> None:
         with contextlib.suppress(Exception):
             self.bus.shutdown()
 
     def stats(self) -> dict:
-        return {"interface": self.interface, "channel": str(self.channel),
-                "frames_sent": self.sent, "frames_received": self.received,
-                "own_frames_echoed": self.echoes}
+        out = {"interface": self.interface, "channel": str(self.channel),
+               "frames_sent": self.sent, "frames_received": self.received,
+               "own_frames_echoed": self.echoes}
+        if self._fast is not None:
+            out.update(self._fast.stats())
+        return out

@@ -2,9 +2,13 @@
 
 The server (``python -m hil.transports.canhub --port N``) is a hub: every frame a client sends
 goes to every other client, in order, like a CAN bus without arbitration delays. One thread,
-``selectors``, binary records, TCP_NODELAY: fast enough for lockstep runs far above real time
+``epoll``, binary records, TCP_NODELAY: fast enough for lockstep runs far above real time
 (python-can-remote, which serves a ``virtual`` bus over websockets, reaches ~2,300 round trips
 per second here; this hub is what the 50x target needs). It binds 127.0.0.1 only.
+
+Besides 127.0.0.1:PORT the hub listens on a local (Linux abstract) socket named after the port
+(:func:`unix_name`), and the client takes that one when it is there: the same records, at a
+third of loopback TCP's cost per send and receive. Nothing changes for the channel string.
 
 The hub never blocks on a client: its sockets are non-blocking, what a client's socket does not
 take at once waits in that client's output buffer (sent when the socket is writable again, in
@@ -13,6 +17,11 @@ the hub drops it (logged, counted in ``HubServer.dropped_clients``) and serves t
 
 Wire record (little endian, 24 bytes): float64 timestamp, uint32 arbitration id with bit 31 =
 extended and bit 30 = remote, uint8 dlc, 3 pad bytes, 8 data bytes.
+
+The hub writes the bus capture (``--capture``, candump -L as python-can's ``CanutilsLogWriter``
+writes it) itself, formatted from the records in bulk after each forward: the hub is the bus's
+natural monitor, and a lockstep tick then costs it three system calls per forward
+(``epoll_wait``, ``recv``, ``send``).
 
 The client ``CanHubBus`` is a python-can ``BusABC``: ``can.Bus(interface="torkhub",
 channel="127.0.0.1:PORT")`` (registered as an entry point; also CAN_INTERFACE/CAN_CHANNEL and
@@ -31,7 +40,6 @@ import errno
 import logging
 import os
 import select
-import selectors
 import signal
 import socket
 import struct
@@ -48,10 +56,18 @@ EXT_FLAG = 1 << 31
 RTR_FLAG = 1 << 30
 ID_MASK = 0x1FFFFFFF
 HOST = "127.0.0.1"
+RECV_SIZE = 1 << 16
 #: a client with more than this queued (bytes) has stopped reading: the hub drops it
 MAX_CLIENT_BUFFER = 1 << 20
 
 log = logging.getLogger(__name__)
+
+
+def unix_name(port: int) -> str:
+    """The hub's local socket beside 127.0.0.1:``port``: a Linux abstract-namespace name (no
+    file; gone with the hub; seen only in this network namespace). A stream over it costs a
+    third of what loopback TCP costs per send and receive; clients try it first."""
+    return f"\0tork-canhub-{int(port)}"
 
 
 def pack(msg: can.Message) -> bytes:
@@ -70,6 +86,36 @@ def unpack(rec: bytes | memoryview) -> can.Message:
     return can.Message(timestamp=ts, arbitration_id=aid & ID_MASK,
                        is_extended_id=bool(aid & EXT_FLAG), is_remote_frame=bool(aid & RTR_FLAG),
                        dlc=dlc, data=data[:dlc])
+
+
+class CandumpLog:
+    """A candump -L log of hub records, line for line what python-can's ``CanutilsLogWriter``
+    writes for them (channel ``can0``, received ``R``; a timestamp below the first one is
+    written as the first), but formatted in bulk from the records: ~1 us a frame."""
+
+    def __init__(self, path: str, channel: str = "can0") -> None:
+        self.fh = open(path, "w", buffering=1 << 16)
+        self.channel = channel
+        self.first: float | None = None
+
+    def write(self, records: bytes) -> None:
+        lines = []
+        first, ch = self.first, self.channel
+        for ts, aid, dlc, data in RECORD.iter_unpack(records):
+            if first is None:
+                first = self.first = ts or 0.0
+            if ts < first:
+                ts = first
+            fid = aid & ID_MASK
+            head = f"({ts:f}) {ch} {fid:08X}#" if aid & EXT_FLAG else f"({ts:f}) {ch} {fid:03X}#"
+            if aid & RTR_FLAG:
+                lines.append(head + "R R\n")
+            else:
+                lines.append(head + data[:min(dlc, 8)].hex().upper() + " R\n")
+        self.fh.write("".join(lines))
+
+    def close(self) -> None:
+        self.fh.close()
 
 
 # --- server ----------------------------------------------------------------------------------
@@ -91,42 +137,68 @@ class HubServer:
     client (see the module's docstring)."""
 
     def __init__(self, port: int = 0, host: str = HOST, capture: str | None = None,
-                 max_client_buffer: int = MAX_CLIENT_BUFFER) -> None:
+                 max_client_buffer: int = MAX_CLIENT_BUFFER, unix: bool = True) -> None:
         """``capture``: write every frame to this candump -L log (python-can's writer),
         after forwarding it: the hub is the bus's natural monitor and has time to spare.
-        ``max_client_buffer``: drop a client with more than this many bytes queued."""
+        ``max_client_buffer``: drop a client with more than this many bytes queued.
+        ``unix``: also listen on the local socket :func:`unix_name` of the port."""
         if host != HOST:
             raise ValueError("the CAN hub binds 127.0.0.1 only")
-        self.sel = selectors.DefaultSelector()
-        self.lsock = socket.create_server((host, port), reuse_port=False)
+        self.lsock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        if os.name == "posix":
+            self.lsock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.lsock.bind((host, port))
         self.lsock.setblocking(False)
         self.port = self.lsock.getsockname()[1]
-        self.sel.register(self.lsock, selectors.EVENT_READ, None)
+        self.listeners = [self.lsock]
+        if unix:  # the same hub on a local socket, listening before TCP: clients take it
+            with contextlib.suppress(OSError, AttributeError):
+                u = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+                u.bind(unix_name(self.port))
+                u.listen()
+                u.setblocking(False)
+                self.listeners.append(u)
+        self.lsock.listen()
+        self.poller = select.epoll()
+        for ls in self.listeners:
+            self.poller.register(ls.fileno(), select.EPOLLIN)
         self.clients: dict[socket.socket, _Client] = {}
+        self._by_fd: dict[int, socket.socket] = {}
         self.max_client_buffer = int(max_client_buffer)
         self.frames = 0
         self.dropped_clients = 0  # dropped because they stopped reading
-        self.writer = can.CanutilsLogWriter(capture, channel="can0") if capture else None
+        self.writer = CandumpLog(capture) if capture else None
 
     def _accept(self) -> None:
         """Accept every connection that is waiting (before any frame of this round is
         forwarded: a client whose connect() returned before a frame was sent gets it)."""
+        for ls in self.listeners:
+            self._accept_from(ls)
+
+    def _accept_from(self, ls: socket.socket) -> None:
         while True:
             try:
-                conn, addr = self.lsock.accept()
+                conn, addr = ls.accept()
             except BlockingIOError:
                 return
             except ConnectionAbortedError:
                 continue
             conn.setblocking(False)
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self.clients[conn] = _Client(f"{addr[0]}:{addr[1]}")
-            self.sel.register(conn, selectors.EVENT_READ, "client")
+            if ls.family == socket.AF_UNIX:
+                name = f"local:{conn.fileno()}"
+            else:
+                conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                name = f"{addr[0]}:{addr[1]}"
+            self.clients[conn] = _Client(name)
+            self._by_fd[conn.fileno()] = conn
+            self.poller.register(conn.fileno(), select.EPOLLIN)
 
     def _drop(self, conn: socket.socket) -> None:
-        with contextlib.suppress(KeyError, ValueError):
-            self.sel.unregister(conn)
-        self.clients.pop(conn, None)
+        if self.clients.pop(conn, None) is not None:
+            fd = conn.fileno()
+            self._by_fd.pop(fd, None)
+            with contextlib.suppress(OSError, ValueError):
+                self.poller.unregister(fd)
         conn.close()
 
     def _queue(self, dst: socket.socket, out: bytes) -> None:
@@ -145,7 +217,7 @@ class HubServer:
             if n == len(out):
                 return
             c.tx += memoryview(out)[n:]
-            self.sel.modify(dst, selectors.EVENT_READ | selectors.EVENT_WRITE, "client")
+            self.poller.modify(dst.fileno(), select.EPOLLIN | select.EPOLLOUT)
         if len(c.tx) > self.max_client_buffer:
             self.dropped_clients += 1
             log.warning("canhub: dropped client %s: it stopped reading (%d bytes queued, "
@@ -165,7 +237,7 @@ class HubServer:
             return
         del c.tx[:n]
         if not c.tx:
-            self.sel.modify(conn, selectors.EVENT_READ, "client")
+            self.poller.modify(conn.fileno(), select.EPOLLIN)
 
     def _forward(self, src: socket.socket) -> None:
         try:
@@ -178,63 +250,69 @@ class HubServer:
             self._drop(src)
             return
         buf = self.clients[src].rx
-        buf += chunk
-        n = len(buf) - len(buf) % RECORD_SIZE
+        if buf:
+            buf += chunk
+            chunk = bytes(buf)
+            buf.clear()
+        n = len(chunk) - len(chunk) % RECORD_SIZE
+        if n != len(chunk):  # keep the partial record for the next read
+            buf += chunk[n:]
+            chunk = chunk[:n]
         if n == 0:
             return
-        out = bytes(buf[:n])
-        del buf[:n]
         self.frames += n // RECORD_SIZE
         for dst in list(self.clients):
             if dst is not src:
-                self._queue(dst, out)
+                self._queue(dst, chunk)
         if self.writer is not None:
-            for i in range(0, n, RECORD_SIZE):
-                self.writer.on_message_received(unpack(out[i:i + RECORD_SIZE]))
+            self.writer.write(chunk)
 
     def serve(self, stop_after_idle_s: float | None = None, spin_us: float = 0.0) -> None:
         """Forward until stopped. ``spin_us``: after forwarding, poll that long before
-        sleeping (lockstep: the answer comes within it, and a hub that stays on its CPU
-        forwards it without a wake-up)."""
+        sleeping (three processes on two CPUs: it yields the CPU between polls)."""
         last_client = time.monotonic()
         spin_s = spin_us * 1e-6
-        busy_until = 0.0
+        poll = self.poller.poll
+        lfds = {ls.fileno() for ls in self.listeners}
+        by_fd = self._by_fd
         while True:
-            events = self.sel.select(timeout=0)
-            while not events and time.perf_counter() < busy_until:
-                os.sched_yield()  # three processes may share two CPUs: let the worker run
-                events = self.sel.select(timeout=0)
-            if not events:
-                events = self.sel.select(timeout=0.5)
-            if events:
+            events = poll(0.5 if not spin_s else 0)
+            if not events and spin_s:
                 busy_until = time.perf_counter() + spin_s
-            if any(key.data is None for key, _ in events):
+                while not events and time.perf_counter() < busy_until:
+                    os.sched_yield()
+                    events = poll(0)
+                if not events:
+                    events = poll(0.5)
+            if any(fd in lfds for fd, _ in events):
                 self._accept()  # new clients first: they get this round's frames too
-            for key, mask in events:
-                conn = key.fileobj
-                if conn not in self.clients:  # the listener, or dropped in this round
+            for fd, mask in events:
+                conn = by_fd.get(fd)
+                if conn is None:  # the listener, or dropped in this round
                     continue
-                if mask & selectors.EVENT_WRITE:
-                    self._flush(conn)  # type: ignore[arg-type]
-                if mask & selectors.EVENT_READ and conn in self.clients:
-                    self._forward(conn)  # type: ignore[arg-type]
-            if self.clients:
-                last_client = time.monotonic()
-            elif stop_after_idle_s is not None and time.monotonic() - last_client > \
-                    stop_after_idle_s:
-                return
+                if mask & select.EPOLLOUT:
+                    self._flush(conn)
+                if mask & (select.EPOLLIN | select.EPOLLERR | select.EPOLLHUP) \
+                        and conn in self.clients:
+                    self._forward(conn)
+            if stop_after_idle_s is not None:
+                if self.clients:
+                    last_client = time.monotonic()
+                elif time.monotonic() - last_client > stop_after_idle_s:
+                    return
 
     def close(self) -> None:
         if self.dropped_clients:
             log.warning("canhub: %d client(s) dropped because they stopped reading",
                         self.dropped_clients)
         if self.writer is not None:
-            self.writer.stop()
+            self.writer.close()
             self.writer = None
         for c in list(self.clients):
             self._drop(c)
-        self.sel.close()
-        self.lsock.close()
+        self.poller.close()
+        for ls in self.listeners:
+            ls.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -272,11 +350,29 @@ def main(argv: list[str] | None = None) -> int:
 # --- python-can backend ----------------------------------------------------------------------
 
 
+def _connect(port: int, local: bool) -> socket.socket:
+    """A stream to the hub on ``port``: its local socket when it has one (``local``), else
+    127.0.0.1 over TCP."""
+    if local:
+        with contextlib.suppress(OSError, AttributeError):
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            try:
+                s.connect(unix_name(port))
+                return s
+            except OSError:
+                s.close()
+                raise
+    s = socket.create_connection((HOST, port), timeout=1.0)
+    s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return s
+
+
 class CanHubBus(can.BusABC):
     """python-can bus on the hub: ``can.Bus(interface="torkhub", channel="127.0.0.1:PORT")``."""
 
     def __init__(self, channel: Any = None, connect_timeout_s: float = 5.0,
-                 spin_us: float = 0.0, tx_timeout_s: float = 5.0, **kwargs: Any):
+                 spin_us: float = 0.0, tx_timeout_s: float = 5.0, local: bool = True,
+                 **kwargs: Any):
         host, _, port = str(channel or "").rpartition(":")
         if host not in ("127.0.0.1", "localhost") or not port.isdigit():
             raise can.CanInitializationError(
@@ -284,14 +380,13 @@ class CanHubBus(can.BusABC):
         deadline = time.monotonic() + connect_timeout_s
         while True:
             try:
-                self._sock = socket.create_connection((HOST, int(port)), timeout=1.0)
+                self._sock = _connect(int(port), local)
                 break
             except OSError as exc:
                 if time.monotonic() > deadline or exc.errno not in (
                         errno.ECONNREFUSED, errno.ECONNRESET, None):
                     raise can.CanInitializationError(f"cannot reach the CAN hub: {exc}") from exc
-                time.sleep(0.05)
-        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                time.sleep(0.01)
         self._sock.setblocking(False)
         self._rx = bytearray()
         self.spin_s = float(spin_us) * 1e-6  # poll before sleeping in recv (lockstep)
@@ -342,6 +437,38 @@ class CanHubBus(can.BusABC):
             del self._rx[:RECORD_SIZE]
             if not aid & (EXT_FLAG | RTR_FLAG):
                 return aid, data[:min(dlc, 8)]
+
+    def drain_raw(self) -> tuple[list[tuple[int, bytes]], bool]:
+        """Every complete standard-id data frame the hub has sent so far, as (id, data),
+        without waiting (one ``recv``), and whether more may be queued (the read filled its
+        buffer). Extended and remote frames are passed over."""
+        if self._tx:
+            self.flush_tx_buffer()
+        elif self._lost is not None:
+            raise can.CanOperationError(self._lost)
+        try:
+            chunk = self._sock.recv(RECV_SIZE)
+        except BlockingIOError:
+            chunk = b"" if self._rx else None  # records left by recv_raw come first
+            if chunk is None:
+                return [], False
+        except OSError as exc:
+            raise self._fail(f"CAN hub connection lost: {exc}") from exc
+        else:
+            if not chunk:
+                raise self._fail("CAN hub closed the connection")
+        more = len(chunk) == RECV_SIZE
+        if self._rx:
+            self._rx += chunk
+            chunk = bytes(self._rx)
+            self._rx.clear()
+        n = len(chunk) - len(chunk) % RECORD_SIZE
+        if n != len(chunk):
+            self._rx += chunk[n:]
+            chunk = chunk[:n]
+        skip = EXT_FLAG | RTR_FLAG
+        return [(aid, data if dlc >= 8 else data[:dlc])
+                for _, aid, dlc, data in RECORD.iter_unpack(chunk) if not aid & skip], more
 
     def _fill(self, timeout: float | None) -> bool:
         """Read what the hub sent (after flushing ours), polling ``spin_s`` first; False on

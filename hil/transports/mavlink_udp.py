@@ -1,18 +1,24 @@
 """MAVLink over UDP on 127.0.0.1: each end binds its own port and sends to the other's.
 
 One datagram may carry several MAVLink packets (a tick's messages go out together); the
-receiving decoder is a stream parser, so datagram boundaries carry no meaning.
+receiving decoder is a stream parser, so datagram boundaries carry no meaning. A tick's
+datagrams go out in one ``sendmmsg`` and :meth:`UdpTransport.recv_batch` takes everything
+queued in one ``recvmmsg`` (:mod:`hil.transports.mmsg`), waiting in one ``select`` when nothing
+is: a few system calls per tick, whatever the tick carries.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
+import collections
 import select
 import socket
 import time
 
+from hil.transports.mmsg import MultiSocket
+
 HOST = "127.0.0.1"
+MAX_DATAGRAM = 1 << 16
 
 
 def udp_port(text: str) -> int:
@@ -30,63 +36,79 @@ class UdpTransport:
     kind = "mavlink"
 
     def __init__(self, local_port: int, peer_port: int, spin_s: float = 0.0) -> None:
-        """``spin_s``: poll this long before sleeping in ``recv`` (lockstep: the answer
-        usually comes within it, and a process that stays on its CPU avoids the wake-up
-        latency of a sleeping one; 0 in real time)."""
+        """``spin_s``: poll this long before sleeping in ``recv`` / ``recv_batch`` (lockstep on
+        an idle machine; 0: sleep at once, as in real time)."""
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind((HOST, local_port))
         self.sock.setblocking(False)
         self.spin_s = spin_s
         self.peer = (HOST, peer_port)
+        self.ms = MultiSocket(self.sock, MAX_DATAGRAM, 16, self.peer)
+        self._more = False
+        self._pending: collections.deque[bytes] = collections.deque()
         self.sent = 0
         self.received = 0
         self.bytes_sent = 0
         self.bytes_received = 0
+        self.dropped_tx = 0  # datagrams the socket did not take (buffer full)
 
     def send(self, datagrams: list[bytes], timestamp: float = 0.0) -> None:
-        for d in datagrams:
-            if d:
-                with contextlib.suppress(ConnectionRefusedError):
-                    self.sock.sendto(d, self.peer)
-                self.sent += 1
-                self.bytes_sent += len(d)
+        """Send the non-empty datagrams in order, in one system call."""
+        out = [d for d in datagrams if d]
+        if not out:
+            return
+        n = self.ms.send_all(out)
+        if n < len(out):  # UDP: a full buffer loses datagrams (lockstep asks again)
+            self.dropped_tx += len(out) - n
+        self.sent += len(out)
+        self.bytes_sent += sum(map(len, out))
 
     def recv(self, timeout: float | None) -> bytes | None:
-        data = spin_recv(self.sock, self.spin_s if timeout is None else min(self.spin_s, timeout))
-        if data is None:
-            r, _, _ = select.select([self.sock], [], [], None if timeout is None else
-                                    max(0.0, timeout))
-            if not r:
-                return None
-            try:
-                data = self.sock.recv(65536)
-            except (BlockingIOError, ConnectionRefusedError):
-                return None
-        self.received += 1
-        self.bytes_received += len(data)
-        return data
+        """The next datagram, or None after ``timeout``."""
+        if not self._pending:
+            self._pending.extend(self.recv_batch(timeout))
+        return self._pending.popleft() if self._pending else None
+
+    def recv_batch(self, timeout: float | None) -> list[bytes]:
+        """Every datagram queued, waiting at most ``timeout`` (None: for ever) for the first;
+        [] when none came."""
+        if self._pending:
+            out = list(self._pending)
+            self._pending.clear()
+            return out
+        if self._more or timeout == 0.0:
+            out, self._more = self.ms.recv_all()
+            if out or timeout == 0.0:
+                return self._count(out)
+        if self.spin_s > 0.0:
+            end = time.perf_counter() + (self.spin_s if timeout is None
+                                         else min(self.spin_s, timeout))
+            while True:
+                out, self._more = self.ms.recv_all()
+                if out:
+                    return self._count(out)
+                if time.perf_counter() >= end:
+                    break
+        while True:
+            if not select.select((self.ms.fd,), (), (), timeout)[0]:
+                return []
+            out, self._more = self.ms.recv_all()
+            if out or timeout is not None:
+                return self._count(out)
+
+    def _count(self, out: list[bytes]) -> list[bytes]:
+        self.received += len(out)
+        self.bytes_received += sum(map(len, out))
+        return out
 
     def close(self) -> None:
         self.sock.close()
 
     def stats(self) -> dict:
         return {"datagrams_sent": self.sent, "datagrams_received": self.received,
-                "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received}
-
-
-def spin_recv(sock: socket.socket, spin_s: float) -> bytes | None:
-    """Poll a non-blocking socket for ``spin_s`` seconds; None if nothing came."""
-    if spin_s <= 0.0:
-        return None
-    end = time.perf_counter() + spin_s
-    recv = sock.recv
-    while True:
-        try:
-            return recv(65536)
-        except (BlockingIOError, ConnectionRefusedError):
-            if time.perf_counter() >= end:
-                return None
+                "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received,
+                "datagrams_not_sent": self.dropped_tx, "datagrams_truncated": self.ms.truncated}
 
 
 def free_udp_ports(n: int) -> list[int]:

@@ -1,0 +1,173 @@
+"""Direct paths under python-can's bus for the backends the processes fly on.
+
+python-can moves one ``can.Message`` per call and waits in a ``select`` per frame (socketcan:
+``select`` + ``recvmsg`` to receive, ``select`` + ``send`` to send; udp_multicast: ``select`` +
+``recvfrom`` + ``ioctl``); a lockstep tick is ten frames each way. These paths keep python-can
+for opening, configuring (filters, own-message echo, FD) and closing the bus, and move a
+tick's frames on the bus's own socket in as few system calls as the backend allows:
+
+* ``torkhub``: the hub's records, a tick in one ``send`` and one ``recv``
+  (:meth:`hil.transports.canhub.CanHubBus.drain_raw`);
+* ``socketcan``: ``struct can_frame`` on the raw CAN socket, one ``sendmmsg`` per tick, one
+  ``recvmmsg`` for everything queued (:mod:`hil.transports.mmsg`);
+* ``udp_multicast`` (IPv4): python-can's datagrams (a msgpack map per frame, byte for byte
+  what ``can.interfaces.udp_multicast`` sends), one ``sendmmsg`` / ``recvmmsg``.
+
+Each path has ``fileno()`` (to wait on), ``drain() -> (frames, more)`` (no waiting; ``more``:
+the read was full, read again before waiting), ``send(frames, timestamp)`` and ``stats()``.
+Error, remote and extended frames are counted and passed over (the TORK bus is standard-id
+data frames); a datagram that is not a frame is counted, never raised.
+"""
+
+from __future__ import annotations
+
+import select
+import struct
+import time
+from typing import Any
+
+import can
+
+from hil.transports.mmsg import MultiSocket
+
+CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_ERR_FLAG = 0x80000000, 0x40000000, 0x20000000
+CAN_SFF_MASK = 0x7FF
+CAN_FRAME = struct.Struct("=IB3x8s")  # struct can_frame: id, len, pad, res0, len8_dlc, data
+CAN_HEAD = struct.Struct("=IB")
+TX_TIMEOUT_S = 1.0  # longest wait for a transmit queue that stays full
+
+
+class TransportError(RuntimeError):
+    pass
+
+
+def fast_path(bus: can.BusABC, interface: str | None) -> Any | None:
+    """The direct path for ``bus``, or None (then python-can's per-frame calls serve)."""
+    if interface == "torkhub" and hasattr(bus, "drain_raw"):
+        return _HubPath(bus)
+    if interface == "socketcan" and getattr(bus, "channel", "") and hasattr(bus, "socket"):
+        if not bus.filters or getattr(bus, "_is_filtered", False):  # kernel filters only
+            return _SocketcanPath(bus)
+    if interface == "udp_multicast" and not bus.filters:
+        mc = getattr(bus, "_multicast", None)
+        if mc is not None and getattr(mc, "ip_version", 0) == 4:
+            return _MulticastPath(bus)
+    return None
+
+
+class _HubPath:
+    def __init__(self, bus) -> None:
+        self.bus = bus
+        self.fileno = bus.fileno
+        self.drain = bus.drain_raw
+
+    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+        self.bus.send_raw(frames, timestamp)
+
+    def stats(self) -> dict:
+        return {}
+
+
+class _DatagramPath:
+    """Shared by socketcan and udp_multicast: sends that wait (``select``) only while the
+    socket's queue is full, at most ``TX_TIMEOUT_S``."""
+
+    ms: MultiSocket
+
+    def fileno(self) -> int:
+        return self.ms.fd
+
+    def _send_all(self, datagrams: list[bytes]) -> None:
+        sent = self.ms.send_all(datagrams)
+        deadline = None
+        while sent < len(datagrams):
+            now = time.monotonic()
+            deadline = deadline or now + TX_TIMEOUT_S
+            if now >= deadline or not select.select((), (self.ms.fd,), (), deadline - now)[1]:
+                raise can.CanOperationError(f"Transmit buffer full ({len(datagrams) - sent} "
+                                            f"frames not sent within {TX_TIMEOUT_S:g} s)")
+            sent += self.ms.send_all(datagrams[sent:])
+
+
+class _SocketcanPath(_DatagramPath):
+    def __init__(self, bus) -> None:
+        fd = getattr(bus, "protocol", None) is can.CanProtocol.CAN_FD
+        self.ms = MultiSocket(bus.socket, 72 if fd else CAN_FRAME.size, 64)
+        self.error_frames = 0
+        self.other_frames = 0  # remote or extended-id frames
+
+    def drain(self) -> tuple[list[tuple[int, bytes]], bool]:
+        datagrams, more = self.ms.recv_all()
+        out = []
+        head = CAN_HEAD.unpack_from
+        for d in datagrams:
+            can_id, n = head(d)
+            if can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG | CAN_EFF_FLAG):
+                if can_id & CAN_ERR_FLAG:
+                    self.error_frames += 1
+                else:
+                    self.other_frames += 1
+                continue
+            out.append((can_id & CAN_SFF_MASK, d[8:8 + n]))
+        return out, more
+
+    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+        pack = CAN_FRAME.pack
+        for fid, data in frames:
+            if len(data) > 8 or not 0 <= fid <= CAN_SFF_MASK:
+                raise can.CanOperationError(f"not a classic standard-id frame: {fid:#x} "
+                                            f"with {len(data)} bytes")
+        self._send_all([pack(fid, len(data), data) for fid, data in frames])
+
+    def stats(self) -> dict:
+        return {"error_frames": self.error_frames, "other_frames": self.other_frames,
+                "truncated": self.ms.truncated}
+
+
+class _MulticastPath(_DatagramPath):
+    def __init__(self, bus) -> None:
+        import msgpack
+
+        mc = bus._multicast
+        self.msgpack = msgpack
+        self.ms = MultiSocket(mc._socket, mc.max_buffer, 64, (mc.group, mc.port))
+        self.fd = getattr(bus, "protocol", None) is can.CanProtocol.CAN_FD
+        self.pack = msgpack.Packer(use_bin_type=True).pack
+        self.bad_datagrams = 0
+        self.other_frames = 0  # error, remote, extended or (on a classic bus) FD frames
+
+    def drain(self) -> tuple[list[tuple[int, bytes]], bool]:
+        datagrams, more = self.ms.recv_all()
+        out = []
+        unpack = self.msgpack.unpackb
+        for d in datagrams:
+            try:
+                m = unpack(d, raw=False)
+                aid, data = m["arbitration_id"], m["data"]
+                if not (type(aid) is int and isinstance(data, bytes) and len(data) <= 64):
+                    raise ValueError("not a frame")
+                if (m.get("is_error_frame") or m.get("is_remote_frame") or m.get("is_extended_id")
+                        or (m.get("is_fd") and not self.fd)):
+                    self.other_frames += 1
+                    continue
+                if not 0 <= aid <= CAN_SFF_MASK:
+                    raise ValueError("standard id out of range")
+            except Exception:  # whatever the network brings: counted, never raised
+                self.bad_datagrams += 1
+                continue
+            out.append((aid, data))
+        return out, more
+
+    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+        """One datagram per frame, exactly as python-can's ``pack_message`` makes it for
+        ``can.Message(arbitration_id=fid, data=data, is_extended_id=False, timestamp=ts)``."""
+        pack, ts = self.pack, timestamp
+        self._send_all([pack({"timestamp": ts, "arbitration_id": fid, "is_extended_id": False,
+                              "is_remote_frame": False, "is_error_frame": False, "channel": None,
+                              "dlc": len(data), "data": data, "is_fd": False,
+                              "bitrate_switch": False, "error_state_indicator": False})
+                        for fid, data in frames])
+
+    def stats(self) -> dict:
+        return {"bad_datagrams": self.bad_datagrams, "other_frames": self.other_frames,
+                "truncated": self.ms.truncated}

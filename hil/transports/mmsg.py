@@ -1,0 +1,188 @@
+"""Many datagrams per system call: Linux ``recvmmsg`` / ``sendmmsg`` through ctypes.
+
+A datagram socket (CAN_RAW on vcan0, UDP) hands over one frame per ``recv`` and takes one per
+``send``; a lockstep tick moves about ten CAN frames each way, so a per-frame loop costs ten
+system calls where one does (a system call costs 0.3 us on the host and 16-80 us in a
+user-mode Linux guest). :class:`MultiSocket` reads everything queued on a socket in one
+``recvmmsg`` and writes a list of datagrams in one ``sendmmsg``, into and out of buffers made
+once. Where libc has neither (not Linux, no ctypes), it falls back to a loop of ``recv`` /
+``send`` calls with the same results, so callers need not care.
+
+Only non-blocking calls: waiting is the caller's business (``select`` on :meth:`fileno`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import errno
+import socket
+
+MSG_DONTWAIT = 0x40
+MSG_TRUNC = 0x20
+
+
+class _Iovec(ctypes.Structure):
+    _fields_ = [("iov_base", ctypes.c_void_p), ("iov_len", ctypes.c_size_t)]
+
+
+class _Msghdr(ctypes.Structure):
+    _fields_ = [("msg_name", ctypes.c_void_p), ("msg_namelen", ctypes.c_uint32),
+                ("msg_iov", ctypes.POINTER(_Iovec)), ("msg_iovlen", ctypes.c_size_t),
+                ("msg_control", ctypes.c_void_p), ("msg_controllen", ctypes.c_size_t),
+                ("msg_flags", ctypes.c_int)]
+
+
+class _Mmsghdr(ctypes.Structure):
+    _fields_ = [("msg_hdr", _Msghdr), ("msg_len", ctypes.c_uint)]
+
+
+def _libc():
+    try:
+        lib = ctypes.CDLL(None, use_errno=True)
+        rec, snd = lib.recvmmsg, lib.sendmmsg
+    except (OSError, AttributeError):
+        return None
+    rec.argtypes = [ctypes.c_int, ctypes.POINTER(_Mmsghdr), ctypes.c_uint, ctypes.c_int,
+                    ctypes.c_void_p]
+    snd.argtypes = [ctypes.c_int, ctypes.POINTER(_Mmsghdr), ctypes.c_uint, ctypes.c_int]
+    rec.restype = snd.restype = ctypes.c_int
+    return rec, snd
+
+
+_LIBC = _libc()
+
+
+def _sockaddr_in(addr: tuple[str, int] | None) -> bytes | None:
+    """``struct sockaddr_in`` of an IPv4 (host, port), or None (a bound or connected socket)."""
+    if addr is None:
+        return None
+    return (socket.AF_INET.to_bytes(2, "little") + int(addr[1]).to_bytes(2, "big")
+            + socket.inet_aton(addr[0]) + bytes(8))
+
+
+class MultiSocket:
+    """Batched non-blocking I/O on one datagram socket (see the module's docstring).
+
+    ``slot``: the largest datagram expected (a longer one is cut and counted in
+    ``truncated``); ``slots``: datagrams per call; ``peer``: the IPv4 destination of every
+    send (None: the socket's own, as for CAN_RAW bound to an interface)."""
+
+    def __init__(self, sock: socket.socket, slot: int, slots: int = 64,
+                 peer: tuple[str, int] | None = None, use_mmsg: bool = True) -> None:
+        self.sock = sock
+        self.fd = sock.fileno()
+        self.slot, self.slots = int(slot), int(slots)
+        self.peer = peer
+        self.truncated = 0
+        self.mmsg = use_mmsg and _LIBC is not None
+        if not self.mmsg:
+            return
+        self._rbuf = ctypes.create_string_buffer(self.slot * self.slots)
+        self._rview = memoryview(self._rbuf).cast("B")
+        self._riov = (_Iovec * self.slots)()
+        self._rvec = (_Mmsghdr * self.slots)()
+        base = ctypes.addressof(self._rbuf)
+        for i in range(self.slots):
+            self._riov[i].iov_base = base + i * self.slot
+            self._riov[i].iov_len = self.slot
+            self._rvec[i].msg_hdr.msg_iov = ctypes.pointer(self._riov[i])
+            self._rvec[i].msg_hdr.msg_iovlen = 1
+        self._name = _sockaddr_in(peer)
+        self._name_buf = (ctypes.create_string_buffer(self._name, len(self._name))
+                          if self._name else None)
+        self._siov = (_Iovec * self.slots)()
+        self._svec = (_Mmsghdr * self.slots)()
+        for i in range(self.slots):
+            h = self._svec[i].msg_hdr
+            h.msg_iov = ctypes.pointer(self._siov[i])
+            h.msg_iovlen = 1
+            if self._name_buf is not None:
+                h.msg_name = ctypes.addressof(self._name_buf)
+                h.msg_namelen = len(self._name)
+
+    def fileno(self) -> int:
+        return self.fd
+
+    def recv_all(self) -> tuple[list[bytes], bool]:
+        """Every datagram queued now (at most ``slots``), without waiting; and whether the
+        queue may hold more (a full batch: call again before waiting)."""
+        if not self.mmsg:
+            return self._recv_loop()
+        n = _LIBC[0](self.fd, self._rvec, self.slots, MSG_DONTWAIT, None)
+        if n < 0:
+            err = ctypes.get_errno()
+            if err in (errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR):
+                return [], False
+            if err == errno.ECONNREFUSED:  # UDP: an earlier send found no peer
+                return [], True
+            raise OSError(err, f"recvmmsg: {errno.errorcode.get(err, err)}")
+        out = []
+        view, size, vec = self._rview, self.slot, self._rvec
+        for i in range(n):
+            h = vec[i]
+            if h.msg_hdr.msg_flags & MSG_TRUNC:
+                self.truncated += 1
+                continue
+            out.append(bytes(view[i * size:i * size + h.msg_len]))
+        return out, n == self.slots
+
+    def _recv_loop(self) -> tuple[list[bytes], bool]:
+        out = []
+        recv = self.sock.recv
+        for _ in range(self.slots):
+            try:
+                out.append(recv(self.slot, MSG_DONTWAIT))
+            except (BlockingIOError, InterruptedError):
+                return out, False
+            except ConnectionRefusedError:
+                return out, True
+        return out, True
+
+    def send_all(self, datagrams: list[bytes]) -> int:
+        """Send ``datagrams`` in order without waiting; returns how many went (fewer when the
+        socket's buffer is full: the caller waits for writability and sends the rest)."""
+        if not datagrams:
+            return 0
+        if not self.mmsg:
+            return self._send_loop(datagrams)
+        sent, retried = 0, False
+        while sent < len(datagrams):
+            chunk = datagrams[sent:sent + self.slots]
+            joined = bytearray(b"".join(chunk))  # one buffer; each iovec points into it
+            base = ctypes.addressof((ctypes.c_char * len(joined)).from_buffer(joined))
+            off = 0
+            for i, d in enumerate(chunk):
+                iov = self._siov[i]
+                iov.iov_base = base + off
+                iov.iov_len = len(d)
+                off += len(d)
+            n = _LIBC[1](self.fd, self._svec, len(chunk), MSG_DONTWAIT)
+            if n < 0:
+                err = ctypes.get_errno()
+                if err == errno.ECONNREFUSED and not retried:  # an earlier ICMP error
+                    retried = True
+                    continue
+                if err in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ENOBUFS, errno.EINTR):
+                    return sent
+                raise OSError(err, f"sendmmsg: {errno.errorcode.get(err, err)}")
+            sent += n
+            if n < len(chunk):
+                return sent
+        return sent
+
+    def _send_loop(self, datagrams: list[bytes]) -> int:
+        for i, d in enumerate(datagrams):
+            try:
+                if self.peer is None:
+                    self.sock.send(d, MSG_DONTWAIT)
+                else:
+                    self.sock.sendto(d, MSG_DONTWAIT, self.peer)
+            except (BlockingIOError, InterruptedError):
+                return i
+            except ConnectionRefusedError:
+                continue
+            except OSError as exc:
+                if exc.errno == errno.ENOBUFS:
+                    return i
+                raise
+        return len(datagrams)
