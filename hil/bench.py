@@ -256,10 +256,26 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
 
 
 def main_bench(args: argparse.Namespace) -> int:
+    """Every section (or those of ``--only``); with ``--baseline REV`` also the lockstep
+    transports at REV beside the working tree (:mod:`hil.bench_baseline`)."""
     quick = bool(getattr(args, "quick", False))
+    only = getattr(args, "only", None) or []
+    baseline = getattr(args, "baseline", None)
+    sections = dict(SECTIONS)
+    if baseline:
+        from hil.bench_baseline import compare
+
+        repeat = getattr(args, "repeat", None) or (1 if quick else 3)
+        sections[f"baseline {baseline}"] = lambda q: compare(baseline, repeat)
+    if "syscalls" in only:
+        from hil.bench_syscalls import bench_syscalls
+
+        sections["syscalls"] = lambda q: bench_syscalls(q, baseline)
     print(f"{'benchmark':56s} {'value':>12s}  unit  target")
-    for name, fn in SECTIONS.items():
-        print(f"-- {name}")
+    for name, fn in sections.items():
+        if only and name.split()[0] not in only:
+            continue
+        print(f"-- {name}", flush=True)
         for label, value, unit, target in fn(quick):
-            print(f"{label:56s} {value:12.4g}  {unit:4s}  {target}")
+            print(f"{label:56s} {value:12.4g}  {unit:4s}  {target}", flush=True)
     return 0

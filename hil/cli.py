@@ -109,6 +109,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     bp = sub.add_parser("bench", help="speed targets (model step, mission, transports)")
     bp.add_argument("--quick", action="store_true", help="fewer repetitions")
+    bp.add_argument("--only", action="append", metavar="SECTION",
+                    help="run only this section (model, mission, transports, firmware, "
+                         "baseline, syscalls; repeatable)")
+    bp.add_argument("--baseline", metavar="REV", help="also time the lockstep transports at "
+                    "git revision REV (a temporary worktree) beside the working tree")
+    bp.add_argument("--repeat", type=int, metavar="N", help="--baseline: runs per side and "
+                    "transport (default 3, 1 with --quick)")
     bp.set_defaults(fn=_cmd_bench)
 
     vs = sub.add_parser("vcan-shell", help="run a command in a user-mode Linux guest whose "

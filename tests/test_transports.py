@@ -266,3 +266,206 @@ def test_a_lost_hub_is_a_can_operation_error():
         bus.shutdown()
     finally:
         lsock.close()
+
+
+# --- batched paths: one read for everything pending, one write per tick ---------------------
+
+
+def test_hub_hands_a_ticks_frames_over_in_one_batch():
+    srv = HubServer(0)
+    _serve(srv)
+    a = CanTransport("torkhub", f"127.0.0.1:{srv.port}")
+    b = CanTransport("torkhub", f"127.0.0.1:{srv.port}")
+    try:
+        _wait_clients(srv, 2)
+        frames = FRAMES * 4
+        a.send(frames, 1.25)
+        got = []
+        while len(got) < len(frames):
+            batch = b.recv_batch(1.0)
+            assert batch, "nothing arrived"
+            got += batch
+        assert got == frames and b.recv_batch(0.05) == []
+        assert b.stats()["frames_received"] == len(frames)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_hub_clients_take_the_local_socket_and_fall_back_to_tcp():
+    srv = HubServer(0)
+    _serve(srv)
+    local = CanHubBus(channel=f"127.0.0.1:{srv.port}")
+    tcp = CanHubBus(channel=f"127.0.0.1:{srv.port}", local=False)
+    try:
+        assert local._sock.family == socket.AF_UNIX
+        assert tcp._sock.family == socket.AF_INET
+        _wait_clients(srv, 2)
+        local.send_raw(FRAMES, 0.5)
+        got = []
+        deadline = time.monotonic() + 2.0
+        while len(got) < 3 and time.monotonic() < deadline:
+            frames, _ = tcp.drain_raw()
+            got += frames
+        assert got == FRAMES
+    finally:
+        local.shutdown()
+        tcp.shutdown()
+
+
+def test_hub_capture_is_what_python_cans_writer_writes(tmp_path):
+    """The hub formats its candump -L capture itself (in bulk); line for line it is python-can's
+    CanutilsLogWriter's output, extended and remote frames and a timestamp below the first
+    one included."""
+    from hil.transports.canhub import CandumpLog
+
+    msgs = [can.Message(timestamp=2.5, arbitration_id=0x123, is_extended_id=False,
+                        data=b"\x01\xab"),
+            can.Message(timestamp=1.0, arbitration_id=0x1ABCDEF, is_extended_id=True,
+                        data=bytes(range(8))),
+            can.Message(timestamp=3.000001, arbitration_id=0x7FF, is_extended_id=False,
+                        is_remote_frame=True, dlc=4),
+            can.Message(timestamp=4.0, arbitration_id=0x10, is_extended_id=False, data=b"")]
+    ours = CandumpLog(str(tmp_path / "ours.log"))
+    ours.write(b"".join(pack(m) for m in msgs[:2]))
+    ours.write(b"".join(pack(m) for m in msgs[2:]))
+    ours.close()
+    ref = can.CanutilsLogWriter(str(tmp_path / "ref.log"), channel="can0")
+    for m in msgs:
+        ref.on_message_received(unpack(pack(m)))
+    ref.stop()
+    assert (tmp_path / "ours.log").read_text() == (tmp_path / "ref.log").read_text()
+
+
+@pytest.mark.parametrize("use_mmsg", [True, False])
+def test_multisocket_moves_many_datagrams_per_call(use_mmsg):
+    from hil.transports.mmsg import MultiSocket
+
+    a, b = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    try:
+        for s in (a, b):
+            s.bind(("127.0.0.1", 0))
+        ma = MultiSocket(a, 64, 8, b.getsockname(), use_mmsg=use_mmsg)
+        mb = MultiSocket(b, 64, 8, use_mmsg=use_mmsg)
+        sent = [bytes([i]) * (i + 1) for i in range(20)]
+        assert ma.send_all(sent) == 20
+        got, more = [], True
+        while more:
+            batch, more = mb.recv_all()
+            assert len(batch) <= 8
+            got += batch
+        assert got == sent
+        assert mb.recv_all() == ([], False)  # nothing queued: no wait, nothing
+    finally:
+        a.close()
+        b.close()
+
+
+def test_multisocket_counts_a_datagram_too_long_for_its_slot():
+    from hil.transports.mmsg import MultiSocket
+
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    try:
+        ms = MultiSocket(b, 8, 4)
+        a.send(b"0123456789")
+        a.send(b"ok")
+        assert ms.recv_all()[0] == [b"ok"] and ms.truncated == 1
+    finally:
+        a.close()
+        b.close()
+
+
+class _FakeCanBus:
+    """What the socketcan path uses of python-can's bus: the raw socket (a datagram socket
+    pair stands in for CAN_RAW) and the protocol."""
+
+    protocol = can.CanProtocol.CAN_20
+
+    def __init__(self, sock):
+        self.socket = sock
+
+
+def test_socketcan_path_reads_can_frames_and_passes_over_error_remote_and_extended():
+    from hil.transports.fastpath import (
+        CAN_EFF_FLAG,
+        CAN_ERR_FLAG,
+        CAN_FRAME,
+        CAN_RTR_FLAG,
+        _SocketcanPath,
+    )
+
+    kernel, ours = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    try:
+        path = _SocketcanPath(_FakeCanBus(ours))
+        for fid, data in [(0x100, b"\x01\x02\x03"), (0x7FF, bytes(8))]:
+            kernel.send(CAN_FRAME.pack(fid, len(data), data))
+        kernel.send(CAN_FRAME.pack(CAN_ERR_FLAG | 0x4, 8, bytes(8)))
+        kernel.send(CAN_FRAME.pack(CAN_RTR_FLAG | 0x123, 0, b""))
+        kernel.send(CAN_FRAME.pack(CAN_EFF_FLAG | 0x100, 2, b"\x05\x06"))
+        frames, more = path.drain()
+        assert frames == [(0x100, b"\x01\x02\x03"), (0x7FF, bytes(8))] and not more
+        assert path.stats()["error_frames"] == 1 and path.stats()["other_frames"] == 2
+        path.send([(0x020, b"\xaa" * 8), (0x021, b"\xbb")], 0.0)  # one sendmmsg
+        assert kernel.recv(64) == CAN_FRAME.pack(0x020, 8, b"\xaa" * 8)
+        assert kernel.recv(64) == CAN_FRAME.pack(0x021, 1, b"\xbb")
+        with pytest.raises(can.CanOperationError):
+            path.send([(0x800, b"")], 0.0)  # not a standard id
+    finally:
+        kernel.close()
+        ours.close()
+
+
+class _FakeMulticast:
+    def __init__(self, sock, port):
+        self._socket, self.group, self.port, self.max_buffer = sock, "127.0.0.1", port, 4096
+        self.ip_version = 4
+
+
+def test_multicast_path_is_python_cans_wire_format_and_survives_garbage():
+    """udp_multicast datagrams are python-can's (a msgpack map per frame, byte for byte what
+    pack_message makes); a datagram that is not a frame is counted, never raised."""
+    from can.interfaces.udp_multicast.utils import pack_message
+
+    from hil.transports.fastpath import _MulticastPath
+
+    a, b = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    try:
+        for s in (a, b):
+            s.bind(("127.0.0.1", 0))
+        bus = type("Bus", (), {"protocol": can.CanProtocol.CAN_20})()
+        bus._multicast = _FakeMulticast(a, b.getsockname()[1])
+        tx = _MulticastPath(bus)
+        for ts, fid, data in [(0.01, 0x100, bytes(8)), (12.5, 0x7FF, b"\x01\x02")]:
+            ref = pack_message(can.Message(arbitration_id=fid, data=data, is_extended_id=False,
+                                           timestamp=ts))
+            assert tx.datagram(fid, data, ts) == ref
+        tx.send(FRAMES, 1.0)
+        a.sendto(b"\xc1 not msgpack", b.getsockname())
+        a.sendto(pack_message(can.Message(arbitration_id=0x1234, is_extended_id=True)),
+                 b.getsockname())
+        bus_b = type("Bus", (), {"protocol": can.CanProtocol.CAN_20})()
+        bus_b._multicast = _FakeMulticast(b, a.getsockname()[1])
+        rx = _MulticastPath(bus_b)
+        time.sleep(0.05)
+        frames, _ = rx.drain()
+        assert frames == FRAMES
+        assert rx.stats()["bad_datagrams"] == 1 and rx.stats()["other_frames"] == 1
+    finally:
+        a.close()
+        b.close()
+
+
+def test_udp_transport_takes_every_queued_datagram_in_one_batch():
+    pa, pb = free_udp_ports(2)
+    a, b = UdpTransport(pa, pb), UdpTransport(pb, pa)
+    try:
+        a.send([b"one", b"", b"two", b"three"])
+        got = []
+        deadline = time.monotonic() + 2.0
+        while len(got) < 3 and time.monotonic() < deadline:
+            got += b.recv_batch(1.0)
+        assert got == [b"one", b"two", b"three"] and b.recv_batch(0.05) == []
+        assert a.stats()["datagrams_sent"] == 3 and b.stats()["datagrams_received"] == 3
+    finally:
+        a.close()
+        b.close()

@@ -84,6 +84,8 @@ class CanTransport:
         self.echoes = 0
         self.ignore_ids: set[int] = set()  # our own frames, when the bus echoes them
         self._fast = fast_path(self.bus, iface)
+        if self._fast is not None and options.get("receive_own_messages"):
+            self._fast.echoes = True
         self._more = False  # the last read may have left frames queued
         self._pending: deque[tuple[int, bytes]] = deque()  # read, not yet handed out
 
@@ -94,6 +96,9 @@ class CanTransport:
         try:
             if self._fast is not None:
                 self._fast.send(frames, timestamp)
+                # a bus that echoes has our frames queued for us already: the next read
+                # takes them before it waits (one wake-up per tick fewer)
+                self._more = self._more or self._fast.echoes
             else:
                 for fid, data in frames:
                     self.bus.send(can.Message(arbitration_id=fid, data=data,

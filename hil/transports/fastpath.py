@@ -14,7 +14,8 @@ tick's frames on the bus's own socket in as few system calls as the backend allo
   what ``can.interfaces.udp_multicast`` sends), one ``sendmmsg`` / ``recvmmsg``.
 
 Each path has ``fileno()`` (to wait on), ``drain() -> (frames, more)`` (no waiting; ``more``:
-the read was full, read again before waiting), ``send(frames, timestamp)`` and ``stats()``.
+the read was full, read again before waiting), ``send(frames, timestamp)``, ``stats()`` and
+``echoes`` (the bus hands a node its own frames back).
 Error, remote and extended frames are counted and passed over (the TORK bus is standard-id
 data frames); a datagram that is not a frame is counted, never raised.
 """
@@ -56,6 +57,8 @@ def fast_path(bus: can.BusABC, interface: str | None) -> Any | None:
 
 
 class _HubPath:
+    echoes = False  # the hub never sends a client its own frames
+
     def __init__(self, bus) -> None:
         self.bus = bus
         self.fileno = bus.fileno
@@ -91,6 +94,7 @@ class _DatagramPath:
 
 class _SocketcanPath(_DatagramPath):
     def __init__(self, bus) -> None:
+        self.echoes = False  # True with receive_own_messages (set by CanTransport)
         fd = getattr(bus, "protocol", None) is can.CanProtocol.CAN_FD
         self.ms = MultiSocket(bus.socket, 72 if fd else CAN_FRAME.size, 64)
         self.error_frames = 0
@@ -125,6 +129,8 @@ class _SocketcanPath(_DatagramPath):
 
 
 class _MulticastPath(_DatagramPath):
+    echoes = True  # multicast loopback: every node hears its own datagrams
+
     def __init__(self, bus) -> None:
         import msgpack
 
@@ -158,15 +164,19 @@ class _MulticastPath(_DatagramPath):
             out.append((aid, data))
         return out, more
 
+    def datagram(self, fid: int, data: bytes, timestamp: float) -> bytes:
+        """A frame's datagram, byte for byte what python-can's ``pack_message`` makes of
+        ``can.Message(arbitration_id=fid, data=data, is_extended_id=False, timestamp=...)``."""
+        return self.pack({"timestamp": timestamp, "arbitration_id": fid,
+                          "is_extended_id": False, "is_remote_frame": False,
+                          "is_error_frame": False, "channel": None, "dlc": len(data),
+                          "data": data, "is_fd": False, "bitrate_switch": False,
+                          "error_state_indicator": False})
+
     def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
-        """One datagram per frame, exactly as python-can's ``pack_message`` makes it for
-        ``can.Message(arbitration_id=fid, data=data, is_extended_id=False, timestamp=ts)``."""
-        pack, ts = self.pack, timestamp
-        self._send_all([pack({"timestamp": ts, "arbitration_id": fid, "is_extended_id": False,
-                              "is_remote_frame": False, "is_error_frame": False, "channel": None,
-                              "dlc": len(data), "data": data, "is_fd": False,
-                              "bitrate_switch": False, "error_state_indicator": False})
-                        for fid, data in frames])
+        """One datagram per frame, all in one ``sendmmsg``."""
+        dg = self.datagram
+        self._send_all([dg(fid, data, timestamp) for fid, data in frames])
 
     def stats(self) -> dict:
         return {"bad_datagrams": self.bad_datagrams, "other_frames": self.other_frames,
