@@ -19,20 +19,26 @@ def wrap_pi(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def j1(phi: float, theta: float, psi: float) -> tuple[tuple[float, float, float], ...]:
-    """The rows of J1(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi), body -> NED."""
+def _j1(phi: float, theta: float, psi: float) -> tuple[float, ...]:
+    """J1(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi), row by row, as one flat 9-tuple."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    return ((cp * ct, cp * st * sf - sp * cf, sp * sf + cp * cf * st),
-            (sp * ct, cf * cp + sf * st * sp, st * sp * cf - cp * sf),
-            (-st, ct * sf, ct * cf))
+    return (cp * ct, cp * st * sf - sp * cf, sp * sf + cp * cf * st,
+            sp * ct, cf * cp + sf * st * sp, st * sp * cf - cp * sf,
+            -st, ct * sf, ct * cf)
+
+
+def j1(phi: float, theta: float, psi: float) -> tuple[tuple[float, float, float], ...]:
+    """The rows of J1(phi, theta, psi) = Rz(psi) Ry(theta) Rx(phi), body -> NED."""
+    m = _j1(phi, theta, psi)
+    return m[0:3], m[3:6], m[6:9]
 
 
 def ned_velocity(phi: float, theta: float, psi: float, u: float, v: float,
                  w: float) -> tuple[float, float, float]:
     """NED velocity (north, east, down) of body velocity (u, v, w): J1 (u, v, w)."""
-    (a, b, c), (d, e, f), (g, h, i) = j1(phi, theta, psi)
+    a, b, c, d, e, f, g, h, i = _j1(phi, theta, psi)
     return a * u + b * v + c * w, d * u + e * v + f * w, g * u + h * v + i * w
 
 

@@ -9,7 +9,7 @@ import struct
 
 from protocol.errors import ProtocolError
 from protocol.generated import mavlink_tork as mavlink
-from protocol.geometry import body_to_ned, euler_to_quaternion
+from protocol.geometry import body_to_ned, euler_to_quaternion, ned_velocity
 from protocol.mavlink import gcs
 from protocol.mavlink.framing import pack_packet
 from protocol.mavlink.layout import (
@@ -122,7 +122,7 @@ class MavlinkEncoder:
         if t_us is None:
             return None
         qw, qx, qy, qz = euler_to_quaternion(phi, theta, psi)
-        n, e, d = body_to_ned(a, vel)
+        n, e, d = ned_velocity(phi, theta, psi, u, v, w)
         alt = round_finite(-depth * 1000.0)
         vx, vy, vz = round_finite(n * 100.0), round_finite(e * 100.0), round_finite(d * 100.0)
         if not (-2**31 <= alt < 2**31 and -32768 <= vx <= 32767 and -32768 <= vy <= 32767
