@@ -39,6 +39,7 @@ It imports nothing of the plant: it sees only what the bus carries. Outputs in `
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -92,6 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", required=True)
     ap.add_argument("--run-id", default="run")
     ap.add_argument("--crash-after-ticks", type=int, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--ready-file", help=argparse.SUPPRESS)  # written once on the bus
     ap.add_argument("--no-rerun", action="store_true")
     return ap
 
@@ -499,6 +501,9 @@ def main(argv: list[str] | None = None) -> int:
     except (TransportError, OSError) as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_TRANSPORT
+    if args.ready_file:  # the orchestrator starts a real-time plant once this is there
+        with contextlib.suppress(OSError):
+            Path(args.ready_file).write_text("ready\n")
     rc, error = EXIT_OK, None
     try:
         rc = proc.run_lockstep() if args.mode == "lockstep" else proc.run_realtime()

@@ -210,6 +210,15 @@ def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "
     raise TransportUnavailable(f"unknown transport {transport!r}")
 
 
+def _wait_ready(path: Path, proc: subprocess.Popen, timeout_s: float = 60.0) -> None:
+    """Until the autopilot says it is on the bus (``--ready-file``), has exited, or
+    ``timeout_s`` passed: a real-time plant started first would fly its first ticks
+    uncommanded for as long as the autopilot takes to start (seconds on a busy machine)."""
+    deadline = time.monotonic() + timeout_s
+    while not path.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
 def _wait_tcp(port: int, proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
     import socket
 
@@ -285,7 +294,15 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                                       *ap_cmd], stdout_pipe=True)
             watched = {"netns": p}
         else:
-            watched = {"autopilot": group.start("autopilot", ap_cmd),
+            ready = out_dir / "autopilot.ready"
+            with contextlib.suppress(FileNotFoundError):
+                ready.unlink()
+            if mode == "realtime":  # the plant's clock starts once the autopilot listens
+                ap_cmd += ["--ready-file", str(ready)]
+            ap = group.start("autopilot", ap_cmd)
+            if mode == "realtime":
+                _wait_ready(ready, ap)
+            watched = {"autopilot": ap,
                        "plant-server": group.start("plant-server", plant_cmd,
                                                    stdout_pipe=True)}
         stdout = next(p for p in watched.values() if p.stdout is not None).stdout

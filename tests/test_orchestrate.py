@@ -64,19 +64,20 @@ def test_stop_all_stops_the_group_of_a_leader_that_already_exited(tmp_path):
         leader.wait(10)
         assert _running(orphan)
         t0 = time.monotonic()
-        group.stop_all(grace_s=5.0)
-        assert _gone_within(orphan, 2.0), "the leader's child outlived stop_all"
-        assert time.monotonic() - t0 < 4.0  # SIGTERM did it, no wait for the grace time
+        group.stop_all(grace_s=30.0)
+        assert _gone_within(orphan, 5.0), "the leader's child outlived stop_all"
+        assert time.monotonic() - t0 < 10.0  # SIGTERM did it, no wait for the 30 s grace
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.kill(orphan, signal.SIGKILL)
 
 
 def test_stop_all_kills_a_group_that_ignores_sigterm(tmp_path):
-    code = "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(60)"
+    code = ("import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); "
+            "print('ignoring', flush=True); time.sleep(60)")
     group = ChildGroup(tmp_path)
-    p = group.start("stubborn", [sys.executable, "-c", code])
-    time.sleep(0.3)  # let it install the handler
+    p = group.start("stubborn", [sys.executable, "-c", code], stdout_pipe=True)
+    assert p.stdout.readline() == b"ignoring\n"  # the handler is in place (however slow)
     group.stop_all(grace_s=0.5)
     assert p.returncode == -signal.SIGKILL
 
