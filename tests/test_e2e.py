@@ -89,6 +89,12 @@ def test_python_can_remote_serves_the_bus_too(smoke, tmp_path):
     assert s["trajectory_sha256"] == ref["trajectory_sha256"]
 
 
+# Real-time tests assert what holds on a busy two-core machine: the pacing (a 6 s mission
+# cannot end sooner), no lost ticks, the failsafe and the timeouts firing, and timing bounds ten
+# times the targets; the targets themselves (jitter p99 <= 200 us, ...) are measured by
+# `make bench` (hil/bench.py), never asserted here.
+
+
 @pytest.mark.parametrize("transport", ["can-server", "mavlink"])
 def test_realtime_run_paces_itself_and_passes(transport, smoke, tmp_path):
     need(transport)
@@ -100,10 +106,32 @@ def test_realtime_run_paces_itself_and_passes(transport, smoke, tmp_path):
     tr, s, crashed = run_processes(sc, transport, "realtime", tmp_path, progress=False)
     wall = time.monotonic() - t0
     assert not crashed
-    assert 5.5 < wall < 30.0  # real time: the 6 s mission takes about 6 s
-    assert s["loop"]["jitter_us"]["p50"] < 1000.0
+    pj = json.loads((tmp_path / "plant.json").read_text())
+    aj = json.loads((tmp_path / "autopilot.json").read_text())
+    assert 6.0 - 0.011 < pj["loop_wall_s"] < 12.0  # paced by the clock: not faster
+    assert 6.0 < wall < 60.0
+    assert pj["ticks"] == 600  # no tick lost
+    assert aj["ticks"] >= 590  # the plant starts once the autopilot is on the bus
+    assert s["loop"]["jitter_us"]["p50"] < 10_000.0  # 10x the 1 ms a step may start late
     assert s["loop"]["overruns"] is not None
     assert s["acceptance"]["passed"], [c for c in s["acceptance"]["checks"] if not c["passed"]]
+
+
+def test_realtime_sensor_loss_enters_failsafe(smoke, tmp_path):
+    """Real time: the depth frames stop at 2 s; the autopilot fails safe on its wall clock
+    (0.25 s plus the depth period), whatever else the machine does (bound: ten times that)."""
+    sc = _short(smoke, 4.0)
+    sc = replace(sc, acceptance_base=replace(sc.acceptance_base, depth_error_end_m=10.0,
+                                             heading_error_end_deg=90.0, roll_end_deg=90.0,
+                                             surge_error_end_m_s=2.0))
+    _, s, crashed = run_processes(sc, "can-server", "realtime", tmp_path, progress=False,
+                                  faults=["off:nav_depth:from_s=2"])
+    assert not crashed
+    aj = json.loads((tmp_path / "autopilot.json").read_text())
+    ev = [e for e in aj["events"] if e["event"] == "failsafe"]
+    assert len(ev) == 1 and ev[0]["cause"] == "SENSOR_TIMEOUT" and ev[0]["kinds"] == ["depth"]
+    assert 2.25 <= ev[0]["t_s"] <= 2.0 + 10 * 0.26
+    assert aj["mode_final"] == "FAILSAFE"
 
 
 def _short(smoke, seconds):
@@ -378,5 +406,6 @@ def test_realtime_at_150_hz_ends_on_the_plants_last_tick(smoke, tmp_path):
     wall = time.monotonic() - t0
     assert not crashed
     aj = json.loads((tmp_path / "autopilot.json").read_text())
-    assert aj["exit_code"] == 0 and aj["ticks"] >= 200  # of 300: those before it started are lost
-    assert wall < 15.0  # not the 20 s idle timeout
+    # exit 0: it saw the plant's last tick (else: exit 4 after its 20 s idle timeout)
+    assert aj["exit_code"] == 0 and aj["ticks"] >= 290  # of 300 (it is on the bus first)
+    assert wall < 20.0
