@@ -289,15 +289,16 @@ def _pump(chunks: dict[int, list[bytes]], copy: dict[int, BinaryIO], deadline: f
 
 
 def guest_pids(umid: str) -> list[int]:
-    """Running processes (zombies aside) of the guest with that ``umid``."""
-    needle = f"umid={umid}".encode() + b"\0"
+    """Running processes (zombies aside) with an argument ``umid=UMID...`` (the whole umid,
+    or its start: ``vcan-PID-`` for every guest of process PID)."""
+    needle = f"umid={umid}".encode()
     out = []
     for e in os.listdir("/proc"):
         if not e.isdigit():
             continue
         try:
             with open(f"/proc/{e}/cmdline", "rb") as fh:
-                if needle not in fh.read() + b"\0":
+                if not any(a.startswith(needle) for a in fh.read().split(b"\0")):
                     continue
             with open(f"/proc/{e}/stat", "rb") as fh:
                 stat = fh.read()

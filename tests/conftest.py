@@ -1,4 +1,5 @@
-"""Shared fixtures, and the skip record for the last line of ``make test`` (hil/skips.py)."""
+"""Shared fixtures, the skip record for the last line of ``make test`` (hil/skips.py), and the
+hooks that run the socketcan tests on a kernel vcan0 (tests/socketcan_guest.py)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from socketcan_guest import (  # noqa: F401  (hooks: socketcan tests on a kernel vcan0)
+    pytest_collection_modifyitems,
+    pytest_configure,
+    pytest_runtest_logreport,
+    pytest_runtest_setup,
+)
 
 from plant_server.model import default_params
 

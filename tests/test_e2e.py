@@ -1,8 +1,9 @@
 """End to end across processes: one suite, re-run on every transport the machine has.
 
-The vcan case runs where vcan0 exists and skips with the reason elsewhere (no kernel CAN);
-can-server (the CAN hub on 127.0.0.1), udp-multicast (in a private network namespace) and
-MAVLink/UDP run everywhere. Lockstep runs must give the in-process trajectory with the same
+The socketcan case (marker ``socketcan``) runs on a kernel vcan0: on the host when its kernel
+has CAN, else inside the user-mode Linux guest (tests/socketcan_guest.py); can-server (the CAN
+hub on 127.0.0.1), udp-multicast (in a private network namespace) and MAVLink/UDP run
+everywhere. Lockstep runs must give the in-process trajectory with the same
 link's quantization bit for bit.
 """
 
@@ -59,7 +60,8 @@ def reference_sha(table):
     return out
 
 
-@pytest.mark.parametrize("transport", TRANSPORTS)
+@pytest.mark.parametrize("transport", [pytest.param(t, marks=pytest.mark.socketcan)
+                                       if t == "socketcan" else t for t in TRANSPORTS])
 def test_table_7_2_lockstep_is_bit_identical_to_inproc(transport, table, reference_sha, tmp_path):
     need(transport)
     tr, s, crashed = run_processes(table, transport, "lockstep", tmp_path, progress=False)
