@@ -501,7 +501,7 @@ def main(argv: list[str] | None = None) -> int:
     except (TransportError, OSError) as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_TRANSPORT
-    if args.ready_file:  # the orchestrator starts a real-time plant once this is there
+    if args.ready_file:  # on the bus: the plant (--start-after) publishes its first tick
         with contextlib.suppress(OSError):
             Path(args.ready_file).write_text("ready\n")
     rc, error = EXIT_OK, None

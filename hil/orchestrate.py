@@ -165,8 +165,8 @@ def _raise_interrupt(signum, frame):
 CAN_SERVERS = ("hub", "python-can-remote")
 
 
-def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "hub"
-               ) -> tuple[list[str], list[str], dict[str, Any]]:
+def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "hub",
+               mode: str = "lockstep") -> tuple[list[str], list[str], dict[str, Any]]:
     """Command-line arguments that put plant and autopilot on ``transport`` (the caller adds
     ``--spin-us``: the same for every transport)."""
     info: dict[str, Any] = {}
@@ -187,8 +187,10 @@ def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "
         # the hub writes the bus capture, off the plant's critical path. It starts beside the
         # plant and the autopilot (their clients retry the connection while it comes up)
         (port,) = free_ports(1)
+        hold = ["--capture-hold-mb", "64"] if mode == "lockstep" else []
         group.start("canhub", [PY, "-m", "hil.transports.canhub", "--port", str(port),
-                               "--port-file", str(port_file), "--capture", str(out / "bus.log")])
+                               "--port-file", str(port_file), "--capture", str(out / "bus.log"),
+                               *hold])
         info["can_server"] = f"torkhub 127.0.0.1:{port}"
         a = ["--link", "can", "--can-interface", "torkhub", "--can-channel", f"127.0.0.1:{port}"]
         return [*a, "--no-capture"], list(a), info
@@ -208,15 +210,6 @@ def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "
                 ["--link", "mavlink", "--mavlink-port", str(ap), "--mavlink-peer-port", str(pp)],
                 info)
     raise TransportUnavailable(f"unknown transport {transport!r}")
-
-
-def _wait_ready(path: Path, proc: subprocess.Popen, timeout_s: float = 60.0) -> None:
-    """Until the autopilot says it is on the bus (``--ready-file``), has exited, or
-    ``timeout_s`` passed: a real-time plant started first would fly its first ticks
-    uncommanded for as long as the autopilot takes to start (seconds on a busy machine)."""
-    deadline = time.monotonic() + timeout_s
-    while not path.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
 
 
 def _wait_tcp(port: int, proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
@@ -277,16 +270,21 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     pids: dict[str, int] = {}
     try:
         spin = SPIN_US if mode == "lockstep" else 0.0
-        plant_link, ap_link, info = _link_args(transport, out_dir, group, can_server)
+        plant_link, ap_link, info = _link_args(transport, out_dir, group, can_server, mode)
         plant_link += ["--spin-us", str(spin)]
         ap_link += ["--spin-us", str(spin)]
         common = ["--scenario", str(effective), "--mode", mode, "--out", str(out_dir),
                   "--run-id", run_id]
         fault_args = [x for f in faults for x in ("--fault", f)]
+        # both start at once; the plant's first tick waits until the autopilot is on the bus
+        ready = out_dir / "autopilot.ready"
+        with contextlib.suppress(FileNotFoundError):
+            ready.unlink()
         plant_cmd = [PY, "-m", "plant_server.server", *common, *plant_link, *fault_args,
-                     *(extra_plant or [])]
+                     "--start-after", str(ready), *(extra_plant or [])]
         ap_cmd = [PY, "-m", "autopilot.process", *common, *ap_link, "--controllers",
-                  controllers, *fault_args, *(extra_autopilot or [])]
+                  controllers, *fault_args, "--ready-file", str(ready),
+                  *(extra_autopilot or [])]
         if transport == "udp-multicast":
             pid_file = out_dir / "netns.pids"
             p = group.start("netns", ["unshare", "-n", PY, "-m", "hil.transports.netns",
@@ -294,15 +292,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                                       *ap_cmd], stdout_pipe=True)
             watched = {"netns": p}
         else:
-            ready = out_dir / "autopilot.ready"
-            with contextlib.suppress(FileNotFoundError):
-                ready.unlink()
-            if mode == "realtime":  # the plant's clock starts once the autopilot listens
-                ap_cmd += ["--ready-file", str(ready)]
-            ap = group.start("autopilot", ap_cmd)
-            if mode == "realtime":
-                _wait_ready(ready, ap)
-            watched = {"autopilot": ap,
+            watched = {"autopilot": group.start("autopilot", ap_cmd),
                        "plant-server": group.start("plant-server", plant_cmd,
                                                    stdout_pipe=True)}
         stdout = next(p for p in watched.values() if p.stdout is not None).stdout

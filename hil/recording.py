@@ -191,8 +191,9 @@ class TlogWriter:
 
 
 class CandumpWriter:
-    """candump -L log through python-can's CanutilsLogWriter (timestamps = sim time). Frames
-    are kept in memory during the run and written at ``close`` (no file I/O per tick)."""
+    """candump -L log, line for line as python-can's CanutilsLogWriter writes it (timestamps =
+    sim time). Frames are kept in memory during the run and written at ``close`` (no file I/O
+    per tick), formatted in bulk by :class:`hil.transports.canhub.CandumpLog`."""
 
     def __init__(self, path: Path, channel: str = "can0") -> None:
         self.path, self.channel = path, channel
@@ -202,12 +203,11 @@ class CandumpWriter:
         self.frames.append((t_s, frame_id, data))
 
     def close(self) -> None:
-        import can
+        from hil.transports.canhub import RECORD, CandumpLog
 
-        w = can.CanutilsLogWriter(str(self.path), channel=self.channel)
+        log = CandumpLog(str(self.path), channel=self.channel)
         try:
-            for t_s, fid, data in self.frames:
-                w.on_message_received(can.Message(timestamp=t_s, arbitration_id=fid,
-                                                  data=data, is_extended_id=False))
+            rec = RECORD.pack
+            log.write(b"".join(rec(t_s, fid, len(data), data) for t_s, fid, data in self.frames))
         finally:
-            w.stop()
+            log.close()

@@ -87,6 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--run-id", default="run", help="rerun recording id shared by the run")
     ap.add_argument("--no-rerun", action="store_true")
     ap.add_argument("--no-capture", action="store_true")
+    ap.add_argument("--start-after", help=argparse.SUPPRESS)  # a file the autopilot writes
     return ap
 
 
@@ -136,6 +137,7 @@ class PlantServer:
         self.rx_total = np.zeros(n)  # frames received so far, per tick
         self.rejected_total = np.zeros(n)  # commands rejected (E2E or range) so far
         self.k_done = 0
+        self._row = None  # tick k's rows not yet written (lockstep)
         self.error: str | None = None
         self.events: list[dict] = []
 
@@ -190,18 +192,20 @@ class PlantServer:
             t_k = k * self.dt
             sensed = self._sensed(t_k)
             self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
+            self._record()  # tick k-1's rows, while the autopilot works on tick k
             timed = k % WAIT_TIMED_EVERY == 0
             t_wait = clock() if timed else 0.0
             if not self._await_answer(k, t_k, sensed):
                 return EXIT_LOCKSTEP_LOST
             if timed:
                 self.wait_s[k] = clock() - t_wait
-            self._apply_and_advance(k, self.node.command_now())
+            self._apply_and_advance(k, self.node.command_now(), record=False)
             if k % PROGRESS_EVERY == 0:
                 now = clock()
                 if now - last_progress > 0.5:
                     print(f"progress {t_k + self.dt:.3f}", flush=True)
                     last_progress = now
+        self._record()
         # the end marker: the final state and tick n, which needs no answer
         t_n = self.n * self.dt
         self._send(self.node.publish(self.n, t_n, self._sensed(t_n), self.plant.actuators),
@@ -283,19 +287,33 @@ class PlantServer:
                 last_progress = now
         return EXIT_OK
 
-    def _apply_and_advance(self, k: int, cmd) -> None:
+    def _apply_and_advance(self, k: int, cmd, record: bool = True) -> None:
+        """Command, integrate [t_k, t_k+1]; the rows of tick k are written now or, with
+        ``record=False`` (lockstep), by :meth:`_record` once tick k+1 is out (the plant
+        waits for the answer then; nothing in between changes what the rows hold)."""
         self.plant.command(cmd)
-        self.gamma[k] = self.plant.gamma()
+        self._row = (k, self.plant.gamma(), cmd)
+        self.plant.advance(self.dt)
+        self.k_done = k + 1
+        if not all(map(math.isfinite, self.plant.state)):
+            self._record()
+            raise ArithmeticError(f"non-finite plant state after tick {k}")
+        if record:
+            self._record()
+
+    def _record(self) -> None:
+        """The rows of the last tick advanced (see :meth:`_apply_and_advance`)."""
+        if self._row is None:
+            return
+        k, gamma, cmd = self._row
+        self._row = None
+        self.gamma[k] = gamma
         self.cmd_rx[k] = (cmd.upper_rudder_rad, cmd.lower_rudder_rad, cmd.port_stern_rad,
                           cmd.stbd_stern_rad, cmd.x_prop_n, cmd.k_prop_nm)
-        self.plant.advance(self.dt)
         self.state[k + 1] = self.plant.state
         self.rx_total[k] = self.transport.received
         c = self.node.cmd
         self.rejected_total[k] = sum(c.rejected_e2e.values()) + sum(c.rejected_range.values())
-        self.k_done = k + 1
-        if not all(map(math.isfinite, self.plant.state)):
-            raise ArithmeticError(f"non-finite plant state after tick {k}")
 
     # --- outputs -------------------------------------------------------------------------------
     def _flush_timeline(self) -> None:
@@ -324,6 +342,7 @@ class PlantServer:
         tl.points("/world/vehicle", ticks, t, self.state[: n + 1, :3])
 
     def finish(self, rc: int) -> None:
+        self._record()  # a run stopped between a tick's advance and its rows
         n = self.k_done
         self._flush_timeline()
         if self.timeline.enabled:
@@ -363,6 +382,16 @@ class PlantServer:
         (self.out / "plant.json").write_text(json.dumps(info, indent=2) + "\n")
 
 
+def _wait_for(path: Path, timeout_s: float) -> None:
+    """Until ``path`` exists or ``timeout_s`` passed (then the run starts anyway, and tick 0
+    is published again until the autopilot answers). Both processes start at once; the
+    plant's first tick then finds the autopilot listening (nothing lost before it, no wait
+    for a retransmission) and a real-time plant flies no uncommanded ticks."""
+    deadline = time.monotonic() + timeout_s
+    while not path.exists() and time.monotonic() < deadline:
+        time.sleep(0.005)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     install_stop_handlers()
@@ -372,6 +401,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plant-server: {exc}", file=sys.stderr)
         return EXIT_TRANSPORT if isinstance(exc, TransportError | OSError) else EXIT_USAGE
     rc = EXIT_OK
+    if args.start_after:  # the orchestrator's: start once the autopilot is on the bus
+        _wait_for(Path(args.start_after), args.start_timeout_s)
     server.t_loop0 = time.monotonic()
     server.epoch_loop0 = time.time()
     try:

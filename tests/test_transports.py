@@ -313,7 +313,8 @@ def test_hub_clients_take_the_local_socket_and_fall_back_to_tcp():
         tcp.shutdown()
 
 
-def test_hub_capture_is_what_python_cans_writer_writes(tmp_path):
+@pytest.mark.parametrize("hold_bytes", [0, 30, 1 << 20])
+def test_hub_capture_is_what_python_cans_writer_writes(tmp_path, hold_bytes):
     """The hub formats its candump -L capture itself (in bulk); line for line it is python-can's
     CanutilsLogWriter's output, extended and remote frames and a timestamp below the first
     one included."""
@@ -326,13 +327,29 @@ def test_hub_capture_is_what_python_cans_writer_writes(tmp_path):
             can.Message(timestamp=3.000001, arbitration_id=0x7FF, is_extended_id=False,
                         is_remote_frame=True, dlc=4),
             can.Message(timestamp=4.0, arbitration_id=0x10, is_extended_id=False, data=b"")]
-    ours = CandumpLog(str(tmp_path / "ours.log"))
+    ours = CandumpLog(str(tmp_path / "ours.log"), hold_bytes=hold_bytes)
     ours.write(b"".join(pack(m) for m in msgs[:2]))
     ours.write(b"".join(pack(m) for m in msgs[2:]))
     ours.close()
     ref = can.CanutilsLogWriter(str(tmp_path / "ref.log"), channel="can0")
     for m in msgs:
         ref.on_message_received(unpack(pack(m)))
+    ref.stop()
+    assert (tmp_path / "ours.log").read_text() == (tmp_path / "ref.log").read_text()
+
+
+def test_plant_capture_is_what_python_cans_writer_writes(tmp_path):
+    from hil.recording import CandumpWriter
+
+    frames = [(0.01 * i, 0x100 + i % 3, bytes([i % 256]) * (i % 9)) for i in range(50)]
+    ours = CandumpWriter(tmp_path / "ours.log")
+    for f in frames:
+        ours.write(*f)
+    ours.close()
+    ref = can.CanutilsLogWriter(str(tmp_path / "ref.log"), channel="can0")
+    for t, fid, data in frames:
+        ref.on_message_received(can.Message(timestamp=t, arbitration_id=fid, data=data,
+                                            is_extended_id=False))
     ref.stop()
     assert (tmp_path / "ours.log").read_text() == (tmp_path / "ref.log").read_text()
 

@@ -93,12 +93,33 @@ class CandumpLog:
     writes for them (channel ``can0``, received ``R``; a timestamp below the first one is
     written as the first), but formatted in bulk from the records: ~1 us a frame."""
 
-    def __init__(self, path: str, channel: str = "can0") -> None:
+    def __init__(self, path: str, channel: str = "can0", hold_bytes: int = 0) -> None:
+        """``hold_bytes``: keep up to this many bytes of records in memory and format them
+        in one go (at ``close`` or when the limit is passed): lockstep, where every
+        microsecond after a forward is on the next hop's path; 0 formats each write at once
+        (real time, where the hub has milliseconds to spare)."""
         self.fh = open(path, "w", buffering=1 << 16)
         self.channel = channel
         self.first: float | None = None
+        self.hold_bytes = int(hold_bytes)
+        self._held: list[bytes] = []
+        self._held_size = 0
 
     def write(self, records: bytes) -> None:
+        if self.hold_bytes:
+            self._held.append(records)
+            self._held_size += len(records)
+            if self._held_size > self.hold_bytes:
+                self.flush()
+            return
+        self._format(records)
+
+    def flush(self) -> None:
+        held, self._held, self._held_size = self._held, [], 0
+        for records in held:
+            self._format(records)
+
+    def _format(self, records: bytes) -> None:
         lines = []
         first, ch = self.first, self.channel
         for ts, aid, dlc, data in RECORD.iter_unpack(records):
@@ -115,6 +136,7 @@ class CandumpLog:
         self.fh.write("".join(lines))
 
     def close(self) -> None:
+        self.flush()
         self.fh.close()
 
 
@@ -137,11 +159,13 @@ class HubServer:
     client (see the module's docstring)."""
 
     def __init__(self, port: int = 0, host: str = HOST, capture: str | None = None,
-                 max_client_buffer: int = MAX_CLIENT_BUFFER, unix: bool = True) -> None:
+                 max_client_buffer: int = MAX_CLIENT_BUFFER, unix: bool = True,
+                 capture_hold_bytes: int = 0) -> None:
         """``capture``: write every frame to this candump -L log (python-can's writer),
         after forwarding it: the hub is the bus's natural monitor and has time to spare.
         ``max_client_buffer``: drop a client with more than this many bytes queued.
-        ``unix``: also listen on the local socket :func:`unix_name` of the port."""
+        ``unix``: also listen on the local socket :func:`unix_name` of the port.
+        ``capture_hold_bytes``: see :class:`CandumpLog`."""
         if host != HOST:
             raise ValueError("the CAN hub binds 127.0.0.1 only")
         self.lsock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -167,7 +191,7 @@ class HubServer:
         self.max_client_buffer = int(max_client_buffer)
         self.frames = 0
         self.dropped_clients = 0  # dropped because they stopped reading
-        self.writer = CandumpLog(capture) if capture else None
+        self.writer = CandumpLog(capture, hold_bytes=capture_hold_bytes) if capture else None
 
     def _accept(self) -> None:
         """Accept every connection that is waiting (before any frame of this round is
@@ -325,12 +349,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long after forwarding before sleeping (lockstep)")
     ap.add_argument("--capture", help="write every frame to this candump -L log")
+    ap.add_argument("--capture-hold-mb", type=float, default=0.0,
+                    help="format the capture in one go at the end (or per this many MB of "
+                         "records): lockstep; 0 (default) formats after each forward")
     ap.add_argument("--max-client-buffer", type=int, default=MAX_CLIENT_BUFFER,
                     help="drop a client with more than this many bytes queued for it "
                          "(it stopped reading; default 1 MiB)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(message)s", stream=sys.stderr)
-    srv = HubServer(args.port, capture=args.capture, max_client_buffer=args.max_client_buffer)
+    srv = HubServer(args.port, capture=args.capture, max_client_buffer=args.max_client_buffer,
+                    capture_hold_bytes=int(args.capture_hold_mb * (1 << 20)))
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     if args.port_file:
         tmp = args.port_file + ".tmp"
