@@ -167,6 +167,51 @@ def bench_transports(quick: bool = False) -> list[Row]:
     return rows
 
 
+def bench_vcan_guest(quick: bool = False) -> list[Row]:
+    """Table 7.2 in lockstep over socketcan inside the user-mode Linux guest (hil/vcan_guest.py),
+    for hosts whose kernel has no CAN: ``hil run ... --transport socketcan`` in the guest,
+    its summary read back from the checkout."""
+    import json
+    import shutil
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from hil.orchestrate import vcan_reason
+    from hil.vcan_guest import ROOT, GuestError, guest_reason, run_in_guest
+
+    if vcan_reason() is None:
+        return [("lockstep socketcan in the vcan guest: not needed (the host has vcan0)",
+                 float("nan"), "", "")]
+    missing = guest_reason()
+    if missing:
+        return [(f"lockstep socketcan in the vcan guest: skipped ({missing})", float("nan"),
+                 "", ">= 10x")]
+    (ROOT / "build").mkdir(exist_ok=True)
+    out = Path(tempfile.mkdtemp(prefix="bench-vcan-guest-", dir=ROOT / "build"))
+    try:
+        r = run_in_guest([sys.executable, "-m", "hil.cli", "run",
+                          "hil/scenarios/table_7_2.toml", "--transport", "socketcan",
+                          "--mode", "lockstep", "--out", str(out), "--no-plots",
+                          "--no-progress"], ROOT, timeout_s=1200)
+        s = json.loads((out / "summary.json").read_text())
+    except (GuestError, OSError, ValueError) as exc:
+        return [(f"lockstep socketcan in the vcan guest: FAILED ({exc})"[:200], float("nan"),
+                 "", ">= 10x")]
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    ok = "" if r.returncode == 0 else f" (hil run exit {r.returncode})"
+    return [
+        (f"lockstep socketcan in the vcan guest: real-time factor{ok}",
+         s["real_time_factor"] or 0.0, "x", ""),
+        ("lockstep socketcan in the vcan guest: loop only", s["loop"]["loop_real_time_factor"]
+         or 0.0, "x", ">= 10x"),
+        ("lockstep socketcan in the vcan guest: wall time for 180 s", s["wall_time_s"], "s",
+         ""),
+        ("vcan guest: boot to vcan0 up", r.boot_s or float("nan"), "s", ""),
+    ]
+
+
 def _bare_loop_p99_us(seconds: float) -> float:
     """The same pacing with no work at all: what this machine's scheduler gives."""
     dt, n = 0.01, int(seconds * 100)
@@ -251,6 +296,7 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
     "transports": bench_transports,
+    "vcan guest": bench_vcan_guest,
     "firmware": bench_firmware,
 }
 

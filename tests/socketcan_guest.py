@@ -75,9 +75,11 @@ def pytest_runtest_logreport(report):
     path = os.environ.get(REPORT_ENV)
     if not (IN_GUEST and path):
         return
+    text = str(report.longrepr) if report.longrepr is not None else ""
+    if report.outcome != "passed":
+        text += "".join(f"\n----- {name} -----\n{body}" for name, body in report.sections)
     rec = {"nodeid": report.nodeid, "when": report.when, "outcome": report.outcome,
-           "duration_s": report.duration,
-           "longrepr": str(report.longrepr) if report.longrepr is not None else ""}
+           "duration_s": report.duration, "longrepr": text}
     with open(path, "a", encoding="utf-8") as fh:
         fh.write(json.dumps(rec) + "\n")
 
