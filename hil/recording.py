@@ -1,9 +1,9 @@
 """rerun timelines and bus captures, written by each process into the run folder.
 
 Each process keeps its own per-tick arrays (it needs them for its npz anyway) and sends them
-to its ``.rrd`` as columns (``rr.send_columns``): in lockstep every ten seconds of wall time
-(so a crash still leaves a recording) and at the end, in real time at the end only (and before
-a plant restart overwrites the arrays), so that logging costs nothing per tick. Both processes
+to its ``.rrd`` as columns (``rr.send_columns``) at the end (and before a plant restart
+overwrites the arrays), never from inside the loop, so that logging costs nothing per tick; a
+process that is killed outright leaves no recording (its npz neither). Both processes
 log to one recording id, so the viewer shows them together (``hil view DIR``): timelines
 ``sim_time`` and ``tick``; states against references; fin and thruster commands against
 feedback; the vehicle pose and path in 3D; bus statistics; failsafe events. Angles are logged

@@ -4,6 +4,10 @@
   backend (``socketcan`` on vcan0, ``torkhub`` the CAN bus server on 127.0.0.1 of
   :mod:`hil.transports.canhub`, python-can-remote's ``remote``, ``udp_multicast`` (netns) in a
   private network namespace only, ``virtual`` inside one process);
+* :mod:`hil.transports.fastpath`: the direct paths under python-can for the backends the
+  processes fly on (the hub's records, CAN_RAW frames, udp_multicast datagrams): a tick's
+  frames in one system call each way;
+* :mod:`hil.transports.mmsg`: ``recvmmsg`` / ``sendmmsg`` (many datagrams per system call);
 * :mod:`hil.transports.mavlink_udp`: MAVLink over UDP on 127.0.0.1;
 * :mod:`hil.transports.netns`: the private network namespace that udp_multicast needs.
 
