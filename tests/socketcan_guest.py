@@ -143,6 +143,11 @@ def _guest_run(config) -> dict:
         run["error"] = str(exc)
         run["output"] = _tail(exc.stdout + exc.stderr)
         run["head"] = f"{len(run['nodeids'])} socketcan tests in the vcan guest: {exc}"
+    from hil.vcan_guest import guest_pids
+
+    left = guest_pids(f"vcan-{os.getpid()}-")
+    if left and not run["error"]:
+        run["error"] = f"guest processes outlived the guest: {left}"
     try:
         lines = report.read_text(encoding="utf-8").splitlines()
     except OSError:

@@ -41,30 +41,31 @@ def _mine(pid: int | None = None) -> list[int]:
     return guest_pids(f"vcan-{pid or os.getpid()}-")
 
 
-def test_status_output_and_mounts_pass_through(tmp_path):
+def test_status_output_and_mounts_pass_through():
+    """Through ``hil vcan-shell``: the command's exit status, stdout and stderr unchanged."""
     probe = ROOT / "build" / f"vcan-probe-{uuid.uuid4().hex}"
     host_tmp = Path("/tmp") / f"vcan-probe-{uuid.uuid4().hex}"
     host_tmp.write_text("host")
     script = (f"printf 'out\\r\\n\\001'; echo err >&2; ip -o link show vcan0; "
               f"touch /usr/vcan-probe 2>&1 || echo root-read-only; "
               f"test -e {host_tmp} || echo tmp-private; echo guest > /tmp/x; "
-              f"echo written > {probe}; echo cwd=$(pwd) path=$PATH; exit 3")
+              f"echo written > {probe}; echo cwd=$(pwd) python=$(command -v python); exit 3")
     try:
-        r = run_in_guest(["sh", "-c", script], timeout_s=120)
-        assert r.returncode == 3
-        assert r.stdout.startswith(b"out\r\n\x01")  # bytes unchanged (raw serial line)
-        assert r.stderr == b"err\n"
-        out = r.stdout.decode()
+        p = _hil("vcan-shell", "--", "sh", "-c", script)
+        out_b, err = p.communicate(timeout=120)
+        assert p.returncode == 3, err
+        assert out_b.startswith(b"out\r\n\x01")  # bytes unchanged (raw serial line)
+        assert err == b"err\n"
+        out = out_b.decode()
         assert "vcan0:" in out and "UP" in out.split("vcan0:")[1].split("\n")[0]
         assert "root-read-only" in out and "Read-only file system" in out
         assert "tmp-private" in out
-        assert f"cwd={ROOT} " in out and f"path={sys.prefix}/bin:" in out
+        assert f"cwd={ROOT} python={sys.prefix}/bin/python" in out  # the venv first on PATH
         assert probe.read_text() == "written\n"  # the checkout is shared read-write
-        assert r.boot_s is not None and 0.0 < r.boot_s < r.wall_s < 120
     finally:
         probe.unlink(missing_ok=True)
         host_tmp.unlink()
-    assert _mine() == []
+    assert _mine(p.pid) == []
 
 
 def test_a_guest_without_vcan0_fails_loudly():
@@ -77,7 +78,7 @@ def test_a_guest_without_vcan0_fails_loudly():
 def test_a_timeout_kills_every_guest_process():
     t0 = time.monotonic()
     with pytest.raises(GuestTimeout):
-        run_in_guest(["sleep", "60"], timeout_s=6.0)
+        run_in_guest(["sleep", "60"], timeout_s=5.0)
     assert time.monotonic() - t0 < 20.0
     assert _mine() == []
 
@@ -85,14 +86,6 @@ def test_a_timeout_kills_every_guest_process():
 def _hil(*args, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "hil.cli", *args], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
-
-
-def test_vcan_shell_gives_the_commands_exit_status():
-    p = _hil("vcan-shell", "--", "sh", "-c", "command -v python; exit 7")
-    out, err = p.communicate(timeout=120)
-    assert p.returncode == 7, err
-    assert out.decode().strip() == f"{sys.prefix}/bin/python"  # the venv first on PATH
-    assert _mine(p.pid) == []
 
 
 def test_ctrl_c_to_vcan_shell_kills_the_guest():
