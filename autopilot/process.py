@@ -53,7 +53,7 @@ from autopilot.config import ConfigError, load_autopilot_config, scenario_durati
 from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from hil.faults import FaultError, FaultInjector
-from hil.realtime import realtime_setup
+from hil.realtime import LOCKSTEP_PRIORITY, realtime_setup, set_fifo, set_ordinary
 from hil.recording import Timeline
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
@@ -80,6 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long for a frame before sleeping (lockstep speed)")
+    ap.add_argument("--rt-priority", type=int, default=LOCKSTEP_PRIORITY,
+                    help="lockstep: loop in SCHED_FIFO at this priority where allowed (0: the "
+                         "ordinary class; never with --spin-us; see hil/realtime.py)")
     ap.add_argument("--controllers", choices=IMPLEMENTATIONS, default="py")
     ap.add_argument("--rate-hz", type=float, help="real time: run the controllers at this "
                     "rate instead of the scenario's (1..1000 Hz)")
@@ -120,6 +123,8 @@ class AutopilotProcess:
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {v}")
         if not (math.isfinite(args.spin_us) and args.spin_us >= 0.0):
             raise ConfigError(f"--spin-us must be >= 0, got {args.spin_us}")
+        if not 0 <= args.rt_priority <= 99:
+            raise ConfigError(f"--rt-priority must be in 0..99, got {args.rt_priority}")
         self.ap = make_autopilot(cfg, schedule, args.controllers)
         self.rate = cfg.rate_hz
         self.dt = 1.0 / self.rate
@@ -289,6 +294,8 @@ class AutopilotProcess:
         """The clock is read only when a wait times out: frames since the previous timeout
         mean the plant was heard at most one wait ago."""
         idle = self.args.idle_timeout_s
+        if not self.args.spin_us and set_fifo(self.args.rt_priority):
+            self.rt_info = {"sched": "fifo"}
         clock = time.monotonic
         last_rx = clock()
         heard = False
@@ -492,6 +499,8 @@ class GcsLink:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
+        set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
     install_stop_handlers()
     try:
         proc = AutopilotProcess(args)
@@ -513,6 +522,7 @@ def main(argv: list[str] | None = None) -> int:
         rc, error = EXIT_TRANSPORT, f"{type(exc).__name__}: {exc}"
     finally:
         ignore_stop_signals()
+        set_ordinary()  # the records (and rerun's threads) in the ordinary class
         proc.finish(rc, error)
     if error or rc:
         print(f"autopilot: exit {rc} {error or ''}", file=sys.stderr)

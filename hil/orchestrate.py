@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from hil.faults import FaultInjector, parse_fault
+from hil.realtime import LOCKSTEP_PRIORITY, REALTIME_PRIORITY
 from hil.scenario import Scenario
 from hil.summary import build_summary
 from hil.trajectory import Trajectory
@@ -118,8 +119,11 @@ def _group_running(pgid: int) -> bool:
 class ChildGroup:
     """Children in their own sessions (process groups), stopped together."""
 
-    def __init__(self, log_dir: Path) -> None:
+    def __init__(self, log_dir: Path, rt_priority: int = 0) -> None:
+        """``rt_priority``: start the children in SCHED_FIFO at this priority where the
+        machine allows it (0: the ordinary class; see :mod:`hil.realtime`)."""
         self.log_dir = log_dir
+        self.rt_priority = rt_priority
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str, cmd: list[str], stdout_pipe: bool = False) -> subprocess.Popen:
@@ -129,7 +133,7 @@ class ChildGroup:
             out = subprocess.PIPE if stdout_pipe else files.enter_context(
                 open(self.log_dir / f"{name}.stdout.log", "wb"))
             p = subprocess.Popen(cmd, stdout=out, stderr=err, start_new_session=True,
-                                 preexec_fn=pdeathsig())
+                                 preexec_fn=_preexec(self.rt_priority))
         self.procs[name] = p
         return p
 
@@ -152,6 +156,21 @@ class ChildGroup:
             p.wait()
             if p.stdout is not None:
                 p.stdout.close()
+
+
+def _preexec(rt_priority: int):
+    """The children's ``preexec_fn``: PR_SET_PDEATHSIG, and SCHED_FIFO at ``rt_priority`` (from
+    the interpreter's start on: a lockstep run's start-up on a busy machine is seconds in the
+    ordinary class) where allowed."""
+    death = pdeathsig()
+
+    def run() -> None:
+        death()
+        if rt_priority > 0:
+            with contextlib.suppress(AttributeError, OSError):
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+
+    return run
 
 
 class _Interrupted(Exception):
@@ -187,10 +206,13 @@ def _link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "
         # the hub writes the bus capture, off the plant's critical path. It starts beside the
         # plant and the autopilot (their clients retry the connection while it comes up)
         (port,) = free_ports(1)
-        hold = ["--capture-hold-mb", "64"] if mode == "lockstep" else []
+        # lockstep: the capture formatted at the end; the hub in SCHED_FIFO like the plant and
+        # the autopilot where allowed (hil/realtime.py), real time a step above
+        extra = (["--capture-hold-mb", "64", "--rt-priority", str(LOCKSTEP_PRIORITY)]
+                 if mode == "lockstep" else ["--rt-priority", str(REALTIME_PRIORITY)])
         group.start("canhub", [PY, "-m", "hil.transports.canhub", "--port", str(port),
                                "--port-file", str(port_file), "--capture", str(out / "bus.log"),
-                               *hold])
+                               *extra])
         info["can_server"] = f"torkhub 127.0.0.1:{port}"
         a = ["--link", "can", "--can-interface", "torkhub", "--can-channel", f"127.0.0.1:{port}"]
         return [*a, "--no-capture"], list(a), info
@@ -262,7 +284,9 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
 
     effective = out_dir / "scenario.toml"  # what the processes fly: the caller's scenario
     effective.write_text(dump_scenario(scenario), encoding="utf-8")
-    group = ChildGroup(out_dir)
+    # lockstep: every child in SCHED_FIFO where allowed (hil/realtime.py); real time: the
+    # processes take their own real-time class for the loop
+    group = ChildGroup(out_dir, LOCKSTEP_PRIORITY if mode == "lockstep" and not SPIN_US else 0)
     old = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
     interrupted = None

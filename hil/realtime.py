@@ -1,9 +1,27 @@
-"""Process settings for real-time loops (plant server and autopilot, real-time mode only)."""
+"""Scheduling for the loops: real time (plant server and autopilot) and lockstep (plant
+server, autopilot and the CAN hub).
+
+A lockstep tick is a chain of wake-ups (plant -> hub -> autopilot -> hub -> plant), each
+process waiting in one ``ppoll`` while another works. On a busy machine every wake-up also
+waits for a time slice of the ordinary (CFS/EEVDF) class, and the chain crawls: measured
+here with two busy loops beside a can-server run, 10-14x real time in the ordinary class,
+25x with the processes in SCHED_FIFO, as on an idle machine. So the lockstep processes run in
+SCHED_FIFO at the lowest real-time priority (:data:`LOCKSTEP_PRIORITY`) while they loop, where
+the machine allows it (root, no container limit), and drop back to the ordinary class before
+they write their records (threads started then, rerun's, stay ordinary). That is safe because
+they never poll: a process with nothing to do sleeps in the kernel, and the kernel's
+real-time throttling (95 % of each second by default) bounds even a runaway one. Polling
+(``--spin-us``) and SCHED_FIFO are never combined.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import os
+
+REALTIME_PRIORITY = 10  # real-time mode
+LOCKSTEP_PRIORITY = 1  # lockstep: the lowest SCHED_FIFO priority (any beats the ordinary class)
 
 
 def realtime_setup() -> dict:
@@ -13,9 +31,24 @@ def realtime_setup() -> dict:
     gc.freeze()
     gc.disable()
     info = {"gc": "disabled", "sched": "other"}
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    if set_fifo(REALTIME_PRIORITY):
         info["sched"] = "fifo"
-    except (AttributeError, OSError, PermissionError):
-        pass
     return info
+
+
+def set_fifo(priority: int) -> bool:
+    """SCHED_FIFO at ``priority`` for the calling thread (and the threads it starts from now
+    on); False where the machine does not allow it. ``priority`` 0: nothing."""
+    if priority <= 0:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+    except (AttributeError, OSError, PermissionError, ValueError):
+        return False
+    return True
+
+
+def set_ordinary() -> None:
+    """Back to the ordinary class (SCHED_OTHER), best effort."""
+    with contextlib.suppress(AttributeError, OSError, PermissionError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from hil.faults import FaultError, FaultInjector
-from hil.realtime import realtime_setup
+from hil.realtime import LOCKSTEP_PRIORITY, realtime_setup, set_fifo, set_ordinary
 from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
@@ -74,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long for a frame before sleeping (lockstep speed)")
+    ap.add_argument("--rt-priority", type=int, default=LOCKSTEP_PRIORITY,
+                    help="lockstep: loop in SCHED_FIFO at this priority where allowed (0: the "
+                         "ordinary class; never with --spin-us; see hil/realtime.py)")
     ap.add_argument("--speed", type=float, default=1.0, help="real time: sim s per wall s")
     ap.add_argument("--lockstep-timeout-s", type=float, default=0.5)
     ap.add_argument("--lockstep-retries", type=int, default=20)
@@ -101,6 +104,8 @@ class PlantServer:
                 raise ValueError(f"--{name.replace('_', '-')} must be > 0, got {v}")
         if args.lockstep_retries < 0 or args.spin_us < 0:
             raise ValueError("--lockstep-retries and --spin-us must be >= 0")
+        if not 0 <= args.rt_priority <= 99:
+            raise ValueError(f"--rt-priority must be in 0..99, got {args.rt_priority}")
         self.scenario = load_scenario(args.scenario)  # ConfigError is a ValueError
         self.args = args
         self.params = load_params(args.params) if args.params else default_params()
@@ -139,6 +144,7 @@ class PlantServer:
         self.k_done = 0
         self._row = None  # tick k's rows not yet written (lockstep)
         self.error: str | None = None
+        self.sched = "other"  # the loop's scheduling class
         self.events: list[dict] = []
 
     # --- capture and faults ------------------------------------------------------------------
@@ -185,6 +191,8 @@ class PlantServer:
         return s
 
     def run_lockstep(self) -> int:
+        if not self.args.spin_us and set_fifo(self.args.rt_priority):
+            self.sched = "fifo"
         clock = time.monotonic
         self.state[0] = self.plant.state
         last_progress = clock()
@@ -257,7 +265,8 @@ class PlantServer:
         wait per period (until the next tick is due) plus one read per batch of frames; the
         clock is read once per batch."""
         a = self.args
-        realtime_setup()
+        if realtime_setup()["sched"] == "fifo":
+            self.sched = "fifo"
         clock = time.monotonic
         self.state[0] = self.plant.state
         period = self.dt / a.speed
@@ -361,7 +370,7 @@ class PlantServer:
                             lockstep_wait_s=self.wait_s[:n], dt=self.dt)
         info = {
             "ticks": n, "ticks_planned": self.n, "exit_code": rc, "error": self.error,
-            "mode": self.args.mode, "link": self.args.link,
+            "mode": self.args.mode, "link": self.args.link, "sched": self.sched,
             "transport": self.transport.stats(), "node": self.node.stats(),
             "faults": dict(self.faults.counts), "events": self.events[:1000],
             "lockstep_wait_ms_p50": (float(np.nanmedian(self.wait_s[:n]) * 1e3)
@@ -394,6 +403,8 @@ def _wait_for(path: Path, timeout_s: float) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
+        set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
     install_stop_handlers()
     try:
         server = PlantServer(args)
@@ -419,6 +430,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         ignore_stop_signals()
         server.t_loop1 = time.monotonic()
+        set_ordinary()  # the records (and rerun's threads) in the ordinary class
         server.finish(rc)
     if server.error:
         print(f"plant-server: {server.error}", file=sys.stderr)

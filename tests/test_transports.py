@@ -486,3 +486,28 @@ def test_udp_transport_takes_every_queued_datagram_in_one_batch():
     finally:
         a.close()
         b.close()
+
+
+def test_waiter_waits_for_readable_or_the_timeout_and_returns_on_a_signal():
+    import signal
+
+    from hil.transports.mmsg import Waiter
+
+    a, b = socket.socketpair()
+    old = signal.signal(signal.SIGALRM, lambda *args: None)
+    try:
+        w = Waiter(b.fileno())
+        t0 = time.monotonic()
+        assert not w.wait(0.05) and time.monotonic() - t0 >= 0.045
+        a.send(b"x")
+        assert w.wait(5.0) and w.wait(None) and w.wait(0.0)
+        b.recv(1)
+        signal.setitimer(signal.ITIMER_REAL, 0.05)
+        t0 = time.monotonic()
+        assert not w.wait(30.0)  # the signal ends the wait (the caller looks again)
+        assert time.monotonic() - t0 < 10.0
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+        a.close()
+        b.close()

@@ -13,7 +13,7 @@ fly on get a direct path under python-can's bus (:mod:`hil.transports.fastpath`)
 records in one ``send`` and one ``recv``; socketcan and udp_multicast on the bus's own socket,
 a tick's frames in one ``sendmmsg`` and everything queued in one ``recvmmsg``. The others go
 through python-can's ``send`` / ``recv`` per frame. :meth:`CanTransport.recv_batch` hands over
-everything that is pending at once (waiting in one ``select`` when nothing is).
+everything that is pending at once (waiting in one ``ppoll`` when nothing is).
 
 python-can's ``udp_multicast`` (in the netns) delivers a node its own frames and does not
 isolate groups that share a port, so every node drops the ids it sends itself (the bus nodes
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import select
 import time
 from collections import deque
 from typing import Any
@@ -32,6 +31,7 @@ from typing import Any
 import can
 
 from hil.transports.fastpath import TransportError, fast_path
+from hil.transports.mmsg import Waiter
 
 MULTICAST_GROUP = "239.74.163.2"  # administratively scoped IPv4 group (with hop_limit = 0)
 
@@ -55,7 +55,7 @@ def multicast_allowed() -> bool:
 
 
 class CanTransport:
-    """``spin_s``: in :meth:`recv_batch`, poll this long before sleeping in ``select``
+    """``spin_s``: in :meth:`recv_batch`, poll this long before sleeping in ``ppoll``
     (lockstep on an idle machine; 0: sleep at once)."""
 
     kind = "can"
@@ -87,6 +87,7 @@ class CanTransport:
         if self._fast is not None and options.get("receive_own_messages"):
             self._fast.echoes = True
         self._more = False  # the last read may have left frames queued
+        self._waiter: Waiter | None = None
         self._pending: deque[tuple[int, bytes]] = deque()  # read, not yet handed out
 
     # --- sending --------------------------------------------------------------------------
@@ -162,11 +163,12 @@ class CanTransport:
                     return out
                 if time.perf_counter() >= end:
                     break
-        fd = fast.fileno()
+        if self._waiter is None:
+            self._waiter = Waiter(fast.fileno())
         deadline = None
         wait = timeout
         while True:
-            if not select.select((fd,), (), (), wait)[0]:
+            if not self._waiter.wait(wait):
                 return []
             frames, self._more = fast.drain()
             out = self._keep(frames)

@@ -349,6 +349,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long after forwarding before sleeping (lockstep)")
     ap.add_argument("--capture", help="write every frame to this candump -L log")
+    ap.add_argument("--rt-priority", type=int, default=0,
+                    help="forward in SCHED_FIFO at this priority where allowed (0: the "
+                         "ordinary class; see hil/realtime.py)")
     ap.add_argument("--capture-hold-mb", type=float, default=0.0,
                     help="format the capture in one go at the end (or per this many MB of "
                          "records): lockstep; 0 (default) formats after each forward")
@@ -366,11 +369,16 @@ def main(argv: list[str] | None = None) -> int:
             fh.write(str(srv.port))
         os.replace(tmp, args.port_file)
     print(f"canhub listening on {HOST}:{srv.port}", flush=True)
+    from hil.realtime import set_fifo, set_ordinary
+
+    if not args.spin_us:
+        set_fifo(args.rt_priority)
     try:
         srv.serve(args.idle_exit_s, args.spin_us)
     except KeyboardInterrupt:
         pass
     finally:
+        set_ordinary()  # the capture is written in the ordinary class
         srv.close()
     return 0
 

@@ -3,7 +3,7 @@
 One datagram may carry several MAVLink packets (a tick's messages go out together); the
 receiving decoder is a stream parser, so datagram boundaries carry no meaning. A tick's
 datagrams go out in one ``sendmmsg`` and :meth:`UdpTransport.recv_batch` takes everything
-queued in one ``recvmmsg`` (:mod:`hil.transports.mmsg`), waiting in one ``select`` when nothing
+queued in one ``recvmmsg`` (:mod:`hil.transports.mmsg`), waiting in one ``ppoll`` when nothing
 is: a few system calls per tick, whatever the tick carries.
 """
 
@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import argparse
 import collections
-import select
 import socket
 import time
 
-from hil.transports.mmsg import MultiSocket
+from hil.transports.mmsg import MultiSocket, Waiter
 
 HOST = "127.0.0.1"
 MAX_DATAGRAM = 1 << 16
@@ -45,6 +44,7 @@ class UdpTransport:
         self.spin_s = spin_s
         self.peer = (HOST, peer_port)
         self.ms = MultiSocket(self.sock, MAX_DATAGRAM, 16, self.peer)
+        self.waiter = Waiter(self.ms.fd)
         self._more = False
         self._pending: collections.deque[bytes] = collections.deque()
         self.sent = 0
@@ -91,7 +91,7 @@ class UdpTransport:
                 if time.perf_counter() >= end:
                     break
         while True:
-            if not select.select((self.ms.fd,), (), (), timeout)[0]:
+            if not self.waiter.wait(timeout):
                 return []
             out, self._more = self.ms.recv_all()
             if out or timeout is not None:

@@ -8,13 +8,17 @@ user-mode Linux guest). :class:`MultiSocket` reads everything queued on a socket
 once. Where libc has neither (not Linux, no ctypes), it falls back to a loop of ``recv`` /
 ``send`` calls with the same results, so callers need not care.
 
-Only non-blocking calls: waiting is the caller's business (``select`` on :meth:`fileno`).
+Only non-blocking calls: waiting is the caller's business; :class:`Waiter` waits for one
+descriptor in one ``ppoll`` (CPython's ``select`` reads the clock before every wait with a
+timeout, so that it can resume after a signal: one more system call where the clock has no
+vDSO, as in a user-mode Linux guest).
 """
 
 from __future__ import annotations
 
 import ctypes
 import errno
+import select
 import socket
 
 MSG_DONTWAIT = 0x40
@@ -36,20 +40,64 @@ class _Mmsghdr(ctypes.Structure):
     _fields_ = [("msg_hdr", _Msghdr), ("msg_len", ctypes.c_uint)]
 
 
+class _Pollfd(ctypes.Structure):
+    _fields_ = [("fd", ctypes.c_int), ("events", ctypes.c_short), ("revents", ctypes.c_short)]
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+
 def _libc():
     try:
         lib = ctypes.CDLL(None, use_errno=True)
-        rec, snd = lib.recvmmsg, lib.sendmmsg
+        rec, snd, ppoll = lib.recvmmsg, lib.sendmmsg, lib.ppoll
     except (OSError, AttributeError):
         return None
     rec.argtypes = [ctypes.c_int, ctypes.POINTER(_Mmsghdr), ctypes.c_uint, ctypes.c_int,
                     ctypes.c_void_p]
     snd.argtypes = [ctypes.c_int, ctypes.POINTER(_Mmsghdr), ctypes.c_uint, ctypes.c_int]
-    rec.restype = snd.restype = ctypes.c_int
-    return rec, snd
+    # ppoll is called with ready-made byref() arguments: no per-call argument conversion
+    rec.restype = snd.restype = ppoll.restype = ctypes.c_int
+    return rec, snd, ppoll
 
 
 _LIBC = _libc()
+POLLIN = 0x001
+
+
+class Waiter:
+    """Waits until one descriptor is readable: one ``ppoll`` and no clock read per wait (its
+    structures made once; ``select.select`` where libc has no ``ppoll``)."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        if _LIBC is not None:
+            self._pfd = _Pollfd(fd, POLLIN, 0)
+            self._ts = _Timespec(0, 0)
+            self._args = (ctypes.byref(self._pfd), ctypes.c_ulong(1))
+            self._bts = ctypes.byref(self._ts)
+            self._ppoll = _LIBC[2]
+
+    def wait(self, timeout: float | None) -> bool:
+        """True when the descriptor is readable within ``timeout`` seconds (None: for ever).
+        A signal ends the wait early (False: the caller looks again, and Python runs the
+        signal's handler on return)."""
+        if _LIBC is None:
+            return bool(select.select((self.fd,), (), (), timeout)[0])
+        if timeout is None:
+            n = self._ppoll(*self._args, None, None)
+        else:
+            t = timeout if timeout > 0.0 else 0.0
+            sec = int(t)
+            self._ts.tv_sec, self._ts.tv_nsec = sec, int((t - sec) * 1e9)
+            n = self._ppoll(*self._args, self._bts, None)
+        if n < 0:
+            err = ctypes.get_errno()
+            if err == errno.EINTR:
+                return False
+            raise OSError(err, f"ppoll: {errno.errorcode.get(err, err)}")
+        return n > 0
 
 
 def _sockaddr_in(addr: tuple[str, int] | None) -> bytes | None:
