@@ -108,9 +108,9 @@ pytest: setup
 summary:
 	@$(PY) -m hil.skips $(SKIPS) build/pytest-skips.txt
 
-## bench: speed and memory targets (measured, never asserted in tests)
+## bench: speed and memory targets (measured, never asserted in tests); BASELINE=REV times REV beside
 bench: setup firmware-host
-	$(VENV)/bin/hil bench
+	$(VENV)/bin/hil bench $(if $(BASELINE),--baseline $(BASELINE))
 
 clean:
 	rm -rf build runs .pytest_cache .ruff_cache

@@ -169,6 +169,8 @@ class CanTransport:
         wait = timeout
         while True:
             if not self._waiter.wait(wait):
+                if timeout is None:  # a signal ended the wait: wait on
+                    continue
                 return []
             frames, self._more = fast.drain()
             out = self._keep(frames)

@@ -92,6 +92,8 @@ class UdpTransport:
                     break
         while True:
             if not self.waiter.wait(timeout):
+                if timeout is None:  # a signal ended the wait: wait on
+                    continue
                 return []
             out, self._more = self.ms.recv_all()
             if out or timeout is not None:
