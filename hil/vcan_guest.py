@@ -20,8 +20,12 @@ kernel ``/usr/bin/linux.uml`` and its modules under ``/usr/lib/uml/modules/VERSI
   set vcan0 up``). A vcan0 that is not up is an error of the call (:class:`GuestError`, with
   the guest's message), never a skip. Then it runs the command in the checkout (or ``cwd``)
   with a clean environment (the venv's ``bin`` first on PATH, ``HOME=/tmp``,
-  ``TORK_VCAN_GUEST=1``), stdin ``/dev/null``, writes its exit status to ``/run/ctl/status``,
-  syncs and powers off (``echo o > /proc/sysrq-trigger``).
+  ``TORK_VCAN_GUEST=1``), stdin ``/dev/null``, under SCHED_BATCH (``chrt -b 0``, inherited
+  by all it starts), writes its exit status to ``/run/ctl/status``, syncs and powers off
+  (``echo o > /proc/sysrq-trigger``). SCHED_BATCH: the guest has one CPU, and without wakeup
+  preemption a lockstep hand-over (a process sends, the other wakes) costs one context
+  switch instead of three (measured: 7.9 -> 2.1 per tick; Table 7.2 cut to 40 s, loop
+  real-time factor 5.3x -> 9.0x, medians of 4 alternating runs on a loaded host).
 - ``ssl0``/``ssl1``: the guest's serial lines ``/dev/ttyS0`` and ``ttyS1`` (set raw, so bytes
   pass unchanged) are the command's stdout and stderr; on the host they are the write ends of
   two pipes (``fd:N``) that this module reads while the guest runs (echoed live and kept).
@@ -139,7 +143,7 @@ def _mem_bytes(mem: str) -> int:
 
 
 def init_script(argv: list[str], cwd: Path, env: dict[str, str], ctl: Path,
-                setup_vcan: bool = True) -> str:
+                setup_vcan: bool = True, batch: bool = True) -> str:
     """The guest's init (``init=``): mounts, vcan0, the command, its status, power off."""
     for d in [*rw_dirs(), cwd]:
         if "," in str(d) or not str(d).startswith("/"):
@@ -173,7 +177,8 @@ M=/usr/lib/uml/modules/$(uname -r)/kernel
   fail "vcan0 is missing inside the guest (kernel $(uname -r)): no socketcan here"
 date +%s.%N > /run/ctl/ready
 cd {q(str(cwd))} || fail "cannot cd to {cwd}"
-env -i {envs} {" ".join(q(a) for a in argv)} </dev/null
+B=; {"command -v chrt >/dev/null && B='chrt -b 0'" if batch else ":"}
+$B env -i {envs} {" ".join(q(a) for a in argv)} </dev/null
 echo $? > /run/ctl/status
 off
 """
@@ -204,10 +209,11 @@ def uml_command(tmp: Path, out_fd: int, err_fd: int, mem: str = MEM) -> list[str
 
 def run_in_guest(argv: list[str], cwd: Path | None = None, timeout_s: float = 600.0,
                  echo: bool = False, env: dict[str, str] | None = None, mem: str = MEM,
-                 setup_vcan: bool = True) -> GuestResult:
+                 setup_vcan: bool = True, batch: bool = True) -> GuestResult:
     """Run ``argv`` in a fresh guest with vcan0 up; its exit status and output.
 
     ``echo`` copies the command's output to this process's stdout/stderr as it comes.
+    ``batch``: the command (and all it starts) runs under SCHED_BATCH (``chrt -b 0``).
     ``setup_vcan=False`` leaves the CAN modules out (to test that a missing vcan0 fails).
     Raises :class:`GuestError` when the guest fails, :class:`GuestTimeout` after
     ``timeout_s``; the guest is gone when this returns or raises."""
@@ -222,7 +228,8 @@ def run_in_guest(argv: list[str], cwd: Path | None = None, timeout_s: float = 60
     proc = None
     chunks: dict[int, list[bytes]] = {out_r: [], err_r: []}
     try:
-        (tmp / "init").write_text(init_script(argv, cwd, guest_env(env), tmp, setup_vcan))
+        (tmp / "init").write_text(init_script(argv, cwd, guest_env(env), tmp, setup_vcan,
+                                              batch))
         (tmp / "init").chmod(0o755)
         uenv = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"),
                 "TMPDIR": "/dev/shm" if _shm_room(mem) else str(tmp)}

@@ -49,19 +49,22 @@ def test_status_output_and_mounts_pass_through():
     script = (f"printf 'out\\r\\n\\001'; echo err >&2; ip -o link show vcan0; "
               f"touch /usr/vcan-probe 2>&1 || echo root-read-only; "
               f"test -e {host_tmp} || echo tmp-private; echo guest > /tmp/x; "
-              f"echo written > {probe}; echo cwd=$(pwd) python=$(command -v python); exit 3")
+              f"echo written > {probe}; echo cwd=$(pwd) python=$(command -v python); "
+              f"chrt -p $$; exit 3")
     try:
         p = _hil("vcan-shell", "--", "sh", "-c", script)
         out_b, err = p.communicate(timeout=120)
-        assert p.returncode == 3, err
-        assert out_b.startswith(b"out\r\n\x01")  # bytes unchanged (raw serial line)
-        assert err == b"err\n"
-        out = out_b.decode()
-        assert "vcan0:" in out and "UP" in out.split("vcan0:")[1].split("\n")[0]
-        assert "root-read-only" in out and "Read-only file system" in out
-        assert "tmp-private" in out
-        assert f"cwd={ROOT} python={sys.prefix}/bin/python" in out  # the venv first on PATH
+        out = out_b.decode(errors="replace")
+        seen = f"stdout {out_b!r}, stderr {err!r}"
+        assert p.returncode == 3, seen
+        assert out_b.startswith(b"out\r\n\x01"), seen  # bytes unchanged (raw serial line)
+        assert err == b"err\n", seen
+        assert "vcan0:" in out and "UP" in out.split("vcan0:")[1].split("\n")[0], seen
+        assert "root-read-only" in out and "Read-only file system" in out, seen
+        assert "tmp-private" in out, seen
+        assert f"cwd={ROOT} python={sys.prefix}/bin/python" in out, seen  # the venv first
         assert probe.read_text() == "written\n"  # the checkout is shared read-write
+        assert "policy: SCHED_BATCH" in out, seen  # one context switch per hand-over
     finally:
         probe.unlink(missing_ok=True)
         host_tmp.unlink()
