@@ -59,12 +59,16 @@ CDEF_HEADERS = ("ap_reference.h", "ap_mixer.h", "control/ap_models.h", "control/
                 "control/ap_roll.h", "control/ap_depth_cascaded.h",
                 "control/ap_depth_switched.h", "control/ap_heading_cascaded.h",
                 "control/ap_heading_sims.h", "ap_autopilot.h", "host/ap_host.h")
+#: read for the cdef of the float and double builds only (ap_math_sin ... on ap_real_t)
+MATH_HEADER = "ap_math.h"
 #: the library's sources (the target builds all but host/)
 LIB_SOURCES = ("ap_fix.c", "ap_reference.c", "ap_mixer.c", "ap_autopilot.c",
                "control/ap_common.c", "control/ap_models.c", "control/ap_surge.c",
                "control/ap_roll.c", "control/ap_depth_cascaded.c",
                "control/ap_depth_switched.c", "control/ap_heading_cascaded.c",
                "control/ap_heading_sims.c")
+#: the double and float builds' sin, cos, tanh and fmod (+ - * / only; fixed has ap_fix.c)
+MATH_SOURCES = ("ap_math.c",)
 HOST_SOURCES = ("host/ap_host.c",)
 #: compile flags shared with firmware_c/CMakeLists.txt (AP_HOST_FLAGS there)
 COMPILE_FLAGS = ("-std=c11", "-O2", "-ffp-contract=off")
@@ -97,8 +101,11 @@ def cdef_text(variant: str) -> str:
     scalar, integ = SCALAR_TYPES[variant]
     out = [f"typedef {scalar} ap_scalar_t;", f"typedef {integ} ap_integ_t;",
            "typedef int32_t ap_fix_t;", "typedef int64_t ap_fix_acc_t;"]
+    math = () if variant == "c-fixed" else (MATH_HEADER,)
+    if math:
+        out.append(f"typedef {scalar} ap_real_t;")
     sizes: dict[str, str] = {}
-    for name in ("ap_fix.h", *CDEF_HEADERS):
+    for name in ("ap_fix.h", *math, *CDEF_HEADERS):
         text = _strip_comments((SRC_DIR / name).read_text(encoding="utf-8"))
         for macro, value in re.findall(r"^#define (AP_\w+) \(?(-?\d+)U?\)?$", text, flags=re.M):
             sizes[macro] = value
@@ -161,8 +168,10 @@ def load(variant: str) -> ModuleType:
     ffi.set_source(
         name,
         '#include "ap_autopilot.h"\n#include "host/ap_host.h"\n#include "ap_fix.h"\n'
+        '#include "ap_math.h"\n'
         f'#include "{DEFAULTS}.h"\n',
-        sources=[str(SRC_DIR / s) for s in LIB_SOURCES + HOST_SOURCES]
+        sources=[str(SRC_DIR / s) for s in LIB_SOURCES + HOST_SOURCES
+                 + (() if variant == "c-fixed" else MATH_SOURCES)]
         + [str(GENERATED_DIR / f"{DEFAULTS}.c")],
         include_dirs=[str(SRC_DIR), str(SRC_DIR / "control"), str(GENERATED_DIR)],
         define_macros=[(f"AP_SCALAR_{VARIANTS[variant]}", "1")],

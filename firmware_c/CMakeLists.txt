@@ -35,6 +35,8 @@ set(AP_LIB_SOURCES
   src/control/ap_roll.c src/control/ap_depth_cascaded.c src/control/ap_depth_switched.c
   src/control/ap_heading_cascaded.c src/control/ap_heading_sims.c
   generated/ap_defaults_table_7_2.c)
+# sin, cos, tanh and fmod of the double and float builds (+ - * / only; fixed has ap_fix.c)
+set(AP_MATH_SOURCES src/ap_math.c)
 set(AP_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/control
     ${CMAKE_CURRENT_SOURCE_DIR}/generated)
 set(AP_VECTORS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors)
@@ -44,6 +46,15 @@ function(ap_variant_define variant out)
   set(${out} AP_SCALAR_${upper} PARENT_SCOPE)
 endfunction()
 
+# the library sources of a variant
+function(ap_variant_sources variant out)
+  if(variant STREQUAL "fixed")
+    set(${out} ${AP_LIB_SOURCES} PARENT_SCOPE)
+  else()
+    set(${out} ${AP_LIB_SOURCES} ${AP_MATH_SOURCES} PARENT_SCOPE)
+  endif()
+endfunction()
+
 if(CMAKE_CROSSCOMPILING)
   # --- Cortex-M4 ------------------------------------------------------------------------
   set(AP_ARM_float -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
@@ -51,7 +62,8 @@ if(CMAKE_CROSSCOMPILING)
   set(AP_ARM_LD ${CMAKE_CURRENT_SOURCE_DIR}/target/cortex_m4.ld)
   foreach(v float fixed)
     ap_variant_define(${v} def)
-    add_library(ap_${v} STATIC ${AP_LIB_SOURCES})
+    ap_variant_sources(${v} srcs)
+    add_library(ap_${v} STATIC ${srcs})
     target_include_directories(ap_${v} PUBLIC ${AP_INCLUDE_DIRS})
     target_compile_definitions(ap_${v} PUBLIC ${def})
     target_compile_options(ap_${v} PUBLIC ${AP_ARM_${v}} ${AP_FLAGS} ${AP_WARNINGS}
@@ -68,9 +80,8 @@ if(CMAKE_CROSSCOMPILING)
   # the fixed image links without any C library or libm: only libgcc's integer helpers
   target_link_options(ap_image_fixed PRIVATE -nostdlib)
   target_link_libraries(ap_image_fixed PRIVATE gcc)
-  # the float image: newlib's libm (sinf, cosf, tanhf, fmodf) and nano libc
+  # the float image: nano libc, no libm (sin, cos, tanh and fmod are src/ap_math.c)
   target_link_options(ap_image_float PRIVATE --specs=nano.specs --specs=nosys.specs)
-  target_link_libraries(ap_image_float PRIVATE m)
   return()
 endif()
 
@@ -86,7 +97,8 @@ set(AP_TESTS common fix reference mixer surge roll depth_switched depth_cascaded
     heading_cascaded autopilot)
 foreach(v double float fixed)
   ap_variant_define(${v} def)
-  add_library(ap_${v} STATIC ${AP_LIB_SOURCES})
+  ap_variant_sources(${v} srcs)
+  add_library(ap_${v} STATIC ${srcs})
   target_include_directories(ap_${v} PUBLIC ${AP_INCLUDE_DIRS})
   target_compile_definitions(ap_${v} PUBLIC ${def})
   target_compile_options(ap_${v} PRIVATE ${AP_WARNINGS} PUBLIC ${AP_FLAGS})
@@ -101,7 +113,7 @@ foreach(v double float fixed)
   target_link_libraries(ap_host_${v} PUBLIC ap_${v} m)
   set_target_properties(ap_host_${v} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-  add_library(ap_${v}_shared SHARED ${AP_LIB_SOURCES} src/host/ap_host.c)
+  add_library(ap_${v}_shared SHARED ${srcs} src/host/ap_host.c)
   target_include_directories(ap_${v}_shared PUBLIC ${AP_INCLUDE_DIRS})
   target_compile_definitions(ap_${v}_shared PUBLIC ${def})
   target_compile_options(ap_${v}_shared PRIVATE ${AP_WARNINGS} ${AP_FLAGS})
@@ -119,6 +131,13 @@ foreach(v double float fixed)
     target_link_libraries(test_${t}_${v} PRIVATE ap_testlib_${v})
     add_test(NAME ${v}.${t} COMMAND test_${t}_${v} ${AP_VECTORS_DIR})
   endforeach()
+
+  if(NOT v STREQUAL "fixed")  # ap_math.h: the double and float builds' sin, cos, tanh, fmod
+    add_executable(test_math_${v} tests/test_math.c)
+    target_compile_options(test_math_${v} PRIVATE ${AP_WARNINGS})
+    target_link_libraries(test_math_${v} PRIVATE ap_testlib_${v})
+    add_test(NAME ${v}.math COMMAND test_math_${v})
+  endif()
 
   add_executable(ap_bench_${v} bench/ap_bench.c)
   target_compile_options(ap_bench_${v} PRIVATE ${AP_WARNINGS})

@@ -22,6 +22,8 @@ import fwbuild  # noqa: E402
 VARIANTS = ("double", "float", "fixed")
 TESTS = ("common", "fix", "reference", "mixer", "surge", "roll", "depth_switched",
          "depth_cascaded", "heading_sims", "heading_cascaded", "autopilot")
+#: ap_math.h's test: the double and float builds only (fixed point has ap_fix, test_fix.c)
+MATH_TESTS = {"double.math", "float.math"}
 pytestmark = pytest.mark.skipif(not (fwbuild.have("cmake") and fwbuild.have("ctest")),
                                 reason="cmake/ctest not installed")
 
@@ -39,7 +41,7 @@ def test_every_variant_builds_and_passes_ctest(tree):
     run = fwbuild.ctest(path)
     assert run.returncode == 0, run.stdout[-4000:]
     names = _ctest_names(run.stdout)
-    assert names == {f"{v}.{t}" for v in VARIANTS for t in TESTS}, sorted(names)
+    assert names == {f"{v}.{t}" for v in VARIANTS for t in TESTS} | MATH_TESTS, sorted(names)
     assert "100% tests passed" in run.stdout
     for v in VARIANTS:
         assert (path / f"libap_{v}.a").exists() and (path / f"libap_{v}.so").exists()
@@ -95,7 +97,7 @@ def test_every_suppression_has_its_reason():
 @pytest.mark.slow
 def test_the_library_has_no_globals_heap_or_recursion():
     """No object with static storage but const data (nm: nothing in .data or .bss of any
-    library object), no heap or I/O call, no function that calls itself."""
+    library object), no heap, I/O or libm call, no function that calls itself."""
     path, build = fwbuild.build_tree("host")
     assert build.returncode == 0
     for v in VARIANTS:
@@ -107,10 +109,12 @@ def test_the_library_has_no_globals_heap_or_recursion():
         assert not undefined & {"malloc", "calloc", "realloc", "free", "printf", "fopen",
                                 "time", "clock", "clock_gettime"}, v
         outside = {s for s in undefined if not s.startswith("ap_")}
-        if v == "fixed":  # no libm on the host either
-            assert outside == set(), outside
-        else:
-            assert {"sin", "tanh"} & {s.rstrip("f") for s in outside}, outside
+        assert outside == set(), (v, outside)  # no libm: ap_math.c (double, float), ap_fix.c
+        if v != "fixed":
+            assert re.search(r" T ap_math_sin$", nm, flags=re.M), v
+    # control: nm does show libm where it is used (test_math compares with libm)
+    nm = fwbuild.run(["nm", str(path / "test_math_double")]).stdout
+    assert {"tanh", "fmod"} <= set(re.findall(r"^\s+U (\w+?)(?:@\S*)?$", nm, flags=re.M))
     src = fwbuild.FIRMWARE / "src"
     for p in [*src.glob("*.c"), *(src / "control").glob("*.c")]:
         text = re.sub(r"/\*.*?\*/", "", p.read_text(), flags=re.S)

@@ -3,7 +3,7 @@
 linked image <= 32 KiB, worst-case stack of ap_step <= 1 KiB (firmware_c/tools/
 target_report.py: the call graph of the linked image, frames from the disassembly, checked
 against -fstack-usage). The fixed build references no libm, no soft-float routine and no FPU
-instruction: only libgcc's 64-bit integer division."""
+instruction: only libgcc's 64-bit integer division; the float image no libm either."""
 
 from __future__ import annotations
 
@@ -54,12 +54,14 @@ def test_fixed_build_needs_no_libm_no_soft_float_no_fpu(report):
     assert r["image_vfp_instructions"] == 0 and not r["image_fp_arch"]
 
 
-def test_float_build_uses_the_fpu(report):
-    """Negative control for the checks above: the float build does show FPU and libm use."""
+def test_float_build_uses_the_fpu_and_no_libm(report):
+    """Negative control for the checks above: the float build does show FPU use; and its sin,
+    cos, tanh and fmod are src/ap_math.c, so the image has no libm (it had newlib's sinf,
+    cosf, tanhf, fmodf), and single precision runs in hardware (no __aeabi_d*, no double)."""
     r = report["float"]
     assert r["image_vfp_instructions"] > 100 and r["image_fp_arch"]
-    assert {"sinf", "tanhf"} <= set(r["image_libm_symbols"])
-    assert r["image_soft_float_symbols"] == []  # single precision in hardware, no __aeabi_d*
+    assert r["image_libm_symbols"] == []
+    assert r["image_soft_float_symbols"] == []
 
 
 def test_the_stack_analysis_refuses_what_it_cannot_bound():

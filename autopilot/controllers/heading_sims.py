@@ -15,10 +15,10 @@ pole at 0 stays at the psi integrator), so -K x = -K x~.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from autopilot.controllers.common import finite, sat_sym, wrap_pi
+from autopilot.controllers.detmath import tanh
 from autopilot.controllers.heading_cascaded import HeadingInput, HeadingOutput
 from autopilot.controllers.models import LateralModel
 
@@ -66,7 +66,7 @@ def step(params: HeadingSIMSParams, state: HeadingSIMSState, inp: HeadingInput,
     h_f = params.h_v * fv_hat + params.h_r * fr_hat
     h_xd_dot = params.h_psi * inp.psi_d_dot
     u_hat = -(params.k_v * v + params.k_r * r + params.k_psi * e_psi)
-    u_bar = (h_xd_dot - h_f - params.eta * math.tanh(sigma / params.phi)) / params.h_B
+    u_bar = (h_xd_dot - h_f - params.eta * tanh(sigma / params.phi)) / params.h_B
     raw = u_hat + u_bar
     out = sat_sym(raw, params.delta_max)
     state.last_delta_r = out

@@ -6,8 +6,9 @@ Plain coefficient records (no vehicle code): the numbers come from the design mo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from autopilot.controllers.detmath import cos, sin
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,7 +44,7 @@ def pitch_model_at(m: PitchModel, ratio: float) -> PitchModel:
 
 
 def f_q(m: PitchModel, theta: float, w: float, q: float) -> float:
-    return (m.sin_theta * math.sin(theta) + m.cos_theta * math.cos(theta) + m.w * w + m.q * q
+    return (m.sin_theta * sin(theta) + m.cos_theta * cos(theta) + m.w * w + m.q * q
             + m.w_abs_w * w * abs(w) + m.q_abs_q * q * abs(q) + m.w2 * w * w + m.q2 * q * q
             + m.wq * w * q + m.const)
 

@@ -12,10 +12,10 @@ Saturation: |K_prop| <= k_prop_max_nm. Non-finite input: last output held and co
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from autopilot.controllers.common import finite, sat_sym
+from autopilot.controllers.detmath import sin
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,7 +59,7 @@ def step(params: RollParams, state: RollState, inp: RollInput, dt: float) -> Rol
         state.nan_count += 1
         return RollOutput(state.last_k_prop_nm, False)
     phi, p = inp.phi, inp.p
-    f_p = params.f_sin_phi * math.sin(phi) + params.f_pp * p * abs(p)
+    f_p = params.f_sin_phi * sin(phi) + params.f_pp * p * abs(p)
     y_p = p + params.lam * phi
     raw = (-params.lam * p - f_p - params.alpha * y_p) / params.b_p
     out = sat_sym(raw, params.k_prop_max_nm)

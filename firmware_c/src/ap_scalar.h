@@ -2,9 +2,11 @@
  * ap_scalar.h - the one scalar type that selects the build, and its arithmetic.
  *
  * Define exactly one of
- *   AP_SCALAR_DOUBLE  ap_scalar_t = double   IEEE binary64, libm (sin, cos, tanh, fmod);
- *                                            the twin of the Python mirror, bit for bit
- *   AP_SCALAR_FLOAT   ap_scalar_t = float    binary32 for an FPU target (Cortex-M4F), libm
+ *   AP_SCALAR_DOUBLE  ap_scalar_t = double   IEEE binary64, sin, cos, tanh and fmod of
+ *                                            ap_math.h (no libm); the twin of the Python
+ *                                            mirror, bit for bit, on any CPU
+ *   AP_SCALAR_FLOAT   ap_scalar_t = float    binary32 for an FPU target (Cortex-M4F), the same
+ *                                            ap_math.h algorithms in single precision (no libm)
  *   AP_SCALAR_FIXED   ap_scalar_t = int32_t  Q16.16 (ap_fix.h): saturating, no libm, no FPU
  *
  * AP_C(x) / AP_INTEG_C(x): a constant from a floating literal in the scalar / integrator
@@ -33,7 +35,8 @@
 #if defined(AP_SCALAR_FIXED)
 #include "ap_fix.h"
 #else
-#include <math.h>
+#include <math.h> /* fabs and isfinite only, which compile to instructions */
+#include "ap_math.h"
 #endif
 
 #if defined(AP_SCALAR_DOUBLE)
@@ -53,10 +56,10 @@ static inline ap_scalar_t ap_mul(ap_scalar_t a, ap_scalar_t b) { return a * b; }
 static inline ap_scalar_t ap_div(ap_scalar_t a, ap_scalar_t b) { return a / b; }
 static inline ap_scalar_t ap_neg(ap_scalar_t a) { return -a; }
 static inline ap_scalar_t ap_abs(ap_scalar_t a) { return fabs(a); }
-static inline ap_scalar_t ap_sin(ap_scalar_t a) { return sin(a); }
-static inline ap_scalar_t ap_cos(ap_scalar_t a) { return cos(a); }
-static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return tanh(a); }
-static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return fmod(a, m); }
+static inline ap_scalar_t ap_sin(ap_scalar_t a) { return ap_math_sin(a); }
+static inline ap_scalar_t ap_cos(ap_scalar_t a) { return ap_math_cos(a); }
+static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
+static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
 static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
 static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
 static inline ap_integ_t ap_integ_zero(void) { return 0.0; }
@@ -93,10 +96,10 @@ static inline ap_scalar_t ap_mul(ap_scalar_t a, ap_scalar_t b) { return a * b; }
 static inline ap_scalar_t ap_div(ap_scalar_t a, ap_scalar_t b) { return a / b; }
 static inline ap_scalar_t ap_neg(ap_scalar_t a) { return -a; }
 static inline ap_scalar_t ap_abs(ap_scalar_t a) { return fabsf(a); }
-static inline ap_scalar_t ap_sin(ap_scalar_t a) { return sinf(a); }
-static inline ap_scalar_t ap_cos(ap_scalar_t a) { return cosf(a); }
-static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return tanhf(a); }
-static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return fmodf(a, m); }
+static inline ap_scalar_t ap_sin(ap_scalar_t a) { return ap_math_sin(a); }
+static inline ap_scalar_t ap_cos(ap_scalar_t a) { return ap_math_cos(a); }
+static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
+static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
 static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
 static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
 static inline ap_integ_t ap_integ_zero(void)

@@ -31,7 +31,7 @@
  * bounds"; tests/test_firmware_parity.py checks they are that analysis' numbers) */
 #define AP_FIXED_X_PROP 8.4e-2
 #define AP_FIXED_K_PROP 3.9e-4
-#define AP_FIXED_DELTA_S 2.6e-4
+#define AP_FIXED_DELTA_S 2.7e-4
 #define AP_FIXED_DELTA_R 2.5e-4
 #define AP_FIXED_U_REF 1.6e-5
 #define AP_FIXED_U_REF_DOT 1.6e-3

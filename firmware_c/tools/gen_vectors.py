@@ -1,5 +1,5 @@
 """Golden vectors of the C/Python mirror: the Table 7.2 mission flown in process with the
-Python autopilot, recorded tick by tick (STYLE.md habit 8).
+Python autopilot over the CAN link's codecs, recorded tick by tick (STYLE.md habit 8).
 
     .venv/bin/python firmware_c/tools/gen_vectors.py          # write tests/vectors/
     .venv/bin/python firmware_c/tools/gen_vectors.py --check  # exit 1 if stale
@@ -10,8 +10,10 @@ lines (format, scenario, controllers, rate, rows, cols, the data file's sha256, 
 major. Both pytest (tests/test_firmware_parity.py) and the C tests (firmware_c/tests/ap_test.c)
 read them. Columns per tick k:
 
-    t_s                     the time the autopilot was given (k dt)
-    x .. r                  the 12 states the autopilot saw (recorded at the in-process link)
+    t_s                     the time the autopilot was given (the decoded tick time)
+    x .. r                  the 12 states the autopilot saw: the plant's sensors put through
+                            the TORK CAN codecs (hil/links.py make_quantizing_link("can"):
+                            1 mm, 1 mm/s, 0.01 deg, 0.01 deg/s), as over any CAN transport
     x_prop k_prop delta_s delta_r        its outputs
     u_ref u_ref_dot depth_ref psi_ref theta_d sigma      its telemetry
     flags                   segment + 16 depth_mode + 64 sat_surge + 128 sat_roll
@@ -21,6 +23,13 @@ Sets: ``table_7_2`` (the Table 7.1 controllers, 180 s) and ``table_7_2_alternati
 depth cascaded_pid, heading cascaded together, the first 60 s: the ramp, the 5 m depth step and
 the 60 deg turn). The recording is checked on the spot: a fresh Python Autopilot fed the
 recorded inputs must give the run's commands bit for bit.
+
+Why the CAN link (docs/numerics.md, "The golden vectors and the plant's libm"): the plant calls
+libm at run time (sin, cos, expm1), whose builds differ in the last bit, but the autopilot
+sees its inputs on the CAN grid, and its sin, cos and tanh are deterministic
+(autopilot/controllers/detmath.py). A last-bit difference in the plant changes a vector only
+where it moves a sensed value across a quantization boundary; along the recorded missions the
+expected number of such flips is about 1e-6 (measured, and the derivation, in that section).
 """
 
 from __future__ import annotations
@@ -38,7 +47,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from autopilot import Autopilot  # noqa: E402
-from hil.inproc import DirectLink, run_inproc  # noqa: E402
+from hil.inproc import run_inproc  # noqa: E402
+from hil.links import make_quantizing_link  # noqa: E402
 from hil.scenario import Scenario, load_scenario  # noqa: E402
 
 VECTORS_DIR = ROOT / "tests" / "vectors"
@@ -52,20 +62,25 @@ FLAG_BITS = {"segment": (0, 16), "depth_mode": (4, 4), "sat_surge": (6, 2),
              "sat_roll": (7, 2), "sat_depth": (8, 2), "sat_heading": (9, 2)}
 ALTERNATIVES = {"surge": "p", "depth": "cascaded_pid", "heading": "cascaded"}
 SETS = {"table_7_2": ({}, None), "table_7_2_alternatives": (ALTERNATIVES, 60.0)}
+#: the codecs every tick goes through, both ways (make_quantizing_link)
+LINK = "can"
 
 
-class RecordingLink(DirectLink):
-    """The in-process link that keeps what the autopilot was given."""
+class RecordingLink:
+    """An in-process link that keeps what the autopilot was given."""
 
-    name = "recording"
-
-    def __init__(self) -> None:
+    def __init__(self, link) -> None:
+        self.link = link
+        self.name = link.name
         self.seen: list[tuple[float, list[float]]] = []
 
     def to_autopilot(self, k: int, t_s: float, plant) -> tuple[float, list[float]]:
-        t_seen, seen = super().to_autopilot(k, t_s, plant)
+        t_seen, seen = self.link.to_autopilot(k, t_s, plant)
         self.seen.append((t_seen, list(seen)))
         return t_seen, seen
+
+    def to_plant(self, gamma):
+        return self.link.to_plant(gamma)
 
 
 def flags_of(tm) -> int:
@@ -103,7 +118,7 @@ def replay(sc: Scenario, seen: list[tuple[float, list[float]]]) -> np.ndarray:
 def record(sc: Scenario) -> np.ndarray:
     """rows x len(COLUMNS): fly ``sc`` in process, then replay the inputs through a fresh
     Python Autopilot for the telemetry (checked against the run's commands)."""
-    link = RecordingLink()
+    link = RecordingLink(make_quantizing_link(LINK, sc))
     tr = run_inproc(sc, link=link)
     if "error" in tr.meta:
         raise RuntimeError(f"the mission did not complete: {tr.meta['error']}")
@@ -134,7 +149,8 @@ def render(name: str) -> tuple[str, bytes]:
              "# recorded from the Python mirror by firmware_c/tools/gen_vectors.py: do not edit",
              f"scenario {SCENARIO.relative_to(ROOT)}",
              f"duration_s {sc.duration_s!r}",
-             f"rate_hz {sc.autopilot.rate_hz!r}"]
+             f"rate_hz {sc.autopilot.rate_hz!r}",
+             f"link {LINK}"]
     for axis, code in codes(sc).items():
         lines.append(f"{axis} {getattr(sc.autopilot, axis)} {code}")
     lines += [f"rows {rows}", f"cols {len(COLUMNS)}", f"data {name}.f64",
