@@ -11,8 +11,9 @@ error dynamics (4.8); SIMS sliding surface (6.10)-(6.16).
 Numerics: a design runs at every autopilot start, so its numbers must be the same on every CPU
 (docs/numerics.md). Nothing here calls LAPACK, BLAS or libm's transcendental functions: the
 pole placement, the SIMS null vector and the depth gain are exact rational arithmetic
-(:mod:`autopilot.exact`) rounded once; the rest is IEEE + - * / and sqrt (squares are x * x,
-not x ** 2, which is libm's pow), and ln comes from decimal arithmetic.
+(:mod:`protocol.exact`, :mod:`autopilot.exact`) rounded once; the rest is IEEE + - * / and
+sqrt (squares are x * x, not x ** 2, which is libm's pow), and ln comes from decimal
+arithmetic.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from fractions import Fraction
 import numpy as np
 
 from autopilot import exact
+from protocol import exact as linalg
 
 
 def zeta_from_overshoot(os_percent: float) -> float:
@@ -189,10 +191,10 @@ def depth_kpz_for_ratio(pl, gains: PitchPDGains, u0: float, ratio: float = 5.0) 
     B = np.array([0.0, 0.0, pl.B3])
 
     def coeffs(kpz: float) -> list[Fraction]:
-        return _charpoly3(exact.matrix(depth_cascade_matrix(
+        return _charpoly3(linalg.matrix(depth_cascade_matrix(
             A, B, gains.K_theta_p, gains.K_theta_d, kpz, u0, derivative_on_error=False)))
 
-    rho = exact.frac(gains.omega_n / ratio)
+    rho = linalg.frac(gains.omega_n / ratio)
     c0, c1 = coeffs(0.0), coeffs(1.0)
     slope = c1[3] - c0[3]  # c3 = c0[3] + slope K_pz (the other coefficients do not move)
     if slope == 0 or c0[1] != c1[1] or c0[2] != c1[2]:
@@ -243,14 +245,14 @@ def heading_cascaded_params(model, K_psi: float, K_r: float, r_max_rad_s: float)
                                  model.lateral)
 
 
-def _ackermann_exact(A: exact.Matrix, b: list[Fraction], poles) -> list[Fraction]:
+def _ackermann_exact(A: linalg.Matrix, b: list[Fraction], poles) -> list[Fraction]:
     n = len(A)
     cols = [b]
     for _ in range(n - 1):
-        cols.append(exact.matvec(A, cols[-1]))
+        cols.append(linalg.matvec(A, cols[-1]))
     ctrb = [[cols[j][i] for j in range(n)] for i in range(n)]
     try:
-        ctrb_inv = exact.inverse(ctrb)
+        ctrb_inv = linalg.inverse(ctrb)
     except ZeroDivisionError:
         raise ValueError("(A, B) is not controllable") from None
     coeffs = exact.poly_from_roots(poles)  # s^n + c1 s^(n-1) + ... + cn
@@ -258,7 +260,7 @@ def _ackermann_exact(A: exact.Matrix, b: list[Fraction], poles) -> list[Fraction
         raise ValueError(f"{len(coeffs) - 1} poles for a system of order {n}")
     phi = [[Fraction(0)] * n for _ in range(n)]  # phi(A) by Horner: ((A + c1) A + c2) A ...
     for c in coeffs:
-        phi = exact.matmul(phi, A) if any(any(r) for r in phi) else phi
+        phi = linalg.matmul(phi, A) if any(any(r) for r in phi) else phi
         for i in range(n):
             phi[i][i] += c
     # K = e_n^T ctrb^-1 phi(A): the last row of ctrb^-1 times phi(A)
@@ -269,8 +271,8 @@ def ackermann(A: np.ndarray, B: np.ndarray, poles: list[complex]) -> np.ndarray:
     """Single-input pole placement: K with eig(A - B K) = poles (Ackermann's formula),
     K = e_n^T ctrb(A, B)^-1 phi(A), in exact arithmetic; each gain rounded once. The poles
     must come in exact conjugate pairs."""
-    K = _ackermann_exact(exact.matrix(np.asarray(A, dtype=float)),
-                         exact.vector(np.asarray(B, dtype=float).ravel()), poles)
+    K = _ackermann_exact(linalg.matrix(np.asarray(A, dtype=float)),
+                         linalg.vector(np.asarray(B, dtype=float).ravel()), poles)
     return np.array([float(k) for k in K])
 
 
@@ -287,13 +289,13 @@ def sims_design(A, B, poles: tuple[float, float]) -> SIMSDesign:
     left null vector of A_c = A - B K (the eigenvector of A_c^T for the eigenvalue 0),
     scaled to h_psi = 1. Exact: the placed pole is exactly 0, so A_c^T is exactly singular
     and h is its null vector by elimination (no eigen solver)."""
-    Ae = exact.matrix(np.asarray(A, dtype=float))
-    b = exact.vector(np.asarray(B, dtype=float).ravel())
+    Ae = linalg.matrix(np.asarray(A, dtype=float))
+    b = linalg.vector(np.asarray(B, dtype=float).ravel())
     n = len(Ae)
     K = _ackermann_exact(Ae, b, [0.0, *poles])
     A_c = [[Ae[i][j] - b[i] * K[j] for j in range(n)] for i in range(n)]
     try:
-        h = exact.null_vector([[A_c[j][i] for j in range(n)] for i in range(n)])
+        h = linalg.null_vector([[A_c[j][i] for j in range(n)] for i in range(n)])
     except ValueError as exc:
         raise ValueError(f"the closed loop has no single zero mode: {exc}") from None
     if h[-1] == 0:

@@ -37,8 +37,9 @@ from fractions import Fraction
 import numpy as np
 
 from plant_server import dynamics, exact_model
-from plant_server.exact import Monomial, Poly, eigvals, frac, inverse, to_float
+from plant_server.exact import Monomial, Poly, eigvals, to_float
 from plant_server.params import VehicleParams, default_params
+from protocol.exact import frac, inverse
 
 #: Indices into v = [u v w p q r] of the velocities each subsystem keeps, and its input column
 #: of Gamma = [X_prop K_prop delta_s delta_r].

@@ -1,17 +1,17 @@
-"""Exact rational arithmetic for the plant's derived numbers: the same bits on every CPU.
+"""Exact rational arithmetic of the plant's own: the same bits on every CPU.
 
 LAPACK and BLAS results (numpy's ``linalg`` and ``@``) differ in their last bits between CPUs
-and OpenBLAS kernels, and libm's sin, cos and log between libm builds. Everything the design
-pipeline and the plant derive once from the parameter file (M^-1, the decoupled coefficients,
-the small eigenvalue problems of the reports) is therefore computed here with
-:class:`fractions.Fraction`: a float converts exactly, + - * / of Fractions are exact, and the
-result is rounded to a float once, at the end, so it is the correctly rounded value of the
-exact expression (docs/numerics.md).
+and OpenBLAS kernels, and libm's sin, cos and log between libm builds. What the plant and the
+design pipeline derive once from the parameter file (M^-1, the decoupled coefficients, the
+small eigenvalue problems of the reports) is therefore computed with
+:class:`fractions.Fraction` and rounded to a float once (docs/numerics.md). The linear algebra
+(frac, matrix, inverse, ...) is :mod:`protocol.exact`, shared with the autopilot's designs;
+here is what only the plant uses:
 
 * :class:`Poly`: a sparse polynomial with Fraction coefficients in named variables, enough to
   carry the decoupled model symbolically (velocities, |velocities|, sin and cos of an angle,
   the design speed u0);
-* :func:`inverse`: Gauss-Jordan on Fractions;
+* :func:`to_float`: a Fraction matrix rounded entry by entry into a numpy array;
 * :func:`eigvals`: eigenvalues of a 1x1 to 3x3 real matrix from its exact characteristic
   polynomial, the roots found with IEEE + - * / and sqrt only (no libm, no LAPACK).
 """
@@ -24,17 +24,9 @@ from fractions import Fraction
 
 import numpy as np
 
+from protocol.exact import frac, matrix
+
 Monomial = tuple[str, ...]  # variable names, sorted, repeated for powers: ("q", "u0", "u0")
-
-
-def frac(x: float | int | Fraction) -> Fraction:
-    """Exact Fraction of a finite number (ValueError on NaN or infinity)."""
-    if isinstance(x, Fraction):
-        return x
-    x = float(x) if not isinstance(x, int) else x
-    if isinstance(x, float) and not math.isfinite(x):
-        raise ValueError(f"non-finite value {x!r} in an exact computation")
-    return Fraction(x)
 
 
 class Poly:
@@ -136,30 +128,6 @@ class Poly:
 
     def __repr__(self) -> str:
         return f"Poly({self.terms!r})"
-
-
-def matrix(a: Sequence[Sequence[float]] | np.ndarray) -> list[list[Fraction]]:
-    """A float matrix as Fractions, exactly."""
-    return [[frac(float(x)) for x in row] for row in np.asarray(a, dtype=float).tolist()]
-
-
-def inverse(a: Sequence[Sequence[Fraction]]) -> list[list[Fraction]]:
-    """Exact inverse by Gauss-Jordan elimination (ZeroDivisionError if singular)."""
-    n = len(a)
-    w = [list(map(frac, row)) + [Fraction(int(i == j)) for j in range(n)]
-         for i, row in enumerate(a)]
-    for c in range(n):
-        piv = next((r for r in range(c, n) if w[r][c] != 0), None)
-        if piv is None:
-            raise ZeroDivisionError("singular matrix")
-        w[c], w[piv] = w[piv], w[c]
-        inv_p = 1 / w[c][c]
-        w[c] = [x * inv_p for x in w[c]]
-        for r in range(n):
-            if r != c and w[r][c] != 0:
-                k = w[r][c]
-                w[r] = [x - k * y for x, y in zip(w[r], w[c])]
-    return [row[n:] for row in w]
 
 
 def to_float(a: Sequence[Sequence[Fraction]]) -> np.ndarray:

@@ -22,8 +22,9 @@ from collections.abc import Sequence
 from fractions import Fraction
 
 from plant_server import dynamics
-from plant_server.exact import Poly, frac, matrix
+from plant_server.exact import Poly
 from plant_server.params import VehicleParams
+from protocol.exact import frac, matrix
 
 Vec = list[Poly]
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from plant_server import dynamics, exact
 from plant_server.params import VehicleParams
+from protocol.exact import inverse, matrix
 
 #: |cos(theta)| below this is refused: (2.8) is singular at theta = +-90 deg (here: +-89 deg).
 COS_THETA_MIN = math.cos(math.radians(89.0))
@@ -61,7 +62,7 @@ def _sum(terms: list[tuple[float, str]]) -> str:
 def block_inverse(Mx: np.ndarray) -> np.ndarray:
     """Inverse of M computed on each connected block of its sparsity pattern, so that entries
     that are structurally zero stay exactly zero. Each block is inverted in exact rational
-    arithmetic and each entry rounded once (:func:`plant_server.exact.inverse`): the same bits
+    arithmetic and each entry rounded once (:func:`protocol.exact.inverse`): the same bits
     on every CPU, where LAPACK's inverse differs in the last bits between OpenBLAS kernels."""
     n = Mx.shape[0]
     parent = list(range(n))
@@ -82,7 +83,7 @@ def block_inverse(Mx: np.ndarray) -> np.ndarray:
         groups.setdefault(find(i), []).append(i)
     for idx in groups.values():
         ix = np.ix_(idx, idx)
-        out[ix] = exact.to_float(exact.inverse(exact.matrix(Mx[ix])))
+        out[ix] = exact.to_float(inverse(matrix(Mx[ix])))
     return out
 
 

@@ -128,24 +128,25 @@ def trim_surge(u0: float, params: VehicleParams | None = None) -> np.ndarray:
     squares at v = (u0, 0, 0, 0, 0, 0), eta = 0, in exact rational arithmetic (the inputs with
     no effect at this speed stay 0; each result rounded once: the same bits on every CPU,
     docs/numerics.md). With W = B and r_B = 0 only X_prop is non-zero."""
-    from plant_server import exact, exact_model
+    from plant_server import exact_model
     from plant_server.exact import Poly
+    from protocol.exact import frac, inverse
 
     p = params or default_params()
-    x = exact.frac(u0)
+    x = frac(u0)
     zero, one = Poly(), Poly.const(1)
     nu = [Poly.const(x)] + [zero] * 5
     nu_abs = [Poly.const(abs(x))] + [zero] * 5
     h = [c.value() for c in exact_model.h(p, nu, nu_abs,
                                           exact_model.gravity_direction(zero, one, zero, one))]
-    m_inv = exact.inverse(exact_model.M(p))
+    m_inv = inverse(exact_model.M(p))
     cols = [[c.value() for c in exact_model.input_column(p, j, Poly.const(x))] for j in range(4)]
     acc = [[sum(m_inv[i][k] * col[k] for k in range(6)) for i in range(6)] for col in cols]
     y = [sum(m_inv[i][k] * h[k] for k in range(6)) for i in range(6)]
     used = [j for j in range(4) if any(acc[j])]
     gram = [[sum(a * b for a, b in zip(acc[i], acc[j])) for j in used] for i in used]
     rhs = [sum(a * b for a, b in zip(acc[i], y)) for i in used]
-    g_inv = exact.inverse(gram)
+    g_inv = inverse(gram)
     gam = [0.0] * 4
     sol = [sum(g_inv[i][k] * rhs[k] for k in range(len(used))) for i in range(len(used))]
     for j, v in zip(used, sol):

@@ -1,5 +1,6 @@
 """The exact arithmetic behind the CPU-independent numbers (docs/numerics.md):
-plant_server.exact, plant_server.exact_model, autopilot.exact and the exact designs."""
+protocol.exact (the shared linear algebra), plant_server.exact, plant_server.exact_model,
+autopilot.exact and the exact designs."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from plant_server import decoupled as dc
 from plant_server import exact as px
 from plant_server import exact_model, kernel
 from plant_server.exact import Poly
+from protocol import exact as lx
 
 # --- plant_server.exact ------------------------------------------------------------------------
 
@@ -37,14 +39,14 @@ def test_poly_arithmetic_substitution_and_grouping():
 
 def test_exact_inverse_is_exact(rng):
     for n in (1, 2, 4):
-        a = px.matrix(rng.normal(size=(n, n)))
-        inv = px.inverse(a)
+        a = lx.matrix(rng.normal(size=(n, n)))
+        inv = lx.inverse(a)
         prod = [[sum(a[i][k] * inv[k][j] for k in range(n)) for j in range(n)] for i in range(n)]
         assert prod == [[int(i == j) for j in range(n)] for i in range(n)]
     with pytest.raises(ZeroDivisionError):
-        px.inverse([[Fraction(1), Fraction(2)], [Fraction(2), Fraction(4)]])
+        lx.inverse([[Fraction(1), Fraction(2)], [Fraction(2), Fraction(4)]])
     with pytest.raises(ValueError):
-        px.frac(math.nan)
+        lx.frac(math.nan)
 
 
 def test_block_inverse_keeps_the_structural_zeros_and_inverts(params):
@@ -57,7 +59,7 @@ def test_block_inverse_keeps_the_structural_zeros_and_inverts(params):
         reach = (reach.astype(int) @ reach.astype(int)) > 0
     assert np.array_equal(Mi != 0.0, reach)
     np.testing.assert_allclose(Mi @ M, np.eye(6), atol=1e-15)
-    exact = px.inverse(px.matrix(M))
+    exact = lx.inverse(lx.matrix(M))
     assert Mi.tolist() == [[float(x) for x in row] for row in exact]  # each rounded once
 
 
@@ -110,11 +112,11 @@ def test_poly_from_roots_needs_conjugate_pairs():
 
 
 def test_null_vector_and_rref():
-    a = ax.matrix([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [1.0, 0.0, 1.0]])
-    x = ax.null_vector(a)
-    assert ax.matvec(a, x) == [0, 0, 0] and x[2] == 1
+    a = lx.matrix([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [1.0, 0.0, 1.0]])
+    x = lx.null_vector(a)
+    assert lx.matvec(a, x) == [0, 0, 0] and x[2] == 1
     with pytest.raises(ValueError):
-        ax.null_vector(ax.matrix(np.eye(3)))
+        lx.null_vector(lx.matrix(np.eye(3)))
 
 
 def test_ln_is_libm_log_to_one_unit():
@@ -130,7 +132,7 @@ def test_ackermann_places_the_poles_exactly():
     polynomial of A - b K equals prod (s - p_i) coefficient for coefficient."""
     A, B = load_design_model("tables", 1.54).lateral_AB()
     poles = [0.0, complex(-1.0, 0.5), complex(-1.0, -0.5)]
-    Ae, b = ax.matrix(A), ax.vector(B)
+    Ae, b = lx.matrix(A), lx.vector(B)
     K = design._ackermann_exact(Ae, b, poles)
     closed = [[Ae[i][j] - b[i] * K[j] for j in range(3)] for i in range(3)]
     assert px.charpoly(closed) == ax.poly_from_roots(poles)
@@ -145,7 +147,7 @@ def test_depth_gain_puts_a_pole_at_the_target_and_refuses_an_unreachable_one():
     kpz = design.depth_kpz_for_ratio(pl, g, 1.54, 5.0)
     A = np.array([[0.0, -1.54, 0.0], [0.0, 0.0, 1.0], [0.0, pl.A32, pl.A33]])
     B = np.array([0.0, 0.0, pl.B3])
-    c = px.charpoly(px.matrix(design.depth_cascade_matrix(A, B, g.K_theta_p, g.K_theta_d, kpz,
+    c = px.charpoly(lx.matrix(design.depth_cascade_matrix(A, B, g.K_theta_p, g.K_theta_d, kpz,
                                                           1.54, derivative_on_error=False)))
     rho = g.omega_n / 5.0
 
