@@ -3,7 +3,8 @@
 Each child of a run (plant-server, autopilot, the CAN hub) is started under ``strace -f -c``
 (the netns supervisor itself is not traced: its commands are); two runs of Table 7.2 cut to
 4 s and 14 s differ by 1,000 ticks, so start-up and the end cancel and the difference per
-tick is the loop's own. Reported per process: the total and the calls that make it. With
+tick is the loop's own. Reported per process: the calls made at least once per 20 ticks, and
+their sum (a background thread's futex calls, rerun's, count too). With
 ``--baseline REV`` the same is counted at REV (a temporary worktree, :mod:`hil.bench_baseline`).
 strace slows every call, so these runs say how many calls, not how fast.
 """
@@ -91,10 +92,11 @@ def _rows(tag: str, transport: str, counts: dict[str, dict[str, float]]) -> list
     for proc in ("plant", "autopilot", "hub"):
         if proc not in counts:
             continue
-        c = counts[proc]
-        top = sorted(((v, k) for k, v in c.items() if v >= 0.05), reverse=True)[:5]
-        rows.append((f"syscalls/tick {transport} {proc}{tag}", sum(c.values()), "",
-                     ", ".join(f"{k} {v:.2f}" for v, k in top)))
+        # calls that come with the ticks; what start-up and the end leave (a few futex, mmap
+        # or read calls more or fewer between two runs) is noise below 0.05 a tick
+        loop = sorted(((v, k) for k, v in counts[proc].items() if v >= 0.05), reverse=True)
+        rows.append((f"syscalls/tick {transport} {proc}{tag}", sum(v for v, _ in loop), "",
+                     ", ".join(f"{k} {v:.2f}" for v, k in loop[:6])))
     return rows
 
 
