@@ -4,8 +4,12 @@ generator makes now, under every OpenBLAS kernel (docs/numerics.md).
 * ``python -m hil.generated --check`` passes in subprocesses under OPENBLAS_CORETYPE=Prescott,
   Haswell and the default kernel, and the control shows that those values do change LAPACK and
   BLAS results here (else the check under them would prove nothing);
-* the design pipeline (design model, C defaults, docs tables) also passes under glibc's libm
-  built without FMA (what a CPU without FMA gets), with its own control;
+* the whole check, golden vectors included, also passes under glibc's libm built without FMA
+  (what a CPU without FMA gets), with its own control (sin, cos, tanh, expm1 differ) and a
+  second one (the plant's trajectory differs: the vectors are the same because the autopilot
+  sees its inputs on the CAN grid and computes with detmath, not because libm is);
+* the autopilot's outputs (Python and C double) on the golden inputs are bit-identical under
+  both libm builds and equal the stored ones;
 * the check itself: a changed file is named with its generator and a diff, a missing file is
   named, ``--write`` repairs, bad options are refused.
 """
@@ -147,15 +151,74 @@ def _libm_envs() -> dict[str, dict[str, str]]:
     return envs
 
 
-def test_the_design_pipeline_does_not_depend_on_libm():
-    """The design model, C defaults and docs tables (no libm in the design) are the same with
-    glibc's non-FMA libm, whose sin, cos, tanh and expm1 differ here (the control in
-    _libm_envs). The golden vectors are not: the plant and the controllers call libm at run
-    time (docs/numerics.md)."""
+def test_check_generated_passes_under_the_non_fma_libm():
+    """Every committed generated file, the golden vectors included, is what its generator
+    makes with glibc's non-FMA libm, whose sin, cos, tanh and expm1 differ here (the control
+    in _libm_envs): the design uses no libm, the autopilot's sin, cos and tanh are
+    autopilot/controllers/detmath.py, and the vectors see the plant only through the CAN
+    codecs (docs/numerics.md)."""
     envs = _libm_envs()
-    argv = [PY, "-m", "hil.generated", "--check", "--only", "design-model,c-defaults,docs"]
-    for name, (rc, text) in _run_all(envs, argv).items():
+    for name, (rc, text) in _run_all(envs, [PY, "-m", "hil.generated", "--check"]).items():
         assert rc == 0, f"{name}:\n{text}"
+        assert "every generated file is up to date" in text
+
+
+PLANT_PROBE = """
+import hashlib, sys
+sys.path.insert(0, "firmware_c/tools")
+import gen_vectors as gv
+from hil.inproc import run_inproc
+from hil.links import make_quantizing_link
+sc = gv.scenario_for("table_7_2")
+link = gv.RecordingLink(make_quantizing_link(gv.LINK, sc))
+tr = run_inproc(sc, link=link)
+print(hashlib.sha256(tr.state.tobytes()).hexdigest(),
+      hashlib.sha256(repr(link.seen).encode()).hexdigest())
+"""
+
+
+def test_the_plant_trajectory_does_depend_on_libm_but_not_what_the_autopilot_sees():
+    """Control for the test above: the plant's own trajectory (libm's sin, cos, expm1 at run
+    time) differs between the two libm builds, the CAN-quantized inputs it hands the autopilot
+    do not."""
+    got = _run_all(_libm_envs(), [PY, "-c", PLANT_PROBE])
+    assert all(rc == 0 for rc, _ in got.values()), got
+    (state_a, seen_a), (state_b, seen_b) = (text.split() for _, text in got.values())
+    assert state_a != state_b, "the plant's trajectory is the same under both libms here"
+    assert seen_a == seen_b
+
+
+REPLAY_PROBE = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, "firmware_c/tools")
+import gen_vectors as gv
+from autopilot.c_binding import CAutopilot
+out = []
+for name in gv.SETS:
+    head, data = gv.load(name)
+    c_x = head["cols"].index("x")
+    seen = [(float(r[0]), r[c_x:c_x + 12].tolist()) for r in data]
+    sc = gv.scenario_for(name)
+    py = gv.replay(sc, seen)
+    ap = CAutopilot(sc.autopilot, sc.schedule, "c-double")
+    c = np.array([ap.step_values(t, s) for t, s in seen])
+    c_out = head["cols"].index("x_prop")
+    out += [hashlib.sha256(py.tobytes()).hexdigest(), hashlib.sha256(c.tobytes()).hexdigest(),
+            str(np.array_equal(py, data)), str(np.array_equal(c, data[:, c_out:c_out + 4]))]
+print(" ".join(out))
+"""
+
+
+def test_the_autopilots_outputs_on_the_golden_inputs_do_not_depend_on_libm():
+    """The stored inputs through a fresh Python Autopilot and the C double build, under both
+    libm builds: the same bits everywhere, and the stored outputs, telemetry and flags."""
+    got = _run_all(_libm_envs(), [PY, "-c", REPLAY_PROBE])
+    assert all(rc == 0 for rc, _ in got.values()), got
+    texts = {text.strip() for _, text in got.values()}
+    assert len(texts) == 1, got
+    words = texts.pop().split()
+    assert len(words) == 4 * 2 and all(w == "True" for w in words[2::4] + words[3::4]), words
 
 
 # --- the check itself -------------------------------------------------------------------------

@@ -4,8 +4,10 @@ autopilot.exact and the exact designs."""
 
 from __future__ import annotations
 
+import ast
 import math
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +20,23 @@ from plant_server import exact as px
 from plant_server import exact_model, kernel
 from plant_server.exact import Poly
 from protocol import exact as lx
+
+# --- protocol.exact: one copy of the shared linear algebra -----------------------------------
+
+def _defs(module) -> set[str]:
+    tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
+    return {n.name for n in tree.body if isinstance(n, ast.FunctionDef | ast.ClassDef)}
+
+
+def test_the_shared_linear_algebra_is_defined_once():
+    """frac, matrix, inverse, ... live in protocol.exact; autopilot.exact and
+    plant_server.exact define only their own (the duplicates tool flagged the old copies)."""
+    shared = _defs(lx)
+    assert {"frac", "matrix", "vector", "matmul", "matvec", "inverse", "rref",
+            "null_vector"} <= shared
+    assert _defs(ax) & shared == set() and _defs(px) & shared == set()
+    assert _defs(ax) == {"poly_from_roots", "ln"}
+
 
 # --- plant_server.exact ------------------------------------------------------------------------
 
