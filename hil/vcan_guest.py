@@ -23,9 +23,11 @@ kernel ``/usr/bin/linux.uml`` and its modules under ``/usr/lib/uml/modules/VERSI
   ``TORK_VCAN_GUEST=1``), stdin ``/dev/null``, under SCHED_BATCH (``chrt -b 0``, inherited
   by all it starts), writes its exit status to ``/run/ctl/status``, syncs and powers off
   (``echo o > /proc/sysrq-trigger``). SCHED_BATCH: the guest has one CPU, and without wakeup
-  preemption a lockstep hand-over (a process sends, the other wakes) costs one context
-  switch instead of three (measured: 7.9 -> 2.1 per tick; Table 7.2 cut to 40 s, loop
-  real-time factor 5.3x -> 9.0x, medians of 4 alternating runs on a loaded host).
+  preemption a hand-over between two processes (one sends, the other wakes) costs one
+  context switch instead of three (lockstep over vcan0 in the ordinary class: 7.9 -> 2.1 per
+  tick, loop real-time factor 5.3x -> 9.0x). The orchestrator now runs plant and autopilot in
+  SCHED_FIFO where it may (root in the guest), which does the same for them; SCHED_BATCH
+  still serves everything else the command starts (pytest, candump, a python-can script).
 - ``ssl0``/``ssl1``: the guest's serial lines ``/dev/ttyS0`` and ``ttyS1`` (set raw, so bytes
   pass unchanged) are the command's stdout and stderr; on the host they are the write ends of
   two pipes (``fd:N``) that this module reads while the guest runs (echoed live and kept).
