@@ -12,6 +12,8 @@ order), and ``canplayer`` replays the log onto vcan0 frame for frame, in order.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
 import shutil
 import subprocess
@@ -36,6 +38,7 @@ CH = "vcan0"
 #: a data frame in candump -L format; python-can's writer (bus.log) adds the direction (R/T)
 FRAME = re.compile(r"^\((\d+\.\d+)\) (\S+) ([0-9A-F]{3})#([0-9A-F]*)( [RT])?$")
 MARK_ID = 0x7FF  # not a TORK id: brackets what candump recorded
+RCVBUF = 16 << 20  # bytes: every frame of a 1 s run (about 900 frames, ~1 kB each queued)
 
 
 def _bus(**kw) -> can.BusABC:
@@ -75,7 +78,10 @@ class Candump:
     def __init__(self, path: Path) -> None:
         self.path = path
         self.fh = open(path, "w")
-        self.proc = subprocess.Popen(["candump", "-L", CH], stdout=self.fh, text=True)
+        # a receive buffer for a whole short run: plant and autopilot may run in SCHED_FIFO
+        # (hil.orchestrate), and on one CPU candump then reads only once they are done
+        self.proc = subprocess.Popen(["candump", "-L", "-r", str(RCVBUF), CH],
+                                     stdout=self.fh, text=True)
         self.tx = _bus()
         self._mark(b"\x01")
 
@@ -121,6 +127,11 @@ class Jammer:
         self._thread.start()
 
     def _run(self) -> None:
+        # beside plant and autopilot in SCHED_FIFO (where the orchestrator may use it) this
+        # thread would get the CPU only at the real-time throttle's 5 %
+        with contextlib.suppress(OSError, AttributeError):
+            os.sched_setscheduler(threading.get_native_id(), os.SCHED_FIFO,
+                                  os.sched_param(1))
         bus = _bus(ignore_rx_error_frames=True)
         try:
             while not self._stop.is_set():

@@ -44,6 +44,7 @@ def _mine(pid: int | None = None) -> list[int]:
 def test_status_output_and_mounts_pass_through():
     """Through ``hil vcan-shell``: the command's exit status, stdout and stderr unchanged."""
     probe = ROOT / "build" / f"vcan-probe-{uuid.uuid4().hex}"
+    probe.parent.mkdir(exist_ok=True)  # a fresh clone has no build/ yet
     host_tmp = Path("/tmp") / f"vcan-probe-{uuid.uuid4().hex}"
     host_tmp.write_text("host")
     script = (f"printf 'out\\r\\n\\001'; echo err >&2; ip -o link show vcan0; "
