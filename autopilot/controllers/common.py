@@ -9,7 +9,9 @@ Conventions of every controller unit in this package (STYLE.md habit 2):
 * every output is saturated at the actuator limit in ``Params`` and says so (``saturated``);
   integrators do not wind up while the output is saturated in the direction of the error;
 * a non-finite input (or ``dt``) changes no state but ``nan_count`` and returns the last good
-  output (zero before the first good step).
+  output (zero before the first good step);
+* sin, cos and tanh are :mod:`autopilot.controllers.detmath`'s, never libm's, so that the
+  outputs for given inputs are the same bits on every CPU (docs/numerics.md).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """sin, cos and tanh for the controllers, the same bits on every CPU and under every libm
-(mirrored bit for bit by firmware_c/src/ap_math.c, ap_sin64 / ap_cos64 / ap_tanh64).
+(mirrored bit for bit by firmware_c/src/ap_math.c: ap_math_sin, ap_math_cos, ap_math_tanh).
 
 libm's sin, cos and tanh differ between its builds (glibc's FMA and non-FMA variants in about
 0.05 % of arguments; aarch64's is another build again), so the controllers' outputs for given
@@ -11,18 +11,20 @@ at SunPro, a Sun Microsystems, Inc. business. Permission to use, copy, modify, a
 this software is freely granted, provided that this notice is preserved."):
 
 * sin, cos: |x| <= ~pi/4 straight to the kernels (k_sin.c, k_cos.c; degree 13 and 14
-  polynomials, < 1 ulp); |x| < 2^20 pi/2: x - n pi/2 by Cody-Waite with pi/2 in three 33-bit
-  parts plus a tail (152 bits; each n * part exact), always all three rounds; larger |x|:
-  Payne-Hanek with exact integers, 192 bits of 2/pi from bit q-1 of |x| = m 2^q, and the
-  remainder carried as a double-double (y0, y1) into the kernels;
-* tanh: s_tanh.c, -t/(t+2) with t = expm1(-2|x|) below 1, 1 - 2/(expm1(2|x|)+2) up to 22,
-  +-1 beyond; expm1 is s_expm1.c (used on [-2, 44] only).
+  polynomials); |x| < 2^20 pi/2: x - n pi/2 by Cody-Waite with pi/2 in three 33-bit parts
+  plus a tail (each n * part exact), both subtractions' rounding errors kept by two-sums;
+  larger |x|: Payne-Hanek with exact integers, 192 bits of 2/pi from bit q-1 of |x| = m 2^q,
+  the remainder carried as a double-double (y0, y1) into the kernels;
+* tanh: s_tanh.c, 1 - 2/(expm1(2|x|) + 2) from 1 to 22, +-1 beyond; below 1 fdlibm's
+  -t/(t + 2), t = expm1(-2|x|), here with t a double-double (s_expm1.c's last roundings kept)
+  and the quotient corrected with Dekker's exact product.
 
-Accuracy (tests/test_detmath.py, against a 40-digit reference): sin and cos < 1 ulp, tanh
-< 2 ulp (fdlibm's tanh, which is also glibc's), and within 1 ulp of this machine's libm.
-Special values: sin(+-0) = +-0, cos(0) = 1, tanh(+-0) = +-0, tanh(+-inf) = +-1; sin and cos
-of +-inf and every NaN give NaN (no exception: the controllers test their inputs with
-``finite`` first and never pass one). Arguments are floats.
+Accuracy (tests/test_detmath.py, against a 256-bit reference): sin and cos < 0.71 ulp, tanh
+< 0.58 ulp; sin and cos within 1 ulp of this machine's glibc, tanh within 2 (glibc's own
+errs by 1.9). Special values: sin(+-0) = +-0, cos(0) = 1, tanh(+-0) = +-0, tanh(+-inf) = +-1;
+sin and cos of +-inf and every NaN give NaN (no exception: the controllers test their inputs
+with ``finite`` first and never pass one). Arguments are floats. Cost: 15-25 times libm's
+(docs/numerics.md).
 """
 
 from __future__ import annotations

@@ -28,8 +28,9 @@ Why the CAN link (docs/numerics.md, "The golden vectors and the plant's libm"): 
 libm at run time (sin, cos, expm1), whose builds differ in the last bit, but the autopilot
 sees its inputs on the CAN grid, and its sin, cos and tanh are deterministic
 (autopilot/controllers/detmath.py). A last-bit difference in the plant changes a vector only
-where it moves a sensed value across a quantization boundary; along the recorded missions the
-expected number of such flips is about 1e-6 (measured, and the derivation, in that section).
+where it moves a sensed value across a quantization boundary: measured against glibc's
+non-FMA build, the expected number of such flips per regeneration is 2.7e-13, and below 5e-7
+even if every sensed value differed in its last bit at every tick (the derivation is there).
 """
 
 from __future__ import annotations
