@@ -46,8 +46,9 @@ line. Every exit path (the guest powered off, a timeout, Ctrl-C, an error) ends 
 the group and to each process with that ``umid=``, repeated until none runs. linux.uml runs
 under a small shell (:data:`WATCHDOG`): if this process dies outright, the kernel sends the
 shell SIGTERM (PR_SET_PDEATHSIG) and the shell SIGKILLs linux.uml's group (its I/O helpers
-would otherwise stay, polling, after their kernel process is gone). The call is time-limited
-(``timeout_s``, boot included: :class:`GuestTimeout`). The guest kernel's clock is the host's.
+would otherwise stay, polling, after their kernel process is gone) and removes TMP. The call
+is time-limited (``timeout_s``, boot included: :class:`GuestTimeout`). The guest kernel's
+clock is the host's.
 
 ``hil vcan-shell -- COMMAND...`` (:func:`main`) is the same for a user, e.g.
 ``hil vcan-shell -- .venv/bin/hil run hil/scenarios/table_7_2.toml --transport socketcan``.
@@ -82,8 +83,10 @@ MEM = "1536M"
 EXIT_TIMEOUT = 124  # as timeout(1)
 EXIT_GUEST = 125  # the guest itself failed (no vcan0, no boot): not the command's status
 #: linux.uml runs under this shell: when this process dies (PR_SET_PDEATHSIG sends the shell
-#: SIGTERM) it SIGKILLs linux.uml's process group (linux.uml calls setsid), then its own
-WATCHDOG = "trap 'kill -KILL -$p $p; kill -KILL 0' TERM HUP; \"$@\" & p=$!; wait $p"
+#: SIGTERM) it SIGKILLs linux.uml's process group (linux.uml calls setsid), removes the call's
+#: temporary folder, then SIGKILLs its own group
+WATCHDOG = ("trap 'kill -KILL -$p $p; sleep 0.2; rm -rf \"$VCAN_GUEST_TMP\"; kill -KILL 0' "
+            "TERM HUP; \"$@\" & p=$!; wait $p")
 INSTALL_HINT = "apt-get install user-mode-linux kmod (or `make tools` as root)"
 
 
@@ -233,7 +236,7 @@ def run_in_guest(argv: list[str], cwd: Path | None = None, timeout_s: float = 60
         (tmp / "init").write_text(init_script(argv, cwd, guest_env(env), tmp, setup_vcan,
                                               batch))
         (tmp / "init").chmod(0o755)
-        uenv = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"),
+        uenv = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "VCAN_GUEST_TMP": str(tmp),
                 "TMPDIR": "/dev/shm" if _shm_room(mem) else str(tmp)}
         with open(tmp / "kernel.log", "wb") as klog:
             proc = subprocess.Popen(["/bin/sh", "-c", WATCHDOG, "vcan-guest",

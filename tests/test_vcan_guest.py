@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import uuid
 from pathlib import Path
@@ -84,7 +85,7 @@ def test_a_timeout_kills_every_guest_process():
     with pytest.raises(GuestTimeout):
         run_in_guest(["sleep", "60"], timeout_s=5.0)
     assert time.monotonic() - t0 < 20.0
-    assert _mine() == []
+    assert _mine() == [] and _folders(os.getpid()) == []
 
 
 def _hil(*args, **kw) -> subprocess.Popen:
@@ -108,15 +109,22 @@ def test_ctrl_c_to_vcan_shell_kills_the_guest():
     assert _mine(p.pid) == []
 
 
+def _folders(pid: int) -> list[Path]:
+    """The temporary folders of process ``pid``'s guests (each holds linux.uml's umid dir)."""
+    return [d.parent for d in Path(tempfile.gettempdir()).glob(f"vcan-guest-*/vcan-{pid}-*")]
+
+
 def test_the_guest_goes_when_its_parent_is_killed_outright():
     p = _hil("vcan-shell", "--", "sh", "-c", "echo ready; exec sleep 60")
     assert p.stdout.readline() == b"ready\n"
+    assert _mine(p.pid) and _folders(p.pid)
     p.kill()
     p.wait()
     deadline = time.monotonic() + 10.0
-    while _mine(p.pid) and time.monotonic() < deadline:
+    while (_mine(p.pid) or _folders(p.pid)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert _mine(p.pid) == []
+    assert _folders(p.pid) == []  # the watchdog removed the call's temporary folder
 
 
 @pytest.mark.skipif(vcan_reason() is None, reason="this host's kernel has vcan0")
