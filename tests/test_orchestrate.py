@@ -150,3 +150,32 @@ def test_netns_commands_die_with_their_supervisor(tmp_path):
         with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(sup.pid, signal.SIGKILL)
         sup.wait(5)
+
+
+def _fifo_allowed() -> bool:
+    try:
+        out = subprocess.run([sys.executable, "-c", "import os; os.sched_setscheduler(0, "
+                              "os.SCHED_FIFO, os.sched_param(1))"], capture_output=True)
+    except OSError:
+        return False
+    return out.returncode == 0
+
+
+@pytest.mark.parametrize("extra", [[], ["--rt-priority", "0"]])
+def test_lockstep_loops_in_sched_fifo_where_allowed_and_not_when_told(extra, tmp_path):
+    """hil/realtime.py: the lockstep processes loop in SCHED_FIFO where the machine allows it;
+    --rt-priority 0 keeps the ordinary class (the orchestrator started them in FIFO)."""
+    from dataclasses import replace
+
+    sc = load_scenario(ROOT / "hil" / "scenarios" / "smoke_10s.toml")
+    sc = replace(sc, duration_s=1.0, schedule=replace(sc.schedule, segments=(
+        replace(sc.schedule.segments[0], t1_s=1.0),)))
+    _, s, crashed = orchestrate.run_processes(sc, "mavlink", "lockstep", tmp_path,
+                                              progress=False, extra_plant=extra,
+                                              extra_autopilot=extra)
+    assert not crashed
+    pj = json.loads((tmp_path / "plant.json").read_text())
+    aj = json.loads((tmp_path / "autopilot.json").read_text())
+    fifo = _fifo_allowed() and not extra
+    assert pj["sched"] == ("fifo" if fifo else "other")
+    assert (aj["realtime_setup"] or {}).get("sched", "other") == ("fifo" if fifo else "other")
