@@ -386,8 +386,11 @@ def test_mavlink_faults_hit_only_the_message_they_name(smoke, tmp_path):
     sc = _short(smoke, 3.0)
     ref = build_summary(run_inproc(sc, make_quantizing_link("mavlink", sc)), sc,
                         "inproc")["trajectory_sha256"]
+    # a lockstep timeout ten times the default: a retransmit then means a missing answer, not
+    # a busy machine that held a process up for half a second
     _, s, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path, progress=False,
-                                  faults=["drop:ap_status", "drop:fin_feedback"])
+                                  faults=["drop:ap_status", "drop:fin_feedback"],
+                                  extra_plant=["--lockstep-timeout-s", "5"])
     assert not crashed
     pj = json.loads((tmp_path / "plant.json").read_text())
     aj = json.loads((tmp_path / "autopilot.json").read_text())
