@@ -411,6 +411,7 @@ class AutopilotProcess:
         tl.scalars("/autopilot/bus/sensor_frames_rejected", ticks, t, self.rec_invalid[:n])
 
     def finish(self, rc: int, error: str | None) -> None:
+        self.transport.close()  # first: the hub writes its capture while we write ours
         n = self.count
         self._flush_timeline()
         for ev in self.events:
@@ -441,7 +442,6 @@ class AutopilotProcess:
             "faults": dict(self.faults.counts), "events": self.events[:1000],
         }
         (self.out / "autopilot.json").write_text(json.dumps(info, indent=2) + "\n")
-        self.transport.close()
 
 
 def _stats_us(seconds: np.ndarray) -> dict | None:

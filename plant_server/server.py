@@ -352,6 +352,7 @@ class PlantServer:
 
     def finish(self, rc: int) -> None:
         self._record()  # a run stopped between a tick's advance and its rows
+        self.transport.close()  # first: the hub writes its capture while we write ours
         n = self.k_done
         self._flush_timeline()
         if self.timeline.enabled:
@@ -386,7 +387,6 @@ class PlantServer:
         }
         if self.capture is not None:
             self.capture.close()
-        self.transport.close()
         info["epoch_done"] = time.time()
         (self.out / "plant.json").write_text(json.dumps(info, indent=2) + "\n")
 

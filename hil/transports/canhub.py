@@ -115,24 +115,31 @@ class CandumpLog:
         self._format(records)
 
     def flush(self) -> None:
+        """Format what is held and hand it to the file."""
         held, self._held, self._held_size = self._held, [], 0
         for records in held:
             self._format(records)
+        self.fh.flush()
 
     def _format(self, records: bytes) -> None:
-        lines = []
+        if self.first is None and records:
+            self.first = RECORD.unpack_from(records)[0] or 0.0
         first, ch = self.first, self.channel
+        special = EXT_FLAG | RTR_FLAG
+        lines = []
+        add = lines.append
         for ts, aid, dlc, data in RECORD.iter_unpack(records):
-            if first is None:
-                first = self.first = ts or 0.0
+            if not aid & special and dlc == 8 and ts >= first:  # the TORK bus's frames
+                add(f"({ts:f}) {ch} {aid:03X}#{data.hex().upper()} R\n")
+                continue
             if ts < first:
                 ts = first
             fid = aid & ID_MASK
             head = f"({ts:f}) {ch} {fid:08X}#" if aid & EXT_FLAG else f"({ts:f}) {ch} {fid:03X}#"
             if aid & RTR_FLAG:
-                lines.append(head + "R R\n")
+                add(head + "R R\n")
             else:
-                lines.append(head + data[:min(dlc, 8)].hex().upper() + " R\n")
+                add(head + data[:min(dlc, 8)].hex().upper() + " R\n")
         self.fh.write("".join(lines))
 
     def close(self) -> None:
@@ -224,6 +231,8 @@ class HubServer:
             with contextlib.suppress(OSError, ValueError):
                 self.poller.unregister(fd)
         conn.close()
+        if not self.clients and self.writer is not None:  # the run is over: write it now,
+            self.writer.flush()  # while the processes write their own records
 
     def _queue(self, dst: socket.socket, out: bytes) -> None:
         """Send ``out`` to ``dst`` without blocking; keep what its socket does not take."""
