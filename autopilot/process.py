@@ -53,7 +53,13 @@ from autopilot.config import ConfigError, load_autopilot_config, scenario_durati
 from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from hil.faults import FaultError, FaultInjector
-from hil.realtime import LOCKSTEP_PRIORITY, realtime_setup, set_fifo, set_ordinary
+from hil.realtime import (
+    LOCKSTEP_PRIORITY,
+    quick_gil_handoff,
+    realtime_setup,
+    set_fifo,
+    set_ordinary,
+)
 from hil.recording import Timeline
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
@@ -501,6 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
         set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
+    quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
     install_stop_handlers()
     try:
         proc = AutopilotProcess(args)

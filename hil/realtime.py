@@ -21,6 +21,10 @@ import gc
 import os
 
 REALTIME_PRIORITY = 10  # real-time mode
+#: the GIL's switch interval in the two processes: the main thread waiting for its frames
+#: hands the GIL to a helper thread (rerun's import at start-up, 0.4 s) and must get it back
+#: at once when they come, not after Python's default 5 ms
+GIL_SWITCH_INTERVAL_S = 1e-4
 LOCKSTEP_PRIORITY = 1  # lockstep: the lowest SCHED_FIFO priority (any beats the ordinary class)
 
 
@@ -46,6 +50,13 @@ def set_fifo(priority: int) -> bool:
     except (AttributeError, OSError, PermissionError, ValueError):
         return False
     return True
+
+
+def quick_gil_handoff() -> None:
+    """:data:`GIL_SWITCH_INTERVAL_S` for this process (its loop runs in the main thread)."""
+    import sys
+
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
 
 
 def set_ordinary() -> None:

@@ -36,7 +36,13 @@ from pathlib import Path
 import numpy as np
 
 from hil.faults import FaultError, FaultInjector
-from hil.realtime import LOCKSTEP_PRIORITY, realtime_setup, set_fifo, set_ordinary
+from hil.realtime import (
+    LOCKSTEP_PRIORITY,
+    quick_gil_handoff,
+    realtime_setup,
+    set_fifo,
+    set_ordinary,
+)
 from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
@@ -405,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
         set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
+    quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
     install_stop_handlers()
     try:
         server = PlantServer(args)
