@@ -59,7 +59,8 @@ def test_the_sanitizers_are_in_the_sanitize_build():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not fwbuild.have("cppcheck"), reason="cppcheck missing (apt-get install cppcheck)")
+@pytest.mark.skipif(not fwbuild.have("cppcheck"),
+                    reason="cppcheck missing (apt-get install cppcheck)")
 def test_cppcheck_with_misra_is_clean():
     path, _ = fwbuild.build_tree("host", "ap_fixed")
     with fwbuild.locked():
@@ -69,7 +70,8 @@ def test_cppcheck_with_misra_is_clean():
         assert f"cppcheck {v}: clean" in proc.stdout
 
 
-@pytest.mark.skipif(not fwbuild.have("cppcheck"), reason="cppcheck missing (apt-get install cppcheck)")
+@pytest.mark.skipif(not fwbuild.have("cppcheck"),
+                    reason="cppcheck missing (apt-get install cppcheck)")
 def test_cppcheck_misra_addon_runs_and_reports(tmp_path):
     """Negative control: without the suppressions the addon reports the listed deviations,
     and a seeded violation is found."""
