@@ -267,9 +267,9 @@ class PlantServer:
             wait = interval
 
     def run_realtime(self) -> int:
-        """Timeline columns are sent at the end only: nothing in the loop may stall it. One
-        wait per period (until the next tick is due) plus one read per batch of frames; the
-        clock is read once per batch."""
+        """Timeline columns are sent at the end only: nothing in the loop may stall it. Waits
+        until the next tick is due (one ``ppoll`` per batch of frames, one read each; a wait
+        that ran out needs no read after it); the clock is read once per batch."""
         a = self.args
         if realtime_setup()["sched"] == "fifo":
             self.sched = "fifo"
@@ -283,15 +283,18 @@ class PlantServer:
         for k in range(self.n):
             t_k = k * self.dt
             deadline = t0 + k * period
+            timed_out = False
             while (remaining := deadline - now) > 0.0:
                 pkts = tr.recv_batch(remaining)
                 now = clock()
+                timed_out = not pkts
                 if pkts:
                     self._take(pkts, t_k, now)
-            pkts = tr.recv_batch(0.0)  # what came since the last read
-            if pkts:
-                now = clock()
-                self._take(pkts, t_k, now)
+            if not timed_out:  # late, or frames came at the end: what came since
+                pkts = tr.recv_batch(0.0)
+                if pkts:
+                    now = clock()
+                    self._take(pkts, t_k, now)
             cmd = self.node.command_at(now)
             sensed = self._sensed(t_k)
             self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
