@@ -517,6 +517,8 @@ def main(argv: list[str] | None = None) -> int:
     except (TransportError, OSError) as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_TRANSPORT
+    if args.mode == "realtime":
+        proc.timeline.wait_loaded()  # no loading thread beside the real-time loop
     if args.ready_file:  # on the bus: the plant (--start-after) publishes its first tick
         with contextlib.suppress(OSError):
             Path(args.ready_file).write_text("ready\n")

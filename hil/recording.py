@@ -42,6 +42,12 @@ class Timeline:
         self._loader = threading.Thread(target=self._load, daemon=True)
         self._loader.start()
 
+    def wait_loaded(self) -> None:
+        """Until rerun is loaded (real time: before the loop, so that the loading thread
+        never holds the GIL when the loop wants it)."""
+        if self.enabled:
+            self._loader.join()
+
     def reset(self) -> None:
         """The arrays start again from row 0 (a plant restart): send every row again."""
         self._sent.clear()

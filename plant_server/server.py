@@ -271,6 +271,7 @@ class PlantServer:
         until the next tick is due (one ``ppoll`` per batch of frames, one read each; a wait
         that ran out needs no read after it); the clock is read once per batch."""
         a = self.args
+        self.timeline.wait_loaded()  # no loading thread beside the real-time loop
         if realtime_setup()["sched"] == "fifo":
             self.sched = "fifo"
         clock = time.monotonic
