@@ -43,11 +43,14 @@ from hil.transports.netns import pdeathsig, unshare_available
 
 PY = sys.executable
 MULTICAST_GROUP = "239.74.163.2"
-#: lockstep: how long each process polls for the other's answer before it sleeps. 0: each
-#: waits in one ``select`` (one system call). Polling pays only on an idle machine with a CPU
-#: per polling process; with three processes (hub, plant, autopilot) on two CPUs, or anything
-#: else running, the pollers take the CPU from the process that has the work (measured:
-#: ``hil bench``), so they sleep at once.
+#: lockstep: how long plant and autopilot poll for the other's frames before they sleep. 0:
+#: they sleep at once in one ``ppoll`` and run in SCHED_FIFO (:mod:`hil.realtime`). Polling
+#: pays only while a CPU is free for each poller: Table 7.2 on an idle two-core VM, real-time
+#: factor, can-server 23.5x sleeping vs 30.6x polling 300 us, MAVLink 25.9x vs 31.3x; but
+#: once anything else runs, a poller takes the CPU from the process that has the work
+#: (can-server polling 12.8x when load came during the run; with two busy loops beside it,
+#: loop only: 8-12x polling, 19-25x sleeping in SCHED_FIFO). Sleeping is the default that
+#: holds on a busy machine; polling and SCHED_FIFO are never combined.
 SPIN_US = 0.0
 
 
@@ -284,17 +287,20 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
 
     effective = out_dir / "scenario.toml"  # what the processes fly: the caller's scenario
     effective.write_text(dump_scenario(scenario), encoding="utf-8")
-    # lockstep: every child in SCHED_FIFO where allowed (hil/realtime.py); real time: the
-    # processes take their own real-time class for the loop
-    group = ChildGroup(out_dir, LOCKSTEP_PRIORITY if mode == "lockstep" and not SPIN_US else 0)
+    # lockstep: every child in SCHED_FIFO where allowed unless they poll (hil/realtime.py);
+    # real time: the processes take their own real-time class for the loop
+    spin = SPIN_US if mode == "lockstep" else 0.0
+    group = ChildGroup(out_dir, LOCKSTEP_PRIORITY if mode == "lockstep" and not spin else 0)
     old = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
     interrupted = None
     t_wall = time.perf_counter()
     pids: dict[str, int] = {}
     try:
-        spin = SPIN_US if mode == "lockstep" else 0.0
         plant_link, ap_link, info = _link_args(transport, out_dir, group, can_server, mode)
+        if mode == "lockstep":
+            info["lockstep_policy"] = (f"poll {spin:g} us" if spin
+                                       else "sleep in ppoll, SCHED_FIFO where allowed")
         plant_link += ["--spin-us", str(spin)]
         ap_link += ["--spin-us", str(spin)]
         common = ["--scenario", str(effective), "--mode", mode, "--out", str(out_dir),

@@ -11,7 +11,8 @@ the machine allows it (root, no container limit), and drop back to the ordinary 
 they write their records (threads started then, rerun's, stay ordinary). That is safe because
 they never poll: a process with nothing to do sleeps in the kernel, and the kernel's
 real-time throttling (95 % of each second by default) bounds even a runaway one. Polling
-(``--spin-us``) and SCHED_FIFO are never combined.
+(``--spin-us``) and SCHED_FIFO are never combined (the measurements of both:
+:data:`hil.orchestrate.SPIN_US`).
 """
 
 from __future__ import annotations

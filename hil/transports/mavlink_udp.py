@@ -45,6 +45,7 @@ class UdpTransport:
         self.peer = (HOST, peer_port)
         self.ms = MultiSocket(self.sock, MAX_DATAGRAM, 16, self.peer)
         self.waiter = Waiter(self.ms.fd)
+        self._probe = bytearray(MAX_DATAGRAM)  # the spin's receive buffer
         self._more = False
         self._pending: collections.deque[bytes] = collections.deque()
         self.sent = 0
@@ -81,15 +82,19 @@ class UdpTransport:
             out, self._more = self.ms.recv_all()
             if out or timeout == 0.0:
                 return self._count(out)
-        if self.spin_s > 0.0:
+        if self.spin_s > 0.0:  # poll with the cheapest call, then take the rest at once
             end = time.perf_counter() + (self.spin_s if timeout is None
                                          else min(self.spin_s, timeout))
+            buf, recv_into = self._probe, self.sock.recv_into
             while True:
-                out, self._more = self.ms.recv_all()
-                if out:
-                    return self._count(out)
-                if time.perf_counter() >= end:
-                    break
+                try:
+                    n = recv_into(buf)
+                except (BlockingIOError, ConnectionRefusedError):
+                    if time.perf_counter() >= end:
+                        break
+                    continue
+                rest, self._more = self.ms.recv_all()
+                return self._count([bytes(buf[:n]), *rest])
         while True:
             if not self.waiter.wait(timeout):
                 if timeout is None:  # a signal ended the wait: wait on

@@ -191,7 +191,7 @@ class MultiSocket:
         socket's buffer is full: the caller waits for writability and sends the rest)."""
         if not datagrams:
             return 0
-        if not self.mmsg:
+        if not self.mmsg or len(datagrams) == 1:  # one: a plain send is the cheaper call
             return self._send_loop(datagrams)
         sent, retried = 0, False
         while sent < len(datagrams):
