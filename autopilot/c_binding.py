@@ -3,10 +3,13 @@
     ap = CAutopilot(config, schedule, variant="c-fixed")   # or "c-double", "c-float"
     gamma = ap.step_values(t_s, state12)                    # as autopilot.Autopilot
 
-The gains are designed in Python: ``Autopilot(config, schedule)`` designs the selected units
-(``.units``, ``.model``, kept for reference) and :func:`design_all` the alternatives too; their
-params fill the C ``ap_params_t`` field by field under the same names (PitchModel.const is
-``const_`` in C). The C side then runs ``ap_step`` (firmware_c/src/ap_autopilot.c).
+The gains are designed in Python, once: :func:`autopilot.registry.design_all` designs every
+controller, selected or not (the C struct carries them all; the selected ones are also kept as
+``.units`` with ``.model``, for reference); their params fill the C ``ap_params_t`` field by
+field under the same names (PitchModel.const is ``const_`` in C), each controller into its
+registry ``c_field``, the selectors with its ``c_value``. ``ap_params_check`` then checks the
+struct against the parameter table's ranges (generated, firmware_c/generated/ap_registry.h)
+and the C side runs ``ap_step`` (firmware_c/src/ap_autopilot.c).
 
 Conversion (firmware_c/src/host/ap_host.c ``ap_host_from_double``): c-double passes doubles
 unchanged; c-float rounds to the nearest float; c-fixed rounds to Q16.16 (ties away from zero,
@@ -38,10 +41,11 @@ from types import ModuleType
 
 import numpy as np
 
-from autopilot.config import AutopilotConfig
-from autopilot.core import Autopilot, FailsafeCause, Mode, Telemetry, build_units, step_array
+from autopilot import registry
+from autopilot.config import AutopilotConfig, parameters
+from autopilot.core import FailsafeCause, Mode, Telemetry, build_units, step_array
 from autopilot.reference import Schedule
-from autopilot.vehicle_model import DesignModel
+from autopilot.vehicle_model import DesignModel, load_design_model
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE_DIR = REPO_ROOT / "firmware_c"
@@ -54,11 +58,13 @@ VARIANTS = {"c-double": "DOUBLE", "c-float": "FLOAT", "c-fixed": "FIXED"}
 SCALAR_TYPES = {"c-double": ("double", "double"),
                 "c-float": ("float", "struct { float hi; float lo; }"),
                 "c-fixed": ("int32_t", "int64_t")}
-#: headers read for the cdef, in dependency order
+#: headers read for the cdef, in dependency order (relative to src/; ../generated/ for the
+#: generated ones)
 CDEF_HEADERS = ("ap_reference.h", "ap_mixer.h", "control/ap_models.h", "control/ap_surge.h",
                 "control/ap_roll.h", "control/ap_depth_cascaded.h",
                 "control/ap_depth_switched.h", "control/ap_heading_cascaded.h",
-                "control/ap_heading_sims.h", "ap_autopilot.h", "host/ap_host.h")
+                "control/ap_heading_sims.h", "../generated/ap_registry.h", "ap_autopilot.h",
+                "host/ap_host.h")
 #: read for the cdef of the float and double builds only (ap_math_sin ... on ap_real_t)
 MATH_HEADER = "ap_math.h"
 #: the library's sources (the target builds all but host/)
@@ -67,6 +73,8 @@ LIB_SOURCES = ("ap_fix.c", "ap_reference.c", "ap_mixer.c", "ap_autopilot.c",
                "control/ap_roll.c", "control/ap_depth_cascaded.c",
                "control/ap_depth_switched.c", "control/ap_heading_cascaded.c",
                "control/ap_heading_sims.c")
+#: generated/ sources of the library (the defaults are added by load)
+GENERATED_SOURCES = ("ap_registry.c",)
 #: the double and float builds' sin, cos, tanh and fmod (+ - * / only; fixed has ap_fix.c)
 MATH_SOURCES = ("ap_math.c",)
 HOST_SOURCES = ("host/ap_host.c",)
@@ -76,15 +84,6 @@ TELEMETRY_FIELDS = ("t_s", "u_ref", "u_ref_dot", "depth_ref", "psi_ref", "segmen
                     "depth_mode", "sigma", "sat_surge", "sat_roll", "sat_depth", "sat_heading",
                     "x_prop", "k_prop", "delta_s", "delta_r")
 _FIXED_LIMIT = 32767.0
-_ALTERNATIVES = {"surge": ("feedback_linearization", "p"), "depth": ("switched", "cascaded_pid"),
-                 "heading": ("sims", "cascaded")}
-#: Python unit name -> the field of ap_params_t / ap_state_t
-UNIT_FIELDS = {"surge_fl": "surge_fl", "surge_p": "surge_p", "roll_backstepping": "roll",
-               "depth_switched": "depth_switched", "depth_cascaded": "depth_cascaded",
-               "heading_sims": "heading_sims", "heading_cascaded": "heading_cascaded"}
-CHOICE_CODES = {"surge": {"feedback_linearization": 0, "p": 1},
-                "depth": {"switched": 0, "cascaded_pid": 1},
-                "heading": {"sims": 0, "cascaded": 1}}
 
 
 # --- cdef and build -------------------------------------------------------------------------
@@ -107,7 +106,8 @@ def cdef_text(variant: str) -> str:
     sizes: dict[str, str] = {}
     for name in ("ap_fix.h", *math, *CDEF_HEADERS):
         text = _strip_comments((SRC_DIR / name).read_text(encoding="utf-8"))
-        for macro, value in re.findall(r"^#define (AP_\w+) \(?(-?\d+)U?\)?$", text, flags=re.M):
+        for macro, value in re.findall(r"^#define (AP_\w+) \(?(-?\d+)U?\)?[ \t]*$", text,
+                                       flags=re.M):
             sizes[macro] = value
             out.append(f"#define {macro} ...")
         body = "\n".join(line for line in text.splitlines() if not line.startswith("#"))
@@ -172,7 +172,7 @@ def load(variant: str) -> ModuleType:
         f'#include "{DEFAULTS}.h"\n',
         sources=[str(SRC_DIR / s) for s in LIB_SOURCES + HOST_SOURCES
                  + (() if variant == "c-fixed" else MATH_SOURCES)]
-        + [str(GENERATED_DIR / f"{DEFAULTS}.c")],
+        + [str(GENERATED_DIR / f) for f in (*GENERATED_SOURCES, f"{DEFAULTS}.c")],
         include_dirs=[str(SRC_DIR), str(SRC_DIR / "control"), str(GENERATED_DIR)],
         define_macros=[(f"AP_SCALAR_{VARIANTS[variant]}", "1")],
         extra_compile_args=list(COMPILE_FLAGS),
@@ -199,14 +199,8 @@ def load(variant: str) -> ModuleType:
 
 
 def design_all(config: AutopilotConfig, model: DesignModel) -> dict[str, object]:
-    """The params of every controller, selected and alternative, designed in Python on
-    ``model`` from ``config``'s specs; keys are the Python unit names (``surge_fl`` ...)."""
-    out: dict[str, object] = {}
-    for i in range(2):
-        cfg = config.with_choices(**{axis: choices[i] for axis, choices in _ALTERNATIVES.items()})
-        for unit in build_units(cfg, model).values():
-            out[unit.name] = unit.params
-    return out
+    """The params of every controller, selected and alternative (autopilot.registry)."""
+    return registry.design_all(config, model)
 
 
 def c_field_name(name: str) -> str:
@@ -240,8 +234,11 @@ def fill_struct(cstruct, params, conv: Converter, where: str) -> None:
 
 
 def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Schedule,
-                model: DesignModel):
-    """A new ``ap_params_t *`` for ``config`` and ``schedule`` (gains designed in Python)."""
+                model: DesignModel, designed: dict[str, object] | None = None):
+    """A new ``ap_params_t *`` for ``config`` and ``schedule`` (gains designed in Python, or
+    ``designed``: :func:`autopilot.registry.design_all` of them)."""
+    if designed is None:
+        designed = registry.design_all(config, model)
     conv = Converter(variant, lib)
     p = ffi.new("ap_params_t *")
     p.dt = conv(1.0 / config.rate_hz, "dt")
@@ -249,11 +246,11 @@ def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Sched
     # Autopilot.step_values forms the ramp step as config.surge_accel_max_m_s2 * self.dt
     p.u_ref_step_max = lib.ap_host_integ_from_double(
         config.surge_accel_max_m_s2 * (1.0 / config.rate_hz))
-    p.surge = CHOICE_CODES["surge"][config.surge]
-    p.depth = CHOICE_CODES["depth"][config.depth]
-    p.heading = CHOICE_CODES["heading"][config.heading]
-    for unit, params in design_all(config, model).items():
-        fill_struct(getattr(p, UNIT_FIELDS[unit]), params, conv, unit)
+    for axis, c in registry.selected(config).items():
+        if axis in registry.selector_axes():
+            setattr(p, axis, c.c_value)
+    for c in registry.CONTROLLERS:
+        fill_struct(getattr(p, c.c_field), designed[c.unit], conv, c.unit)
     segs = schedule.segments
     if len(segs) > lib.AP_MAX_SEGMENTS:
         raise ValueError(f"{len(segs)} segments: the C schedule holds {lib.AP_MAX_SEGMENTS}")
@@ -261,6 +258,10 @@ def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Sched
     for i, s in enumerate(segs):
         fill_struct(p.schedule.segments[i], s, conv, f"schedule[{i}]")
     status = lib.ap_params_check(p)
+    if status == lib.AP_ERR_RANGE:
+        bad = parameters()[lib.ap_params_out_of_range(p)]
+        raise ValueError(f"ap_params_check: {bad.name} ({bad.c_field}, autopilot.{bad.key}) "
+                         "is out of its range in C")
     if status != lib.AP_OK:
         raise ValueError(f"ap_params_check failed with code {status}")
     return p
@@ -276,12 +277,15 @@ class CAutopilot:
                  model: DesignModel | None = None) -> None:
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {tuple(VARIANTS)}, got {variant!r}")
-        reference = Autopilot(config, schedule, model)  # the Python design, for reference
         self.config, self.schedule, self.variant = config, schedule, variant
-        self.model, self.units, self.dt = reference.model, reference.units, reference.dt
+        self.model = model or load_design_model(config.design_model, config.design_speed_m_s)
+        self.dt = 1.0 / config.rate_hz  # as Autopilot's
+        designed = registry.design_all(config, self.model)  # every unit, once
+        self.units = build_units(config, self.model, designed)  # the selected, for reference
         mod = load(variant)
         self.ffi, self.lib = mod.ffi, mod.lib
-        self.params = fill_params(self.ffi, self.lib, variant, config, schedule, self.model)
+        self.params = fill_params(self.ffi, self.lib, variant, config, schedule, self.model,
+                                  designed)
         self.state = self.ffi.new("ap_state_t *")
         self.lib.ap_init(self.params, self.state)
         self._st = self.ffi.new("double[12]")

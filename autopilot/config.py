@@ -1,117 +1,149 @@
 """Autopilot configuration from a scenario file: controller choices, design specs, rate.
 
-The ``[autopilot]`` table of a scenario (TOML) selects the controllers and their design
-specifications; ``[[references]]`` is the schedule. Gains are never typed in: the specs go
-through ``autopilot.design`` on the selected design model. Angles in the file are degrees (an
-edge); everything after parsing is SI and radians. Parsing is strict: an unknown key, a wrong
-type or a non-finite number raises :class:`ConfigError` naming the key and the file.
+The ``[autopilot]`` table of a scenario (TOML) selects the controllers (names from
+:mod:`autopilot.registry`) and holds their design specifications (``[autopilot.<table>]``,
+:mod:`autopilot.specs`); ``[[references]]`` is the schedule. Gains are never typed in: the
+specs go through ``autopilot.design`` on the selected design model. Every key is a parameter
+of the one table (:func:`parameters`: GCS name, unit, range, default, source), and is checked
+once, when the dataclass holding it is made (:mod:`autopilot.params`); parsing adds only the
+strictness about unknown keys and tables. Angles in the file are degrees (an edge); the design
+converts them. Errors raise :class:`ConfigError` naming the key and the file.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
 from typing import Any
 
+from autopilot import registry
+from autopilot.params import (
+    ConfigError,
+    Param,
+    check_fields,
+    param,
+    spec_field,
+    spec_fields,
+    walk,
+)
 from autopilot.reference import Schedule, ScheduleError, Segment
+from autopilot.specs import (
+    DepthCascadedSpec,
+    DepthSwitchedSpec,
+    HeadingCascadedSpec,
+    HeadingSIMSSpec,
+    RollSpec,
+    SurgeFLSpec,
+    SurgePSpec,
+)
+from autopilot.vehicle_model import SOURCES
 
-SURGE = ("feedback_linearization", "p")
-ROLL = ("backstepping",)
-DEPTH = ("switched", "cascaded_pid")
-HEADING = ("sims", "cascaded")
-
-
-class ConfigError(ValueError):
-    pass
-
-
-@dataclass(frozen=True)
-class SurgeFLSpec:
-    zeta: float = 1.0
-    omega_n: float = 0.5  # rad/s
+__all__ = ["AutopilotConfig", "ConfigError", "load_autopilot_config", "parameters",
+           "parse_autopilot", "parse_references"]
 
 
-@dataclass(frozen=True)
-class SurgePSpec:
-    K_P_u: float = 60.0  # N/(m/s)
-
-
-@dataclass(frozen=True)
-class RollSpec:
-    lam: float = 2.0  # 1/s
-    alpha: float = 4.0  # 1/s
-
-
-@dataclass(frozen=True)
-class DepthSwitchedSpec:
-    mu1: float = 0.4
-    mu2: float = 1.2
-    mu3: float = 2.0
-    mu1_t: float = 1.0
-    mu2_t: float = 2.0
-    theta_bar_deg: float = 20.0
-    z_hyst_m: float = 0.25
-    u_min_m_s: float = 0.3
-    schedule: bool = False  # model at the measured speed (the thesis: at the design speed)
-
-
-@dataclass(frozen=True)
-class DepthCascadedSpec:
-    overshoot_percent: float = 5.0
-    peak_time_s: float = 0.7
-    pole_ratio: float = 5.0
-    theta_max_deg: float = 20.0
-    K_iz: float = 0.0
-
-
-@dataclass(frozen=True)
-class HeadingCascadedSpec:
-    K_psi: float = 0.5  # 1/s
-    K_r: float = 2.0  # 1/s
-    r_max_deg_s: float = 10.0
-
-
-@dataclass(frozen=True)
-class HeadingSIMSSpec:
-    pole1: float = -1.0
-    pole2: float = -1.5
-    eta: float = 0.2
-    phi: float = 0.1
-    disturbance_bound_rad: float = 0.0  # (6.15): raise eta to reject this rudder disturbance
-    max_speed_m_s: float = 0.0  # ... up to this speed (0: the design speed)
+def _choice(axis: str, name: str, source: str, description: str) -> Any:
+    cs = registry.on_axis(axis)
+    return param(cs[0].name, name, "", None, None, source, description, in_flight=False,
+                 choices=tuple(c.name for c in cs), codes=tuple(c.c_value for c in cs))
 
 
 @dataclass(frozen=True)
 class AutopilotConfig:
-    rate_hz: float = 100.0
-    design_model: str = "tables"
-    design_speed_m_s: float = 1.54
-    surge: str = "feedback_linearization"
-    roll: str = "backstepping"
-    depth: str = "switched"
-    heading: str = "sims"
-    surge_accel_max_m_s2: float = 0.25
-    surge_fl: SurgeFLSpec = field(default_factory=SurgeFLSpec)
-    surge_p: SurgePSpec = field(default_factory=SurgePSpec)
-    roll_bs: RollSpec = field(default_factory=RollSpec)
-    depth_switched: DepthSwitchedSpec = field(default_factory=DepthSwitchedSpec)
-    depth_cascaded: DepthCascadedSpec = field(default_factory=DepthCascadedSpec)
-    heading_cascaded: HeadingCascadedSpec = field(default_factory=HeadingCascadedSpec)
-    heading_sims: HeadingSIMSSpec = field(default_factory=HeadingSIMSSpec)
+    rate_hz: float = param(100.0, "AP_RATE_HZ", "Hz", 1.0, 1000.0,
+                           "implementation choice: a 10 ms period, the one every scenario "
+                           "and the golden vectors use",
+                           "control rate; every controller integrates with dt = 1/rate",
+                           in_flight=False, si="per", c_field="dt")
+    design_model: str = param("tables", "AP_DESIGN_MODEL", "", None, None,
+                              "implementation choice: 'tables' decouples the tables' vehicle; "
+                              "'thesis' is the printed models, valid at 1.54 m/s only",
+                              "design model the gains are designed on", in_flight=False,
+                              choices=SOURCES)
+    design_speed_m_s: float = param(1.54, "AP_DESIGN_SPD", "m/s", 0.5, 2.5,
+                                    "Sec 7, Table 7.2: the thesis's design point u0",
+                                    "speed u0 the design model is evaluated at",
+                                    in_flight=False, c_field="depth_switched.u0")
+    surge: str = _choice("surge", "SURGE_CTRL", "Table 7.1: feedback linearization (4.8)",
+                         "surge controller")
+    roll: str = _choice("roll", "ROLL_CTRL", "Table 7.1: backstepping (4.20)",
+                        "roll controller")
+    depth: str = _choice("depth", "DEPTH_CTRL", "Table 7.1: nonlinear switched (5.18), (5.24)",
+                         "depth controller")
+    heading: str = _choice("heading", "HDG_CTRL", "Table 7.1: SIMS sliding mode (6.16)",
+                           "heading controller")
+    surge_accel_max_m_s2: float = param(
+        0.25, "SURGE_ACC_MAX", "m/s^2", 0.01, 2.0,
+        "implementation choice: the mission starts at rest; the ramp's slope is the u_d_dot "
+        "of (4.8) (docs/reproduction.md)", "slope limit of the surge reference ramp",
+        c_field="surge_accel_max_m_s2")
+    surge_fl: SurgeFLSpec = spec_field(SurgeFLSpec)
+    surge_p: SurgePSpec = spec_field(SurgePSpec)
+    roll_bs: RollSpec = spec_field(RollSpec)
+    depth_switched: DepthSwitchedSpec = spec_field(DepthSwitchedSpec)
+    depth_cascaded: DepthCascadedSpec = spec_field(DepthCascadedSpec)
+    heading_cascaded: HeadingCascadedSpec = spec_field(HeadingCascadedSpec)
+    heading_sims: HeadingSIMSSpec = spec_field(HeadingSIMSSpec)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "autopilot")
+        for name, spec_cls in _SPECS.items():
+            if not isinstance(getattr(self, name), spec_cls):
+                raise ConfigError(f"autopilot.{name}: must be a {spec_cls.__name__}")
 
     def with_choices(self, **kw: str) -> AutopilotConfig:
         return replace(self, **kw)
 
+    def spec_for(self, spec_cls: type) -> Any:
+        """The spec of class ``spec_cls`` this configuration holds."""
+        return getattr(self, _FIELD_OF[spec_cls])
 
-_SUBTABLES = {
-    "surge_fl": SurgeFLSpec, "surge_p": SurgePSpec, "roll_backstepping": RollSpec,
-    "depth_switched": DepthSwitchedSpec, "depth_cascaded": DepthCascadedSpec,
-    "heading_cascaded": HeadingCascadedSpec, "heading_sims": HeadingSIMSSpec,
-}
-_FIELD_FOR_TABLE = {"roll_backstepping": "roll_bs"}
-_CHOICES = {"surge": SURGE, "roll": ROLL, "depth": DEPTH, "heading": HEADING}
+
+#: AutopilotConfig field -> spec class, and back; one field per registered controller
+_SPECS: dict[str, type] = dict(spec_fields(AutopilotConfig))
+_FIELD_OF: dict[type, str] = {cls: name for name, cls in _SPECS.items()}
+if sorted(_FIELD_OF, key=id) != sorted((c.spec for c in registry.CONTROLLERS), key=id):
+    raise AssertionError("AutopilotConfig must hold one spec per registered controller")
+_TABLES: dict[str, tuple[str, type]] = {cls.TABLE: (name, cls) for name, cls in _SPECS.items()}
+
+
+@cache
+def parameters() -> tuple[Param, ...]:
+    """The parameter table: every key of ``[autopilot]`` and its subtables, in file order,
+    with key, GCS name, type, unit, range, default, source and description."""
+    c_units = {c.spec: c.c_field for c in registry.CONTROLLERS}
+    return tuple(walk(AutopilotConfig, c_units))
+
+
+def parse_autopilot(table: dict, where: str = "<scenario>") -> AutopilotConfig:
+    """The ``[autopilot]`` table of a scenario into an :class:`AutopilotConfig`: unknown keys
+    and tables refused here, every value checked by the table (errors name key and file)."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: [autopilot] must be a table, got {table!r}")
+    top = {f.key for f in parameters() if "." not in f.key}
+    kw: dict[str, Any] = {}
+    try:
+        for key, value in table.items():
+            if key in _TABLES:
+                name, spec_cls = _TABLES[key]
+                if not isinstance(value, dict):
+                    raise ConfigError(f"[autopilot.{key}] must be a table")
+                known = {p.key.partition(".")[2] for p in parameters()
+                         if p.key.startswith(f"{key}.")}
+                for k in value:
+                    if k not in known:
+                        raise ConfigError(f"[autopilot.{key}] unknown key {k!r}")
+                kw[name] = spec_cls(**value)
+            elif key in top:
+                kw[key] = value
+            else:
+                raise ConfigError(f"[autopilot] unknown key {key!r}")
+        return AutopilotConfig(**kw)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def _number(value: Any, key: str, where: str) -> float:
@@ -120,66 +152,6 @@ def _number(value: Any, key: str, where: str) -> float:
     if not math.isfinite(float(value)):
         raise ConfigError(f"{where}: {key}: must be finite")
     return float(value)
-
-
-def _spec(cls: type, table: dict, name: str, where: str) -> Any:
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where}: [autopilot.{name}] must be a table")
-    names = {f.name for f in fields(cls)}
-    for key in table:
-        if key not in names:
-            raise ConfigError(f"{where}: [autopilot.{name}] unknown key {key!r}")
-    kinds = {f.name: f.type for f in fields(cls)}
-    out = {}
-    for k, v in table.items():
-        if kinds[k] in (bool, "bool"):
-            if not isinstance(v, bool):
-                raise ConfigError(f"{where}: autopilot.{name}.{k}: must be true or false")
-            out[k] = v
-        else:
-            out[k] = _number(v, f"autopilot.{name}.{k}", where)
-    return cls(**out)
-
-
-def parse_autopilot(table: dict, where: str = "<scenario>") -> AutopilotConfig:
-    """The ``[autopilot]`` table of a scenario into an :class:`AutopilotConfig`."""
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where}: [autopilot] must be a table, got {table!r}")
-    kw: dict[str, Any] = {}
-    scalar = {"rate_hz", "design_speed_m_s", "surge_accel_max_m_s2"}
-    for key, value in table.items():
-        if key in _SUBTABLES:
-            kw[_FIELD_FOR_TABLE.get(key, key)] = _spec(_SUBTABLES[key], value, key, where)
-        elif key in _CHOICES:
-            if value not in _CHOICES[key]:
-                raise ConfigError(f"{where}: autopilot.{key} must be one of {_CHOICES[key]}, "
-                                  f"got {value!r}")
-            kw[key] = value
-        elif key == "design_model":
-            if value not in ("tables", "thesis"):
-                raise ConfigError(f"{where}: autopilot.design_model must be 'tables' or "
-                                  f"'thesis', got {value!r}")
-            kw[key] = value
-        elif key in scalar:
-            kw[key] = _number(value, f"autopilot.{key}", where)
-        else:
-            raise ConfigError(f"{where}: [autopilot] unknown key {key!r}")
-    cfg = AutopilotConfig(**kw)
-    if not 1.0 <= cfg.rate_hz <= 1000.0:
-        raise ConfigError(f"{where}: autopilot.rate_hz must be in [1, 1000], got {cfg.rate_hz}")
-    if cfg.surge_accel_max_m_s2 <= 0.0:
-        raise ConfigError(f"{where}: autopilot.surge_accel_max_m_s2 must be > 0")
-    if cfg.design_speed_m_s <= 0.0:
-        raise ConfigError(f"{where}: autopilot.design_speed_m_s must be > 0")
-    ds = cfg.depth_switched
-    if ds.u_min_m_s <= 0.0:
-        raise ConfigError(f"{where}: autopilot.depth_switched.u_min_m_s must be > 0 (the "
-                          "near law divides by the speed)")
-    if not 0.0 < ds.theta_bar_deg < 90.0:
-        raise ConfigError(f"{where}: autopilot.depth_switched.theta_bar_deg must be in (0, 90)")
-    if ds.z_hyst_m < 0.0:
-        raise ConfigError(f"{where}: autopilot.depth_switched.z_hyst_m must be >= 0")
-    return cfg
 
 
 def parse_references(items: Any, where: str = "<scenario>") -> Schedule:

@@ -17,6 +17,9 @@ plant restarted: every controller is reset.
 Surge reference: the schedule's u_d is approached at most at ``surge_accel_max_m_s2`` from the
 speed measured at the first tick, and the ramp's slope is the feedforward u_d_dot of (4.8).
 
+Mode and FailsafeCause are the protocol's (``protocol.messages.ApMode`` and ``FailsafeCause``,
+the value tables of AP_Status in protocol/can/tork.dbc): one definition.
+
 Failsafe: ``enter_failsafe(cause)`` (called by the process on stale or invalid sensors) makes
 ``step`` return the safe setting, thrust and roll moment zero and fins neutral, until
 ``clear_failsafe()``; the controllers are reset on clearing. A non-finite sensor value is
@@ -25,23 +28,13 @@ handled inside each controller (last good output held, counted in ``nan_count``)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from enum import IntEnum
 from pathlib import Path
 
 import numpy as np
 
-from autopilot import design
+from autopilot import registry
 from autopilot.config import AutopilotConfig, load_autopilot_config
-from autopilot.controllers import (
-    depth_cascaded,
-    depth_switched,
-    heading_cascaded,
-    heading_sims,
-    roll,
-    surge,
-)
 from autopilot.controllers.common import finite
 from autopilot.controllers.depth_cascaded import DepthInput
 from autopilot.controllers.heading_cascaded import HeadingInput
@@ -49,6 +42,11 @@ from autopilot.controllers.roll import RollInput
 from autopilot.controllers.surge import SurgeInput
 from autopilot.reference import Schedule
 from autopilot.vehicle_model import DesignModel, load_design_model
+from protocol.messages import ApMode as Mode
+from protocol.messages import FailsafeCause
+
+__all__ = ["SAFE_INPUTS", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Unit",
+           "build_units", "step_array"]
 
 SAFE_INPUTS = (0.0, 0.0, 0.0, 0.0)
 
@@ -59,24 +57,6 @@ def step_array(step_values, t_s: float, state) -> np.ndarray:
     if s.shape != (12,):
         raise ValueError(f"state must have shape (12,), got {s.shape}")
     return np.array(step_values(float(t_s), s.tolist()))
-
-
-# Mode and FailsafeCause mirror AP_Status's value tables in protocol/can/tork.dbc (a test holds them
-# equal) without making the controller core load the bus codec.
-class Mode(IntEnum):
-    INIT = 0
-    RUNNING = 1
-    FAILSAFE = 2
-    STOPPED = 3
-
-
-class FailsafeCause(IntEnum):
-    NONE = 0
-    SENSOR_TIMEOUT = 1
-    SENSOR_INVALID = 2
-    LOCKSTEP_LOST = 3
-    NONFINITE = 4
-    OVERRUN = 5
 
 
 @dataclass(frozen=True)
@@ -90,41 +70,15 @@ class Unit:
     reset: object
 
 
-def build_units(cfg: AutopilotConfig, model: DesignModel) -> dict[str, Unit]:
-    """Design every selected controller on ``model`` (gains from specs, never typed in)."""
+def build_units(cfg: AutopilotConfig, model: DesignModel,
+                designed: dict[str, object] | None = None) -> dict[str, Unit]:
+    """The selected controller of every axis (autopilot.registry), designed on ``model`` from
+    ``cfg``'s specs (gains from specs, never typed in), or taken from ``designed`` (unit name
+    -> Params, as :func:`autopilot.registry.design_all` gives) when it is already done."""
     units: dict[str, Unit] = {}
-    if cfg.surge == "feedback_linearization":
-        p = design.surge_fl_params(model, cfg.surge_fl.zeta, cfg.surge_fl.omega_n)
-        units["surge"] = Unit("surge_fl", surge.fl_step, p, surge.fl_init(p), surge.fl_reset)
-    else:
-        p = design.surge_p_params(model, cfg.surge_p.K_P_u)
-        units["surge"] = Unit("surge_p", surge.p_step, p, surge.p_init(p), surge.p_reset)
-    p = design.roll_params(model, cfg.roll_bs.lam, cfg.roll_bs.alpha)
-    units["roll"] = Unit("roll_backstepping", roll.step, p, roll.init(p), roll.reset)
-    if cfg.depth == "switched":
-        s = cfg.depth_switched
-        p = design.depth_switched_params(model, (s.mu1, s.mu2, s.mu3), (s.mu1_t, s.mu2_t),
-                                         math.radians(s.theta_bar_deg), s.z_hyst_m, s.u_min_m_s,
-                                         s.schedule)
-        units["depth"] = Unit("depth_switched", depth_switched.step, p, depth_switched.init(p),
-                              depth_switched.reset)
-    else:
-        s = cfg.depth_cascaded
-        p = design.depth_cascaded_params(model, s.overshoot_percent, s.peak_time_s,
-                                         math.radians(s.theta_max_deg), s.pole_ratio, s.K_iz)
-        units["depth"] = Unit("depth_cascaded", depth_cascaded.step, p, depth_cascaded.init(p),
-                              depth_cascaded.reset)
-    if cfg.heading == "sims":
-        s = cfg.heading_sims
-        p = design.heading_sims_params(model, (s.pole1, s.pole2), s.eta, s.phi,
-                                       s.disturbance_bound_rad, s.max_speed_m_s or None)
-        units["heading"] = Unit("heading_sims", heading_sims.step, p, heading_sims.init(p),
-                                heading_sims.reset)
-    else:
-        s = cfg.heading_cascaded
-        p = design.heading_cascaded_params(model, s.K_psi, s.K_r, math.radians(s.r_max_deg_s))
-        units["heading"] = Unit("heading_cascaded", heading_cascaded.step, p,
-                                heading_cascaded.init(p), heading_cascaded.reset)
+    for axis, c in registry.selected(cfg).items():
+        p = designed[c.unit] if designed is not None else c.design(model, cfg.spec_for(c.spec))
+        units[axis] = Unit(c.unit, c.step, p, c.init(p), c.reset)
     return units
 
 
@@ -149,12 +103,13 @@ class Autopilot:
     """The autopilot of the thesis's Chapter 7 (see the module docstring)."""
 
     def __init__(self, config: AutopilotConfig, schedule: Schedule,
-                 model: DesignModel | None = None) -> None:
+                 model: DesignModel | None = None,
+                 designed: dict[str, object] | None = None) -> None:
         self.config = config
         self.schedule = schedule
         self.model = model or load_design_model(config.design_model, config.design_speed_m_s)
         self.dt = 1.0 / config.rate_hz
-        self.units = build_units(config, self.model)
+        self.units = build_units(config, self.model, designed)
         self.mode = Mode.INIT
         self.failsafe_cause = FailsafeCause.NONE
         self.ticks = 0

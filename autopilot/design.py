@@ -109,14 +109,15 @@ def surge_pi_gains(zeta: float, omega_n: float) -> tuple[float, float]:
 
 # --- from the design model to controller parameters ------------------------------------------
 # Each function takes the design model (autopilot.vehicle_model.DesignModel) and the design
-# specifications, and returns the Params of one controller unit.
+# specifications, and returns the Params of one controller unit. The ranges of the specs are
+# the parameter table's (autopilot/specs.py, checked when a spec is made); what is checked
+# here is what the design equations need beyond them: (5.21), the far-mode pair, a
+# controllable model, a reachable depth-loop speed.
 
 
 def surge_p_params(model, K_P_u: float):
     from autopilot.controllers.surge import SurgePParams
 
-    if K_P_u <= 0.0:
-        raise ValueError("K_P_u must be > 0")
     return SurgePParams(K_P_u, model.limits.x_prop_min_n, model.limits.x_prop_max_n)
 
 
@@ -143,8 +144,6 @@ def surge_fl_params(model, zeta: float, omega_n: float):
 def roll_params(model, lam: float, alpha: float):
     from autopilot.controllers.roll import RollParams
 
-    if lam <= 0.0 or alpha <= 0.0:
-        raise ValueError("lambda and alpha must be > 0 (4.14), (4.19)")
     r = model.roll
     return RollParams(lam, alpha, r.f_sin_phi, r.f_pp, r.b_p, model.limits.k_prop_max_nm)
 
@@ -153,6 +152,13 @@ def check_switched_mu(mu1: float, mu2: float, mu3: float) -> None:
     """(5.21): the Lyapunov matrix of (5.20) is positive definite."""
     if not (mu1 > 0 and mu1 * mu2 - 0.25 > 0 and mu1 * mu2 * mu3 - 0.25 * mu1 - 0.25 * mu3 > 0):
         raise ValueError(f"mu = ({mu1}, {mu2}, {mu3}) violates (5.21)")
+
+
+def check_far_gains(mu1_t: float, mu2_t: float) -> None:
+    """Sec 5.3, (5.24): the far mode's pitch loop needs mu1~ > 0, mu2~ > 0, mu1~ mu2~ > 0.25."""
+    if not (mu1_t > 0 and mu2_t > 0 and mu1_t * mu2_t > 0.25):
+        raise ValueError(f"mu~ = ({mu1_t}, {mu2_t}): the far mode needs mu1~ > 0, mu2~ > 0 "
+                         "and mu1~ mu2~ > 0.25 (Sec 5.3)")
 
 
 def depth_switched_params(model, mu: tuple[float, float, float], mu_t: tuple[float, float],
@@ -164,11 +170,7 @@ def depth_switched_params(model, mu: tuple[float, float, float], mu_t: tuple[flo
     from autopilot.controllers.depth_switched import DepthSwitchedParams
 
     check_switched_mu(*mu)
-    if not (u_min_m_s > 0.0 and 0.0 < theta_bar_rad < 0.5 * math.pi and z_hyst_m >= 0.0):
-        raise ValueError("the switched depth law needs u_min > 0, 0 < theta_bar < 90 deg and "
-                         "z_hyst >= 0")
-    if not (mu_t[0] > 0 and mu_t[1] > 0 and mu_t[0] * mu_t[1] > 0.25):
-        raise ValueError("far-mode gains need mu1~ > 0 and mu1~ mu2~ > 0.25 (Sec 5.3)")
+    check_far_gains(*mu_t)
     z_s = model.u0 * theta_bar_rad / mu[0]
     return DepthSwitchedParams(mu[0], mu[1], mu[2], mu_t[0], mu_t[1], theta_bar_rad, z_s,
                                z_hyst_m, u_min_m_s, model.limits.fin_max_rad, model.pitch,
@@ -239,8 +241,6 @@ def depth_cascaded_params(model, os_percent: float, tp_s: float, theta_max_rad: 
 def heading_cascaded_params(model, K_psi: float, K_r: float, r_max_rad_s: float):
     from autopilot.controllers.heading_cascaded import HeadingCascadedParams
 
-    if K_psi <= 0.0 or K_r <= 0.0 or r_max_rad_s <= 0.0:
-        raise ValueError("K_psi, K_r and r_max must be > 0")
     return HeadingCascadedParams(K_psi, r_max_rad_s, K_r, model.limits.fin_max_rad,
                                  model.lateral)
 
@@ -319,8 +319,6 @@ def heading_sims_params(model, poles: tuple[float, float], eta: float, phi: floa
     disturbance of ``disturbance_bound_rad`` up to ``max_speed_m_s``."""
     from autopilot.controllers.heading_sims import HeadingSIMSParams
 
-    if eta <= 0.0 or phi <= 0.0:
-        raise ValueError("eta and the boundary layer phi must be > 0")
     A, B = model.lateral_AB()
     d = sims_design(A, B, poles)
     hB = d.hB

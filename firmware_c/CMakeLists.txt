@@ -34,7 +34,7 @@ set(AP_LIB_SOURCES
   src/control/ap_common.c src/control/ap_models.c src/control/ap_surge.c
   src/control/ap_roll.c src/control/ap_depth_cascaded.c src/control/ap_depth_switched.c
   src/control/ap_heading_cascaded.c src/control/ap_heading_sims.c
-  generated/ap_defaults_table_7_2.c)
+  generated/ap_registry.c generated/ap_defaults_table_7_2.c)
 # sin, cos, tanh and fmod of the double and float builds (+ - * / only; fixed has ap_fix.c)
 set(AP_MATH_SOURCES src/ap_math.c)
 set(AP_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/control

@@ -82,9 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="controller implementation: the Python mirror or a C build")
     rn.add_argument("--quantize", choices=("none", "can", "mavlink"), default=None,
                     help="in-process only: pass every value through that link's codecs")
-    rn.add_argument("--surge", choices=("feedback_linearization", "p"))
-    rn.add_argument("--depth", choices=("switched", "cascaded_pid"))
-    rn.add_argument("--heading", choices=("sims", "cascaded"))
+    from autopilot import registry
+
+    for axis in registry.selector_axes():  # --surge, --depth, --heading
+        rn.add_argument(f"--{axis}", choices=registry.choices(axis))
     rn.add_argument("--fault", action="append", metavar="SPEC",
                     help="inject a fault, e.g. drop:nav_attitude:p=0.1 (repeatable)")
     rn.add_argument("--can-server", choices=("hub", "python-can-remote"), default="hub",

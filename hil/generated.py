@@ -8,6 +8,8 @@ The generators, in dependency order (each reads the committed files before it, s
 runs them in this order and ``--check`` compares each against its committed inputs):
 
     design-model  autopilot/data/remus100_design.toml        hil/design_model.py
+    c-registry    firmware_c/generated/ap_registry.[ch]      firmware_c/tools/gen_registry.py
+    parameters    autopilot/data/parameters.json, docs/parameters.md   hil/param_docs.py
     c-defaults    firmware_c/generated/ap_defaults_*.[ch]    firmware_c/tools/gen_defaults.py
     vectors       tests/vectors/*.txt, *.f64                 firmware_c/tools/gen_vectors.py
     docs          docs/reproduction.md, the sections between the GENERATED markers
@@ -58,6 +60,19 @@ def _design_model() -> dict[str, bytes]:
     from hil.design_model import DESIGN_PATH, build_design_toml
 
     return {_rel(DESIGN_PATH): build_design_toml().encode()}
+
+
+def _c_registry() -> dict[str, bytes]:
+    gr = _tool("gen_registry")
+    header, source = gr.render()
+    return {_rel(gr.OUT_DIR / f"{gr.NAME}.h"): header.encode(),
+            _rel(gr.OUT_DIR / f"{gr.NAME}.c"): source.encode()}
+
+
+def _parameters() -> dict[str, bytes]:
+    from hil import param_docs
+
+    return {_rel(path): text.encode() for path, text in param_docs.render().items()}
 
 
 def _c_defaults() -> dict[str, bytes]:
@@ -119,6 +134,9 @@ class Generator:
 
 GENERATORS: tuple[Generator, ...] = (
     Generator("design-model", _design_model, ".venv/bin/hil design-model"),
+    Generator("c-registry", _c_registry, ".venv/bin/python firmware_c/tools/gen_registry.py"),
+    Generator("parameters", _parameters,
+              ".venv/bin/python -m hil.generated --write --only parameters"),
     Generator("c-defaults", _c_defaults, ".venv/bin/python firmware_c/tools/gen_defaults.py"),
     Generator("vectors", _vectors, ".venv/bin/python firmware_c/tools/gen_vectors.py"),
     Generator("docs", _docs, ".venv/bin/hil reproduce && .venv/bin/hil compare"),

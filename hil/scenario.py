@@ -13,13 +13,16 @@ import math
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
+from autopilot import registry
 from autopilot.config import (
     AutopilotConfig,
     ConfigError,
     load_scenario_doc,
+    parameters,
     parse_autopilot,
     parse_references,
 )
+from autopilot.params import values
 from autopilot.reference import Schedule
 from plant_server.plant import PlantOptions, SensorNoise
 
@@ -153,9 +156,7 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError(f"{where}: [acceptance.when] must be a table, got {when_doc!r}")
     base = Acceptance(**_acceptance_fields(acc_doc, "acceptance", where))
     when: dict[str, dict[str, float]] = {}
-    valid = {f"surge_{c}" for c in ("feedback_linearization", "p")} | {
-        "roll_backstepping"} | {f"depth_{c}" for c in ("switched", "cascaded_pid")} | {
-        f"heading_{c}" for c in ("sims", "cascaded")}
+    valid = set(registry.acceptance_keys())
     for key, table in when_doc.items():
         if key not in valid:
             raise ConfigError(f"{where}: [acceptance.when.{key}]: unknown controller "
@@ -183,21 +184,21 @@ def _toml_value(v: object) -> str:
 
 
 def dump_scenario(s: Scenario) -> str:
-    """TOML that :func:`load_scenario` reads back to an equal scenario."""
-    from autopilot.config import _FIELD_FOR_TABLE, _SUBTABLES
-
-    ap = s.autopilot
+    """TOML that :func:`load_scenario` reads back to an equal scenario. The ``[autopilot]``
+    part is every parameter of the table (autopilot.config.parameters()) under its scenario
+    key, each with its ground-station name and unit: the specs, never derived gains, so the
+    child processes design from the same specs through the same validation."""
     out = [f"# effective scenario of a run (from {s.path})", "", "[scenario]",
-           f"name = {_toml_value(s.name)}", f"duration_s = {_toml_value(s.duration_s)}", "",
-           "[autopilot]"]
-    sub_fields = {_FIELD_FOR_TABLE.get(t, t): t for t in _SUBTABLES}
-    for f in fields(ap):
-        if f.name not in sub_fields:
-            out.append(f"{f.name} = {_toml_value(getattr(ap, f.name))}")
-    for fname, table in sub_fields.items():
-        spec = getattr(ap, fname)
-        out += ["", f"[autopilot.{table}]"]
-        out += [f"{g.name} = {_toml_value(getattr(spec, g.name))}" for g in fields(spec)]
+           f"name = {_toml_value(s.name)}", f"duration_s = {_toml_value(s.duration_s)}"]
+    given = values(s.autopilot)
+    table = None
+    for p in parameters():
+        head, _, key = p.key.rpartition(".")
+        if head != table:
+            table = head
+            out += ["", f"[autopilot.{head}]" if head else "[autopilot]"]
+        unit = f", {p.unit}" if p.unit else ""
+        out.append(f"{key} = {_toml_value(given[p.key])}  # {p.name}{unit}")
     for seg in s.schedule.segments:
         out += ["", "[[references]]", f"t0_s = {_toml_value(seg.t0_s)}",
                 f"t1_s = {_toml_value(seg.t1_s)}", f"u_m_s = {_toml_value(seg.u_m_s)}",

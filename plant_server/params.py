@@ -1,9 +1,11 @@
 """Vehicle parameters: the REMUS-100 coefficients of Yalman (2017) Tables 3.1-3.5.
 
-One TOML file (``plant_server/data/remus100.toml``) holds every value with its unit and source;
-this module loads it into a frozen, typed :class:`VehicleParams`. Loading is strict: a missing
-key, an unknown key, a wrong type or a non-finite value raises :class:`ParamsError` naming the
-key and the file, and nothing is returned.
+One TOML file (``plant_server/data/remus100.toml``) is the vehicle's parameter table: every
+value (the default) with its unit, physical-plausibility range [min, max] and source; this
+module loads it into a frozen, typed :class:`VehicleParams` (``info`` keeps the metadata).
+Loading is strict: a missing key, an unknown key, a wrong type, a non-finite value, a range
+with min > max or a value outside its range raises :class:`ParamsError` naming the key and the
+file, and nothing is returned. ``replace`` checks against the same ranges.
 
 SNAME names throughout (``X_uu`` is X_{u|u|}, ``M_uuds`` is M_{uu delta_s}, ``Y_rdot`` is
 Y_{r-dot}); SI units, radians.
@@ -42,11 +44,8 @@ GROUPS: dict[str, tuple[str, ...]] = {
     ),
 }
 
-ENTRY_KEYS_REQUIRED = ("value", "unit", "source")
+ENTRY_KEYS_REQUIRED = ("value", "unit", "min", "max", "source")
 ENTRY_KEYS_OPTIONAL = ("note",)
-#: Parameters that must be strictly positive for the model to make sense.
-POSITIVE = ("m", "W", "B", "I_x", "I_y", "I_z", "rho", "fin_max_rad", "fin_rate_max_rad_s",
-            "x_prop_max_n", "thrust_tau_s", "k_prop_max_nm", "k_prop_tau_s")
 
 
 class ParamsError(ValueError):
@@ -58,6 +57,9 @@ class ParamInfo:
     unit: str
     source: str
     note: str = ""
+    min: float = -math.inf  # physical plausibility, inclusive
+    max: float = math.inf
+    default: float = math.nan  # the file's value
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,11 +144,12 @@ class VehicleParams:
     path: str = field(default="", compare=False, repr=False)
 
     def replace(self, **changes: float) -> VehicleParams:
-        """A copy with some values changed (checked like a file: finite floats, known names)."""
+        """A copy with some values changed (checked like a file: finite floats, known names,
+        within the file's ranges)."""
         for key, value in changes.items():
             if key not in _FIELD_NAMES:
                 raise ParamsError(f"unknown parameter {key!r}")
-            _check_value(key, value, "<replace>")
+            _check_value(key, value, "<replace>", info=self.info.get(key))
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, float]:
@@ -159,16 +162,24 @@ assert set(_FIELD_NAMES) == {
 }, "GROUPS and VehicleParams disagree"
 
 
-def _check_value(key: str, value: Any, where: str, label: str | None = None) -> float:
-    """``key`` is the parameter name; ``label`` how the message names it (default: key)."""
-    label = label or key
+def _number(value: Any, what: str, where: str, label: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParamsError(f"{where}: {label}: value must be a number, got {type(value).__name__}")
+        raise ParamsError(f"{where}: {label}: {what} must be a number, got {type(value).__name__}")
     value = float(value)
     if not math.isfinite(value):
-        raise ParamsError(f"{where}: {label}: value must be finite, got {value}")
-    if key in POSITIVE and value <= 0.0:
-        raise ParamsError(f"{where}: {label}: value must be > 0, got {value}")
+        raise ParamsError(f"{where}: {label}: {what} must be finite, got {value}")
+    return value
+
+
+def _check_value(key: str, value: Any, where: str, label: str | None = None,
+                 info: ParamInfo | None = None) -> float:
+    """``key`` is the parameter name; ``label`` how the message names it (default: key);
+    ``info`` its range."""
+    label = label or key
+    value = _number(value, "value", where, label)
+    if info is not None and not info.min <= value <= info.max:
+        raise ParamsError(f"{where}: {label}: value {value:g} is outside [{info.min:g}, "
+                          f"{info.max:g}] {info.unit}")
     return value
 
 
@@ -202,7 +213,8 @@ def load_params(path: str | Path = DEFAULT_PATH) -> VehicleParams:
                 raise ParamsError(f"{where}: {qkey}: missing")
             entry = table[key]
             if not isinstance(entry, dict):
-                raise ParamsError(f"{where}: {qkey}: must be a table {{value, unit, source}}")
+                raise ParamsError(f"{where}: {qkey}: must be a table "
+                                  "{value, unit, min, max, source}")
             for ek in entry:
                 if ek not in ENTRY_KEYS_REQUIRED + ENTRY_KEYS_OPTIONAL:
                     raise ParamsError(f"{where}: {qkey}: unknown field {ek!r}")
@@ -212,8 +224,13 @@ def load_params(path: str | Path = DEFAULT_PATH) -> VehicleParams:
             for ek in ("unit", "source", "note"):
                 if ek in entry and not isinstance(entry[ek], str):
                     raise ParamsError(f"{where}: {qkey}: {ek} must be a string")
-            values[key] = _check_value(key, entry["value"], where, qkey)
-            info[key] = ParamInfo(entry["unit"], entry["source"], entry.get("note", ""))
+            lo = _number(entry["min"], "min", where, qkey)
+            hi = _number(entry["max"], "max", where, qkey)
+            if lo > hi:
+                raise ParamsError(f"{where}: {qkey}: min {lo:g} > max {hi:g}")
+            meta = ParamInfo(entry["unit"], entry["source"], entry.get("note", ""), lo, hi)
+            values[key] = _check_value(key, entry["value"], where, qkey, meta)
+            info[key] = dataclasses.replace(meta, default=values[key])
     if values["x_prop_min_n"] >= values["x_prop_max_n"]:
         raise ParamsError(f"{where}: [actuators] x_prop_min_n must be < x_prop_max_n")
     return VehicleParams(**values, info=info, path=where)

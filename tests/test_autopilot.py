@@ -103,8 +103,8 @@ def test_outputs_always_within_limits(state, t):
 
 
 @pytest.mark.parametrize(("edit", "message"), [
-    (("depth = \"switched\"", "depth = \"pid\""), "autopilot.depth must be one of"),
-    (("rate_hz = 100", "rate_hz = 0"), "rate_hz must be in"),
+    (("depth = \"switched\"", "depth = \"pid\""), "autopilot.depth: must be one of"),
+    (("rate_hz = 100", "rate_hz = 0"), r"autopilot.rate_hz: must be in \[1, 1000\] Hz, got 0"),
     (("lam = 2.0", "lam = \"fast\""), "autopilot.roll_backstepping.lam: must be a number"),
     (("eta = 0.2", "eta = 0.2\nbogus = 1"), "heading_sims\\] unknown key 'bogus'"),
     (("t1_s = 10.0", "t1_s = 9.0"), "starts at 10.0, previous ends at 9.0"),
@@ -122,8 +122,11 @@ def test_broken_scenarios_are_rejected_naming_the_key(tmp_path, edit, message):
 
 
 def test_mode_and_failsafe_cause_are_the_dbc_value_tables():
+    """One definition: the autopilot's Mode and FailsafeCause are the protocol's enums (which
+    the codec checks against AP_Status's value tables in the DBC)."""
     from autopilot import FailsafeCause, Mode
     from protocol import can_codec as cc
+    from protocol import messages
 
-    assert {m.name: int(m) for m in Mode} == {m.name: int(m) for m in cc.ApMode}
-    assert {c.name: int(c) for c in FailsafeCause} == {c.name: int(c) for c in cc.FailsafeCause}
+    assert Mode is messages.ApMode is cc.ApMode
+    assert FailsafeCause is messages.FailsafeCause is cc.FailsafeCause

@@ -90,15 +90,29 @@ def test_inputs_outputs_and_models_are_mirrored():
         n for n in c_tm if n.startswith("sat")]
 
 
-def test_modes_and_causes_are_mirrored():
+def test_modes_causes_and_selectors_are_the_registry_s_and_the_protocol_s():
+    """As compiled (firmware_c/generated/ap_registry.h): every mode and cause of the protocol's
+    enums, every controller's selector value, and nothing else under those prefixes."""
+    from autopilot import registry
+
     lib = cb.load("c-fixed").lib
     for m in Mode:
         assert getattr(lib, f"AP_MODE_{m.name}") == m.value
     for c in FailsafeCause:
         assert getattr(lib, f"AP_FAILSAFE_{c.name}") == c.value
-    for axis, codes in cb.CHOICE_CODES.items():
-        for choice, code in codes.items():
-            assert getattr(lib, f"AP_{axis.upper()}_{choice.upper()}") == code
+    for c in registry.CONTROLLERS:
+        assert getattr(lib, c.c_name) == c.c_value
+    prefixes = tuple(f"AP_{a.upper()}_" for a in registry.AXES)
+    compiled = {n for n in dir(lib) if n.startswith(prefixes) and not n.startswith(
+        "AP_DEPTH_MODE_")}
+    assert compiled == {c.c_name for c in registry.CONTROLLERS}
+    assert {n for n in dir(lib) if n.startswith("AP_MODE_")} == {f"AP_MODE_{m.name}" for m in Mode}
+    ffi = cb.load("c-double").ffi  # (in Q16.16 the scalars are int32_t too)
+    selectors = [n for n, f in ffi.typeof("ap_params_t").fields if f.type.cname == "int32_t"]
+    assert selectors == list(registry.selector_axes()) == ["surge", "depth", "heading"]
+    units = [n for n, _ in ffi.typeof("ap_params_t").fields if n.endswith(
+        tuple(c.c_field for c in registry.CONTROLLERS))]
+    assert units == [c.c_field for c in registry.CONTROLLERS]
 
 
 def test_the_struct_layouts_match_the_compiler():
@@ -180,10 +194,14 @@ def test_bad_arguments_are_refused(scenario):
     many = Schedule(tuple(Segment(float(i), float(i + 1), 1.0, 1.0, 0.0) for i in range(17)))
     with pytest.raises(ValueError, match="16"):
         cb.CAutopilot(cfg, many, "c-double")
-    huge = replace(cfg, surge_p=replace(cfg.surge_p, K_P_u=40000.0))
+    from autopilot.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"surge_p.K_P_u: must be in \[1, 1000\]"):
+        replace(cfg, surge_p=replace(cfg.surge_p, K_P_u=40000.0))  # the table refuses it
+    conv = cb.Converter("c-fixed", cb.load("c-fixed").lib)
     with pytest.raises(ValueError, match="Q16.16"):
-        cb.CAutopilot(huge, schedule, "c-fixed")
-    cb.CAutopilot(huge, schedule, "c-double")  # fine in floating point
+        conv(40000.0, "K_P_u")
+    assert conv(1000.0) == 1000 * 65536  # every table value fits (test_params_table.py)
 
 
 def _py_fixed(x: float) -> int:

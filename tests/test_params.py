@@ -37,6 +37,29 @@ def test_every_table_value_is_present_with_its_source(params):
         assert params.info[name].unit, name
 
 
+def test_every_parameter_has_unit_range_default_and_source(params):
+    """The vehicle's parameter table: every entry carries unit, min, max, default and source,
+    and its default lies inside its range."""
+    assert set(params.info) == set(params.as_dict())
+    for name, info in params.info.items():
+        assert info.unit and info.source, name
+        assert math.isfinite(info.min) and math.isfinite(info.max), name
+        assert info.min <= info.default <= info.max, name
+        assert info.default == getattr(params, name), name
+
+
+def test_the_ranges_hold_the_physics_signs(params):
+    """Added mass and the damping of a coefficient's own motion cannot be positive, the fins
+    sit aft: the ranges say so (a sign slip in an edit is refused at load)."""
+    for name in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot", "X_uu", "Y_vv",
+                 "Z_ww", "K_pp", "M_qq", "N_rr", "x_fin"):
+        assert params.info[name].max == 0.0, name
+    for name in ("m", "W", "B", "I_x", "I_y", "I_z", "rho", "fin_max_rad", "thrust_tau_s"):
+        assert params.info[name].min > 0.0, name
+    with pytest.raises(ParamsError, match=r"M_qq: value 188 is outside \[-1000, 0\]"):
+        params.replace(M_qq=188.0)
+
+
 def test_values_absent_from_the_tables_are_explicit_and_explained(params):
     table_names = {n for n, _, _ in TABLES}
     for name in params.info:
@@ -79,8 +102,8 @@ def _write_broken(tmp_path: Path, edit) -> Path:
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda t: t.replace('I_x  = { value = 0.177,  unit = "kg m^2", source = "Table 3.1" }\n',
-                             ""), r"\[rigid_body\] I_x: missing"),
+        (lambda t: re.sub(r"^I_x  = \{[^}]*\}\n", "", t, flags=re.M),
+         r"\[rigid_body\] I_x: missing"),
         (lambda t: t.replace("value = 0.177,", 'value = "0.177",'), r"I_x: value must be a number"),
         (lambda t: t.replace("value = 0.177,", "value = nan,"), r"I_x: value must be finite"),
         (lambda t: t.replace("value = 0.177,", "value = inf,"), r"I_x: value must be finite"),
@@ -90,7 +113,14 @@ def _write_broken(tmp_path: Path, edit) -> Path:
         (lambda t: t.replace("[lift]", "[lifts]"), r"unknown table \[lifts\]"),
         (lambda t: re.sub(r"X_uu = \{[^}]*\}", "X_uu = { value = -1.62 }", t),
          r"X_uu: missing field 'unit'"),
-        (lambda t: t.replace("value = 30.5,", "value = -30.5,"), r"m: value must be > 0"),
+        (lambda t: t.replace("value = 30.5,", "value = -30.5,"),
+         r"\] m: value -30.5 is outside \[1, 1000\] kg"),
+        (lambda t: t.replace("value = 0.177,", "value = 2000.0,"), r"I_x: value 2000 is outside"),
+        (lambda t: re.sub(r"(I_x .*?)min = 0.001,", r"\1min = 5000.0,", t),
+         r"I_x: min 5000 > max 1000"),
+        (lambda t: re.sub(r"(I_x .*?)max = 1000.0,", r'\1max = "big",', t),
+         r"I_x: max must be a number"),
+        (lambda t: re.sub(r"(X_uu .*?)min = -100.0, ", r"\1", t), r"X_uu: missing field 'min'"),
         (lambda t: t + "\n[[[", r"not valid TOML"),
     ],
 )

@@ -20,6 +20,11 @@ const ap_params_t ap_defaults_table_7_2 = {
         .x_prop_min_n = AP_C(-5.0),
         .x_prop_max_n = AP_C(20.0),
     },
+    .surge_p = {
+        .K_P_u = AP_C(60.0),
+        .x_prop_min_n = AP_C(-5.0),
+        .x_prop_max_n = AP_C(20.0),
+    },
     .roll = {
         .lam = AP_C(2.0),
         .alpha = AP_C(4.0),
@@ -55,6 +60,14 @@ const ap_params_t ap_defaults_table_7_2 = {
         .u0 = AP_C(1.54),
         .schedule = false,
     },
+    .depth_cascaded = {
+        .K_pz = AP_C(-0.37933456710213737),
+        .K_iz = AP_C(0.0),
+        .theta_max = AP_C(0.3490658503988659),
+        .K_theta_p = AP_C(-7.399274060540349),
+        .K_theta_d = AP_C(-2.6806724682879994),
+        .delta_max = AP_C(0.2617993877991494),
+    },
     .heading_sims = {
         .k_v = AP_C(2.850819847964964),
         .k_r = AP_C(-0.20240299736048822),
@@ -78,19 +91,6 @@ const ap_params_t ap_defaults_table_7_2 = {
             .b_v = AP_C(0.2971831958732238),
             .b_r = AP_C(-1.6821310683883826),
         },
-    },
-    .surge_p = {
-        .K_P_u = AP_C(60.0),
-        .x_prop_min_n = AP_C(-5.0),
-        .x_prop_max_n = AP_C(20.0),
-    },
-    .depth_cascaded = {
-        .K_pz = AP_C(-0.37933456710213737),
-        .K_iz = AP_C(0.0),
-        .theta_max = AP_C(0.3490658503988659),
-        .K_theta_p = AP_C(-7.399274060540349),
-        .K_theta_d = AP_C(-2.6806724682879994),
-        .delta_max = AP_C(0.2617993877991494),
     },
     .heading_cascaded = {
         .K_psi = AP_C(0.5),

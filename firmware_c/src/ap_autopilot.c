@@ -12,11 +12,10 @@ int32_t ap_params_check(const ap_params_t *params)
                  (params->surge_accel_max_m_s2 > AP_C(0.0)) &&
                  ap_integ_lt(ap_integ_zero(), params->u_ref_step_max))) {
         status = AP_ERR_ACCEL;
-    } else if (((params->surge != AP_SURGE_FEEDBACK_LINEARIZATION) &&
-                (params->surge != AP_SURGE_P)) ||
-               ((params->depth != AP_DEPTH_SWITCHED) && (params->depth != AP_DEPTH_CASCADED_PID)) ||
-               ((params->heading != AP_HEADING_SIMS) && (params->heading != AP_HEADING_CASCADED))) {
+    } else if (!ap_params_choices_known(params)) {
         status = AP_ERR_CHOICE;
+    } else if (ap_params_out_of_range(params) >= 0) {
+        status = AP_ERR_RANGE;
     } else {
         /* usable */
     }

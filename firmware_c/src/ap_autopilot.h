@@ -23,20 +23,18 @@
  *   6. the fin mixer (ap_mixer.h) and the telemetry.
  *
  * Gains are designed in Python (autopilot/design.py) and arrive in ap_params_t (the binding
- * fills it; firmware_c/generated/ap_defaults_table_7_2.c is the target's copy). No heap, no
- * globals, no recursion; the only loop is the schedule's (AP_MAX_SEGMENTS).
+ * fills it; firmware_c/generated/ap_defaults_table_7_2.c is the target's copy). ap_params_t,
+ * the selector values (AP_SURGE_*, AP_DEPTH_*, AP_HEADING_*), AP_MODE_*, AP_FAILSAFE_* and the
+ * parameter ranges are generated from the controller registry, the parameter table and the
+ * DBC (firmware_c/generated/ap_registry.h, firmware_c/tools/gen_registry.py). No heap, no
+ * globals, no recursion; the loops are the schedule's (AP_MAX_SEGMENTS) and the range check's.
  */
 #ifndef AP_AUTOPILOT_H
 #define AP_AUTOPILOT_H
 
 #include "ap_mixer.h"
 #include "ap_reference.h"
-#include "control/ap_depth_cascaded.h"
-#include "control/ap_depth_switched.h"
-#include "control/ap_heading_cascaded.h"
-#include "control/ap_heading_sims.h"
-#include "control/ap_roll.h"
-#include "control/ap_surge.h"
+#include "ap_registry.h" /* generated: modes, causes, selectors, ranges, ap_params_t */
 
 #define AP_N_STATES 12U
 #define AP_N_INPUTS 4U
@@ -55,28 +53,6 @@
 #define AP_Q 10U
 #define AP_R 11U
 
-/* autopilot.core.Mode */
-#define AP_MODE_INIT 0
-#define AP_MODE_RUNNING 1
-#define AP_MODE_FAILSAFE 2
-#define AP_MODE_STOPPED 3
-
-/* autopilot.core.FailsafeCause */
-#define AP_FAILSAFE_NONE 0
-#define AP_FAILSAFE_SENSOR_TIMEOUT 1
-#define AP_FAILSAFE_SENSOR_INVALID 2
-#define AP_FAILSAFE_LOCKSTEP_LOST 3
-#define AP_FAILSAFE_NONFINITE 4
-#define AP_FAILSAFE_OVERRUN 5
-
-/* controller selection (autopilot.config SURGE, DEPTH, HEADING) */
-#define AP_SURGE_FEEDBACK_LINEARIZATION 0
-#define AP_SURGE_P 1
-#define AP_DEPTH_SWITCHED 0
-#define AP_DEPTH_CASCADED_PID 1
-#define AP_HEADING_SIMS 0
-#define AP_HEADING_CASCADED 1
-
 /* ap_params_check results */
 #define AP_OK 0
 #define AP_ERR_SCHEDULE_COUNT 1
@@ -85,23 +61,7 @@
 #define AP_ERR_DT 4
 #define AP_ERR_ACCEL 5
 #define AP_ERR_CHOICE 6
-
-typedef struct {
-    ap_scalar_t dt;                   /* s, 1 / rate_hz */
-    ap_scalar_t surge_accel_max_m_s2; /* > 0 (kept for the record; the ramp uses:) */
-    ap_integ_t u_ref_step_max;        /* m/s per tick, surge_accel_max_m_s2 * dt, > 0 */
-    int32_t surge;                    /* AP_SURGE_* */
-    int32_t depth;                    /* AP_DEPTH_* */
-    int32_t heading;                  /* AP_HEADING_* */
-    ap_surge_fl_params_t surge_fl;
-    ap_surge_p_params_t surge_p;
-    ap_roll_params_t roll;
-    ap_depth_switched_params_t depth_switched;
-    ap_depth_cascaded_params_t depth_cascaded;
-    ap_heading_sims_params_t heading_sims;
-    ap_heading_cascaded_params_t heading_cascaded;
-    ap_schedule_t schedule;
-} ap_params_t;
+#define AP_ERR_RANGE 7
 
 typedef struct {
     ap_scalar_t t_s;
@@ -154,7 +114,9 @@ typedef struct {
 } ap_state_t;
 
 /* AP_OK when params can be flown: the schedule (ap_schedule_check), dt > 0,
- * surge_accel_max_m_s2 > 0, u_ref_step_max > 0, known controller choices. */
+ * surge_accel_max_m_s2 > 0, u_ref_step_max > 0, known controller choices
+ * (ap_params_choices_known), and every parameter ap_params_t carries unchanged finite and in
+ * the range of the parameter table (ap_params_out_of_range, AP_ERR_RANGE: which one it names). */
 int32_t ap_params_check(const ap_params_t *params);
 
 /* A fresh autopilot: mode INIT, every counter and controller state zero. */

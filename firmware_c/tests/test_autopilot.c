@@ -260,6 +260,31 @@ static void test_params_check(void)
     p = ap_defaults_table_7_2;
     p.depth = 7;
     CHECK(ap_params_check(&p) == AP_ERR_CHOICE);
+    /* the generated ranges of the parameter table (ap_registry.h) */
+    p = ap_defaults_table_7_2;
+    CHECK(ap_params_out_of_range(&p) == -1);
+    p.depth_switched.mu1 = ap_s(0.0);
+    CHECK(ap_params_check(&p) == AP_ERR_RANGE);
+    CHECK(ap_params_out_of_range(&p) == AP_PARAM_DEPTH_MU1);
+    p = ap_defaults_table_7_2;
+    p.depth_switched.mu1 = AP_PARAM_DEPTH_MU1_MIN; /* the bounds are inside */
+    p.heading_cascaded.r_max = AP_PARAM_HDG_PID_R_MAX_MAX;
+    CHECK(ap_params_out_of_range(&p) == -1);
+    p.heading_cascaded.r_max = ap_s(2.0); /* > 90 deg/s */
+    CHECK(ap_params_out_of_range(&p) == AP_PARAM_HDG_PID_R_MAX);
+    p = ap_defaults_table_7_2;
+    p.roll.lam = ap_s((double)NAN); /* AP_FIX_NAN in Q16.16 */
+    CHECK(ap_params_out_of_range(&p) == AP_PARAM_ROLL_LAMBDA);
+    p = ap_defaults_table_7_2;
+    p.dt = ap_s(2.0); /* 0.5 Hz */
+    CHECK(ap_params_check(&p) == AP_ERR_RANGE);
+    CHECK(ap_params_out_of_range(&p) == AP_PARAM_AP_RATE_HZ);
+    p = ap_defaults_table_7_2;
+    p.surge = AP_SURGE_P;
+    p.heading = AP_HEADING_CASCADED;
+    CHECK(ap_params_choices_known(&p) && (ap_params_check(&p) == AP_OK));
+    p.heading = AP_HEADING_CASCADED + 1;
+    CHECK(!ap_params_choices_known(&p));
 }
 
 int main(int argc, char **argv)

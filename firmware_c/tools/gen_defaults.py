@@ -1,6 +1,6 @@
 """Write firmware_c/generated/ap_defaults_table_7_2.[ch]: the target's ap_params_t, designed in
-Python from hil/scenarios/table_7_2.toml (every controller and alternative, the schedule, the
-rate), as AP_C() constants that compile for every numeric variant.
+Python from hil/scenarios/table_7_2.toml (every controller of autopilot/registry.py, the
+schedule, the rate), as AP_C() constants that compile for every numeric variant.
 
     .venv/bin/python firmware_c/tools/gen_defaults.py          # write
     .venv/bin/python firmware_c/tools/gen_defaults.py --check  # exit 1 if stale
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from autopilot import c_binding  # noqa: E402
+from autopilot import c_binding, registry  # noqa: E402
 from autopilot.config import load_autopilot_config  # noqa: E402
 from autopilot.vehicle_model import load_design_model  # noqa: E402
 
@@ -84,11 +84,13 @@ def render(scenario: Path = SCENARIO) -> tuple[str, str]:
                   f"    .dt = AP_C({_literal(dt)}),",
                   f"    .surge_accel_max_m_s2 = AP_C({_literal(cfg.surge_accel_max_m_s2)}),",
                   f"    .u_ref_step_max = AP_INTEG_C({_literal(cfg.surge_accel_max_m_s2 * dt)}),"]
-    for axis in ("surge", "depth", "heading"):
-        src.append(f"    .{axis} = AP_{axis.upper()}_{getattr(cfg, axis).upper()},")
-    for unit, params in c_binding.design_all(cfg, model).items():
-        src.append(f"    .{c_binding.UNIT_FIELDS[unit]} = {{")
-        src += _struct(params, "        ")
+    selected = registry.selected(cfg)
+    for axis in registry.selector_axes():
+        src.append(f"    .{axis} = {selected[axis].c_name},")
+    designed = registry.design_all(cfg, model)
+    for c in registry.CONTROLLERS:  # in ap_params_t's order
+        src.append(f"    .{c.c_field} = {{")
+        src += _struct(designed[c.unit], "        ")
         src.append("    },")
     src.append("    .schedule = {")
     src.append("        .segments = {")

@@ -135,10 +135,10 @@ def record(sc: Scenario) -> np.ndarray:
 
 
 def codes(sc: Scenario) -> dict[str, int]:
-    from autopilot.c_binding import CHOICE_CODES
+    from autopilot import registry
 
-    return {axis: CHOICE_CODES[axis][getattr(sc.autopilot, axis)]
-            for axis in ("surge", "depth", "heading")}
+    return {axis: c.c_value for axis, c in registry.selected(sc.autopilot).items()
+            if axis in registry.selector_axes()}
 
 
 def render(name: str) -> tuple[str, bytes]:
