@@ -154,7 +154,10 @@ def init_script(argv: list[str], cwd: Path, env: dict[str, str], ctl: Path,
         if "," in str(d) or not str(d).startswith("/"):
             raise GuestError(f"cannot share {d} with the guest (an absolute path without ',')")
     q = shlex.quote
-    mounts = "\n".join(f"mount -t hostfs -o {q(str(d))} none {q(str(d))} || "
+    # a directory under /tmp (a checkout in mktemp -d) is hidden by the private tmpfs: its
+    # mount point is made there first (elsewhere the read-only root already has it)
+    mounts = "\n".join(f"mkdir -p {q(str(d))} 2>/dev/null; "
+                       f"mount -t hostfs -o {q(str(d))} none {q(str(d))} || "
                        f"fail 'cannot mount {d} read-write'" for d in rw_dirs())
     mods = " ".join(q(m) for m in MODULES)
     vcan = (f"""for m in {mods}; do
