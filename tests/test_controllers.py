@@ -21,7 +21,7 @@ from autopilot.controllers import (
 )
 from autopilot.controllers.depth_cascaded import DepthInput
 from autopilot.controllers.heading_cascaded import HeadingInput
-from autopilot.controllers.models import f_q, f_r, f_v
+from autopilot.controllers.models import f_q, f_r
 from autopilot.controllers.roll import RollInput
 from autopilot.controllers.surge import SurgeInput
 from autopilot.vehicle_model import load_design_model
@@ -295,6 +295,11 @@ def test_cascaded_closes_the_loop_on_its_model(model):
 
 # --- heading -----------------------------------------------------------------------------------
 
+def _f_v(m, v, r):
+    """The sway row of (6.5): the test's plant (the controllers need only f_r)."""
+    return m.fv_v * v + m.fv_r * r + m.fv_vv * v * abs(v) + m.fv_rr * r * abs(r)
+
+
 def _lat_sim(model, law, psi_d, T=60.0, u_scale=1.0, disturbance=None):
     m = model.lateral
     v = r = psi = 0.0
@@ -303,7 +308,7 @@ def _lat_sim(model, law, psi_d, T=60.0, u_scale=1.0, disturbance=None):
         d = law(psi, psi_d, v, r)
         if disturbance:
             d += disturbance(k * DT)
-        v, r, psi = (v + DT * (f_v(m, v, r) + m.b_v * d),
+        v, r, psi = (v + DT * (_f_v(m, v, r) + m.b_v * d),
                      r + DT * (f_r(m, v, r) + m.b_r * d), psi + DT * r)
         psis.append(psi)
     return np.array(psis)

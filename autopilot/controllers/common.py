@@ -43,10 +43,6 @@ def finite(*values: float) -> bool:
     return True
 
 
-def sign(x: float) -> float:
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
-
-
 def integrate_clamped(integ: float, err: float, dt: float, saturated_high: bool,
                       saturated_low: bool, gain_sign: float) -> float:
     """Conditional integration (anti-windup): add ``err * dt`` unless the output is saturated

@@ -1,4 +1,4 @@
-"""Model terms the controllers evaluate: f_q of (5.4) and f_v, f_r of (6.5).
+"""Model terms the controllers evaluate: f_q of (5.4) and f_r of (6.5).
 
 Plain coefficient records (no vehicle code): the numbers come from the design model
 (``autopilot/data/remus100_design.toml``, see :mod:`autopilot.vehicle_model`).
@@ -68,6 +68,3 @@ class LateralModel:
 def f_r(m: LateralModel, v: float, r: float) -> float:
     return m.fr_v * v + m.fr_r * r + m.fr_vv * v * abs(v) + m.fr_rr * r * abs(r)
 
-
-def f_v(m: LateralModel, v: float, r: float) -> float:
-    return m.fv_v * v + m.fv_r * r + m.fv_vv * v * abs(v) + m.fv_rr * r * abs(r)

@@ -133,15 +133,3 @@ ap_fix_t ap_fix_tanh(ap_fix_t x)
     }
     return (x < 0) ? -r : r;
 }
-
-ap_fix_t ap_fix_mod(ap_fix_t a, ap_fix_t m)
-{
-    ap_fix_t r = a;
-    if (m > 0) {
-        r = a % m;
-        if (r < 0) {
-            r += m;
-        }
-    }
-    return r;
-}

@@ -42,7 +42,6 @@ typedef int64_t ap_fix_acc_t;
 #define AP_FIX_MIN ((ap_fix_t)(-INT32_MAX))
 #define AP_FIX_NAN ((ap_fix_t)INT32_MIN)
 #define AP_FIX_PI ((ap_fix_t)205887)     /* round(pi * 2^16) */
-#define AP_FIX_TWO_PI ((ap_fix_t)411775) /* round(2 pi * 2^16) */
 
 /* A Q16.16 constant from a floating literal, rounded to nearest (ties away from zero). Only
  * for constant expressions (the compiler folds it; no floating point at run time); the value
@@ -193,8 +192,5 @@ ap_fix_t ap_fix_cos(ap_fix_t x);
  * degree-9 polynomial in Q30; +-1 exactly for |x| >= 6.5 (where 1 - tanh < 0.5 LSB). Error
  * <= 0.5 LSB + 1e-7; tested exhaustively on +-8 and sampled beyond (<= 0.51 LSB). */
 ap_fix_t ap_fix_tanh(ap_fix_t x);
-
-/* Floored modulo: a - m floor(a / m) in [0, m), for m > 0 (m <= 0 returns a). Exact. */
-ap_fix_t ap_fix_mod(ap_fix_t a, ap_fix_t m);
 
 #endif /* AP_FIX_H */

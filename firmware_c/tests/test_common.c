@@ -1,23 +1,20 @@
-/* test_common.c - the shared helpers (autopilot/controllers/common.py): sat, min/max with
- * Python's tie rules, sign, wrap_pi (CPython's float %), conditional integration. */
+/* test_common.c - the shared helpers (autopilot/controllers/common.py): sat, max with
+ * Python's tie rule, wrap_pi (CPython's float %), conditional integration. */
 #include <math.h>
 
 #include "ap_test.h"
 
-static void test_sat_min_max_sign(void)
+static void test_sat_max(void)
 {
     CHECK(ap_d(ap_sat(ap_s(2.0), ap_s(-1.0), ap_s(1.0))) == 1.0);
     CHECK(ap_d(ap_sat(ap_s(-2.0), ap_s(-1.0), ap_s(1.0))) == -1.0);
     CHECK(ap_d(ap_sat(ap_s(0.25), ap_s(-1.0), ap_s(1.0))) == 0.25);
     CHECK(ap_d(ap_sat_sym(ap_s(-3.0), ap_s(0.5))) == -0.5);
-    CHECK(ap_d(ap_max(ap_s(1.0), ap_s(2.0))) == 2.0 && ap_d(ap_min(ap_s(1.0), ap_s(2.0))) == 1.0);
-    CHECK(ap_d(ap_sign(ap_s(-0.1))) == -1.0 && ap_d(ap_sign(ap_s(0.0))) == 0.0);
-    CHECK(ap_d(ap_sign(ap_s(3.0))) == 1.0);
+    CHECK(ap_d(ap_max(ap_s(1.0), ap_s(2.0))) == 2.0 && ap_d(ap_max(ap_s(2.0), ap_s(1.0))) == 2.0);
     CHECK(ap_count_up(UINT32_MAX) == UINT32_MAX && ap_count_up(1U) == 2U);
 #if !defined(AP_SCALAR_FIXED)
     /* Python's max(a, b) returns a unless b > a: max(-0.0, 0.0) is -0.0 */
     CHECK(signbit(ap_d(ap_max(ap_s(-0.0), ap_s(0.0)))) != 0);
-    CHECK(signbit(ap_d(ap_min(ap_s(0.0), ap_s(-0.0)))) == 0);
 #endif
 }
 
@@ -79,7 +76,7 @@ static void test_integrate_clamped(void)
 
 int main(void)
 {
-    test_sat_min_max_sign();
+    test_sat_max();
     test_wrap_pi();
     test_integrate_clamped();
     return ap_test_done("common");

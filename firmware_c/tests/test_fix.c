@@ -82,7 +82,6 @@ static void test_arithmetic(void)
     CHECK(ap_fix_acc_mac(-INT64_MAX + 1, AP_FIX_MAX, AP_FIX_MIN) == -INT64_MAX);
     CHECK(ap_fix_acc_div(AP_FIX_ACC_C(0.0025), AP_FIX_C(0.01)) == 16393); /* 0.25014: dt = 655 */
     CHECK(ap_fix_acc_div(1, 0) == AP_FIX_MAX && ap_fix_acc_div(INT64_MAX, 1) == AP_FIX_MAX);
-    CHECK(ap_fix_mod(-1, AP_FIX_TWO_PI) == AP_FIX_TWO_PI - 1 && ap_fix_mod(5, 0) == 5);
 }
 
 typedef struct {

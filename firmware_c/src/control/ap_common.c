@@ -31,19 +31,6 @@ ap_scalar_t ap_wrap_pi(ap_scalar_t angle)
     return ap_sub(ap_mod_floor(ap_add(angle, AP_PI), AP_TWO_PI), AP_PI);
 }
 
-ap_scalar_t ap_sign(ap_scalar_t x)
-{
-    ap_scalar_t r = AP_C(0.0);
-    if (x > AP_C(0.0)) {
-        r = AP_C(1.0);
-    } else if (x < AP_C(0.0)) {
-        r = AP_C(-1.0);
-    } else {
-        /* zero */
-    }
-    return r;
-}
-
 ap_integ_t ap_integrate_clamped(ap_integ_t integ, ap_scalar_t err, ap_scalar_t dt,
                                 bool saturated_high, bool saturated_low, ap_scalar_t gain_sign)
 {

@@ -45,12 +45,6 @@ static inline ap_scalar_t ap_max(ap_scalar_t a, ap_scalar_t b)
     return (b > a) ? b : a;
 }
 
-/* Python's min(a, b): a unless b < a. */
-static inline ap_scalar_t ap_min(ap_scalar_t a, ap_scalar_t b)
-{
-    return (b < a) ? b : a;
-}
-
 /* nan_count + 1, saturating at UINT32_MAX. */
 static inline uint32_t ap_count_up(uint32_t n)
 {
@@ -66,9 +60,6 @@ static inline uint32_t ap_count_up(uint32_t n)
  * exact integer arithmetic with pi_Q = 205887/65536 and the period 2 pi_Q: the identity on
  * [-pi_Q, pi_Q), off by 0.83 LSB per turn of input beyond. */
 ap_scalar_t ap_wrap_pi(ap_scalar_t angle);
-
-/* Sign of x: 1, -1 or 0. */
-ap_scalar_t ap_sign(ap_scalar_t x);
 
 /* Conditional integration (anti-windup): integ + err * dt unless the output is saturated and
  * the integrator would push it further (gain_sign = sign of d(output)/d(integrator)).

@@ -1,4 +1,4 @@
-/* ap_models.c - f_q (5.4), f_v and f_r (6.5): autopilot/controllers/models.py. */
+/* ap_models.c - f_q (5.4) and f_r (6.5): autopilot/controllers/models.py. */
 #include "ap_models.h"
 
 void ap_pitch_model_at(const ap_pitch_model_t *m, ap_scalar_t ratio, ap_pitch_model_t *out)
@@ -36,11 +36,4 @@ ap_scalar_t ap_f_r(const ap_lateral_model_t *m, ap_scalar_t v, ap_scalar_t r)
     ap_scalar_t s = ap_add(ap_mul(m->fr_v, v), ap_mul(m->fr_r, r));
     s = ap_add(s, ap_mul(ap_mul(m->fr_vv, v), ap_abs(v)));
     return ap_add(s, ap_mul(ap_mul(m->fr_rr, r), ap_abs(r)));
-}
-
-ap_scalar_t ap_f_v(const ap_lateral_model_t *m, ap_scalar_t v, ap_scalar_t r)
-{
-    ap_scalar_t s = ap_add(ap_mul(m->fv_v, v), ap_mul(m->fv_r, r));
-    s = ap_add(s, ap_mul(ap_mul(m->fv_vv, v), ap_abs(v)));
-    return ap_add(s, ap_mul(ap_mul(m->fv_rr, r), ap_abs(r)));
 }

@@ -1,9 +1,9 @@
 /*
- * ap_models.h - model terms the controllers evaluate: f_q of (5.4), f_v and f_r of (6.5);
+ * ap_models.h - model terms the controllers evaluate: f_q of (5.4) and f_r of (6.5);
  * the twin of autopilot/controllers/models.py. Coefficient records only: the numbers come
  * from the Python design model (autopilot/vehicle_model.py) through the params.
  *
- * Scaling: SI per term (1/s^2 for f_q, m/s^2 and 1/s^2 for f_v, f_r). Fixed build: every
+ * Scaling: SI per term (1/s^2 for f_q and f_r). Fixed build: every
  * product and sum saturates at +-32768 (reached only for rates far outside the vehicle's
  * envelope, e.g. |q| > 38 rad/s in q_abs_q q|q|). Inputs must be finite (callers check).
  */
@@ -48,8 +48,7 @@ void ap_pitch_model_at(const ap_pitch_model_t *m, ap_scalar_t ratio, ap_pitch_mo
 /* f_q(theta, w, q), in Python's term order. */
 ap_scalar_t ap_f_q(const ap_pitch_model_t *m, ap_scalar_t theta, ap_scalar_t w, ap_scalar_t q);
 
-/* f_r(v, r) and f_v(v, r) of (6.5). */
+/* f_r(v, r) of (6.5) (the cascaded heading law's; f_v is not needed at run time). */
 ap_scalar_t ap_f_r(const ap_lateral_model_t *m, ap_scalar_t v, ap_scalar_t r);
-ap_scalar_t ap_f_v(const ap_lateral_model_t *m, ap_scalar_t v, ap_scalar_t r);
 
 #endif /* AP_MODELS_H */
