@@ -163,10 +163,11 @@ def check_far_gains(mu1_t: float, mu2_t: float) -> None:
 
 def depth_switched_params(model, mu: tuple[float, float, float], mu_t: tuple[float, float],
                           theta_bar_rad: float, z_hyst_m: float = 0.25, u_min_m_s: float = 0.3,
-                          schedule: bool = False):
+                          schedule: bool = False, fq_w_terms: bool = True):
     """Near-target backstepping gains ``mu``, far-mode pitch gains ``mu_t`` and the pitch limit;
     the switch distance z_s = u0 theta_bar / mu1 makes the switch bumpless (see
-    autopilot/controllers/depth_switched.py)."""
+    autopilot/controllers/depth_switched.py). ``fq_w_terms`` False: the f_q of Sec 5.3,
+    without the pitch model's w terms."""
     from autopilot.controllers.depth_switched import DepthSwitchedParams
 
     check_switched_mu(*mu)
@@ -174,7 +175,7 @@ def depth_switched_params(model, mu: tuple[float, float, float], mu_t: tuple[flo
     z_s = model.u0 * theta_bar_rad / mu[0]
     return DepthSwitchedParams(mu[0], mu[1], mu[2], mu_t[0], mu_t[1], theta_bar_rad, z_s,
                                z_hyst_m, u_min_m_s, model.limits.fin_max_rad, model.pitch,
-                               model.u0, schedule)
+                               model.u0, schedule, fq_w_terms)
 
 
 def depth_kpz_for_ratio(pl, gains: PitchPDGains, u0: float, ratio: float = 5.0) -> float:

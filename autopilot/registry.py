@@ -86,7 +86,7 @@ def _roll(model, s: RollSpec):
 def _depth_switched(model, s: DepthSwitchedSpec):
     return design.depth_switched_params(model, (s.mu1, s.mu2, s.mu3), (s.mu1_t, s.mu2_t),
                                         math.radians(s.theta_bar_deg), s.z_hyst_m, s.u_min_m_s,
-                                        s.schedule)
+                                        s.schedule, s.fq_w_terms)
 
 
 def _depth_cascaded(model, s: DepthCascadedSpec):

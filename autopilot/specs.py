@@ -87,6 +87,12 @@ class DepthSwitchedSpec:
                            f"{_GAIN}: off = the thesis's Sec 5.3 constants at the design "
                            "speed; on = the model at the measured speed (Fig 5.7)",
                            "evaluate the pitch model at the measured speed", in_flight=False)
+    fq_w_terms: bool = param(True, "DEPTH_FQ_W", "", None, None,
+                             f"{_GAIN}: Sec 5.3's f_q has no w terms; the tables' pitch row has "
+                             "4.59 w + 0.84 w|w| - 0.65 w q at 1.54 m/s; without them Table 7.2 "
+                             "passes but theta reaches 36.6 deg (docs/reproduction.md)",
+                             "f_q with the pitch model's w terms (off: Sec 5.3's f_q)",
+                             in_flight=False)
 
     def check(self) -> None:
         design.check_switched_mu(self.mu1, self.mu2, self.mu3)

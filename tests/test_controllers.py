@@ -171,6 +171,31 @@ def test_switched_near_law_golden(model):
     assert out.delta_s == pytest.approx(num / (model.pitch.b_q * u), rel=1e-12)
 
 
+@pytest.mark.parametrize("mode_z", [4.5, 0.0])  # near, far
+def test_switched_without_the_w_terms_is_the_thesis_f_q(model, mode_z):
+    """fq_w_terms False drops exactly the w, w|w|, w^2 and w q terms of f_q: the output is the
+    law on a pitch model with those coefficients zero, bit for bit, and does not depend on w;
+    with them (the default) it does."""
+    thesis = _switched(model, fq_w_terms=False)
+    zeroed = replace(thesis, fq_w_terms=True,
+                     model=replace(model.pitch, w=0.0, w_abs_w=0.0, w2=0.0, wq=0.0))
+    full = _switched(model)
+    assert full.fq_w_terms and not thesis.fq_w_terms
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        th, q, w, u = rng.uniform(-0.4, 0.4), rng.uniform(-0.2, 0.2), rng.uniform(-0.3, 0.3), \
+            rng.uniform(0.5, 2.0)
+        outs = []
+        for p, ww in ((thesis, w), (thesis, 0.0), (zeroed, w), (full, w), (full, 0.0)):
+            st = depth_switched.init(p)
+            outs.append(depth_switched.step(p, st, DepthInput(mode_z, 5.0, th, q, ww, u), DT))
+        assert outs[0] == outs[1] == outs[2]
+        assert outs[3] != outs[4] or outs[3].saturated
+    st = depth_switched.init(thesis)
+    depth_switched.step(thesis, st, DepthInput(4.5, 5.0, 0.0, 0.0, NAN, 1.5), DT)
+    assert st.nan_count == 1  # w is still an input: checked finite
+
+
 def test_switched_far_mode_pitches_the_right_way(model):
     p = _switched(model)
     st = depth_switched.init(p)

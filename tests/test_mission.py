@@ -105,6 +105,30 @@ def test_thesis_design_model_flies_shallow_by_the_artifact():
     assert not s["acceptance"]["passed"]
 
 
+def _with_fq_w_terms(on: bool):
+    sc = load_scenario(TABLE_7_2)
+    spec = replace(sc.autopilot.depth_switched, fq_w_terms=on)
+    return replace(sc, autopilot=replace(sc.autopilot, depth_switched=spec))
+
+
+def test_the_thesis_f_q_passes_table_7_2_but_pitches_past_the_stall_limit():
+    """DEPTH_FQ_W off (Sec 5.3's f_q, no w terms): the acceptance passes, but the pitch
+    reaches the 36.6 deg docs/reproduction.md states (against theta_bar = 20 deg); with the w
+    terms (the default) it stays at theta_bar."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "reproduction.md").read_text()
+    peaks = {}
+    for on in (True, False):
+        sc = _with_fq_w_terms(on)
+        tr = run_inproc(sc)
+        s = build_summary(tr, sc, "inproc")
+        assert s["acceptance"]["passed"], (on, [c for c in s["acceptance"]["checks"]
+                                                if not c["passed"]])
+        peaks[on] = math.degrees(np.max(np.abs(tr.state[:, 4])))
+    assert peaks[True] < 20.1
+    assert f"{peaks[False]:.1f} deg" == "36.6 deg" and "36.6 deg" in text
+    assert f"{peaks[True]:.1f} deg" in text
+
+
 def _cascade_with_tp(tp):
     sc = load_scenario(TABLE_7_2).with_controllers(depth="cascaded_pid")
     spec = replace(sc.autopilot.depth_cascaded, peak_time_s=tp)

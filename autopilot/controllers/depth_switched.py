@@ -27,6 +27,13 @@ Division by u uses max(u, u_min): fin authority vanishes with u^2 and the kinema
 With ``schedule`` the model terms are evaluated at the measured speed (each term scales with a
 known power of u, ``models.PITCH_SPEED_POWERS``); without it they stay at the design speed, as
 the thesis's constants of Sec 5.3 do.
+
+f_q: the decoupled pitch row of the tables has w terms that Sec 5.3's f_q does not (at
+1.54 m/s about 4.59 w + 0.84 w|w| - 0.65 w q, 1/s^2); they are kept by default
+(``fq_w_terms``, DEPTH_FQ_W): without them Table 7.2 still passes, but the pitch reaches
+36.6 deg against the 20 deg stall limit (docs/reproduction.md). ``fq_w_terms`` False evaluates
+f_q at w = 0, which drops exactly those terms (each carries a factor w; w is still checked
+finite).
 """
 
 from __future__ import annotations
@@ -57,6 +64,7 @@ class DepthSwitchedParams:
     model: PitchModel  # at the design speed u0
     u0: float  # m/s, design speed of ``model``
     schedule: bool  # evaluate the model at the measured speed (else at u0, as the thesis)
+    fq_w_terms: bool = True  # f_q with the model's w terms (else Sec 5.3's f_q, without them)
 
 
 @dataclass(slots=True)
@@ -99,7 +107,7 @@ def step(params: DepthSwitchedParams, state: DepthSwitchedState, inp: DepthInput
     m = params.model
     if params.schedule:
         m = pitch_model_at(m, max(inp.u, params.u_min) / params.u0)
-    fq = f_q(m, inp.theta, inp.w, inp.q)
+    fq = f_q(m, inp.theta, inp.w if params.fq_w_terms else 0.0, inp.q)
     if mode == MODE_NEAR:
         u = max(inp.u, params.u_min)
         mu1, mu2, mu3 = params.mu1, params.mu2, params.mu3

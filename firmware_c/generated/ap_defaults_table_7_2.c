@@ -59,6 +59,7 @@ const ap_params_t ap_defaults_table_7_2 = {
         },
         .u0 = AP_C(1.54),
         .schedule = false,
+        .fq_w_terms = true,
     },
     .depth_cascaded = {
         .K_pz = AP_C(-0.37933456710213737),

@@ -36,7 +36,7 @@
 
 /* the parameter table (autopilot.config.parameters(), autopilot/data/parameters.json):
  * its size, and the index and SI range of each parameter ap_params_t carries unchanged */
-#define AP_PARAM_COUNT 36
+#define AP_PARAM_COUNT 37
 #define AP_PARAM_CHECKED 20U
 #define AP_PARAM_AP_RATE_HZ 0  /* dt */
 #define AP_PARAM_AP_RATE_HZ_MIN AP_C(0.001)
@@ -80,22 +80,22 @@
 #define AP_PARAM_DEPTH_U_MIN 20  /* depth_switched.u_min */
 #define AP_PARAM_DEPTH_U_MIN_MIN AP_C(0.05)
 #define AP_PARAM_DEPTH_U_MIN_MAX AP_C(2.0)
-#define AP_PARAM_DEPTH_PID_THMAX 25  /* depth_cascaded.theta_max */
+#define AP_PARAM_DEPTH_PID_THMAX 26  /* depth_cascaded.theta_max */
 #define AP_PARAM_DEPTH_PID_THMAX_MIN AP_C(0.017453292519943295)
 #define AP_PARAM_DEPTH_PID_THMAX_MAX AP_C(0.7853981633974483)
-#define AP_PARAM_DEPTH_PID_KI 26  /* depth_cascaded.K_iz */
+#define AP_PARAM_DEPTH_PID_KI 27  /* depth_cascaded.K_iz */
 #define AP_PARAM_DEPTH_PID_KI_MIN AP_C(-1.0)
 #define AP_PARAM_DEPTH_PID_KI_MAX AP_C(1.0)
-#define AP_PARAM_HDG_PID_K_PSI 27  /* heading_cascaded.K_psi */
+#define AP_PARAM_HDG_PID_K_PSI 28  /* heading_cascaded.K_psi */
 #define AP_PARAM_HDG_PID_K_PSI_MIN AP_C(0.01)
 #define AP_PARAM_HDG_PID_K_PSI_MAX AP_C(10.0)
-#define AP_PARAM_HDG_PID_K_R 28  /* heading_cascaded.K_r */
+#define AP_PARAM_HDG_PID_K_R 29  /* heading_cascaded.K_r */
 #define AP_PARAM_HDG_PID_K_R_MIN AP_C(0.01)
 #define AP_PARAM_HDG_PID_K_R_MAX AP_C(50.0)
-#define AP_PARAM_HDG_PID_R_MAX 29  /* heading_cascaded.r_max */
+#define AP_PARAM_HDG_PID_R_MAX 30  /* heading_cascaded.r_max */
 #define AP_PARAM_HDG_PID_R_MAX_MIN AP_C(0.008726646259971648)
 #define AP_PARAM_HDG_PID_R_MAX_MAX AP_C(1.5707963267948966)
-#define AP_PARAM_HDG_PHI 33  /* heading_sims.phi */
+#define AP_PARAM_HDG_PHI 34  /* heading_sims.phi */
 #define AP_PARAM_HDG_PHI_MIN AP_C(0.001)
 #define AP_PARAM_HDG_PHI_MAX AP_C(10.0)
 

@@ -44,6 +44,42 @@ static void test_zero_and_golden(void)
     CHECK(out.mode == AP_DEPTH_MODE_NEAR && !out.saturated);
 }
 
+/* fq_w_terms false: Sec 5.3's f_q, without the w terms: the output does not depend on w and
+ * is the hand law with f_q_py at w = 0 */
+static void test_thesis_f_q(void)
+{
+    ap_depth_switched_params_t p = ap_defaults_table_7_2.depth_switched;
+    CHECK(p.fq_w_terms);
+    p.fq_w_terms = false;
+    const double z = 4.9, z_d = 5.0, th = 0.01, q = -0.005, u = 1.5;
+    const double e = z - z_d;
+    const double want = (0.96 * e / u - (0.48 + 0.8 + 2.4) * th - 3.6 * q - f_q_py(th, 0.0, q)) /
+                        -1.6733365540764675;
+    const double with_w = (0.96 * e / u - (0.48 + 0.8 + 2.4) * th - 3.6 * q -
+                           f_q_py(th, 0.2, q)) / -1.6733365540764675;
+    CHECK(fabs(want - with_w) > 0.1); /* the w terms matter at w = 0.2 m/s */
+    ap_scalar_t first = AP_C(0.0);
+    for (int i = 0; i < 3; ++i) {
+        const double w = (i == 0) ? 0.0 : ((i == 1) ? 0.2 : -0.3);
+        ap_depth_switched_state_t st;
+        ap_depth_output_t out;
+        ap_depth_switched_init(&p, &st);
+        const ap_depth_input_t in = depth_in(z, z_d, th, q, w, u);
+        ap_depth_switched_step(&p, &st, &in, &out, ap_s(0.01));
+        CHECK_CLOSE(ap_d(out.delta_s), want, AP_TOL(DELTA_S) + 1e-15);
+        if (i == 0) {
+            first = out.delta_s;
+        }
+        CHECK(out.delta_s == first);
+    }
+    ap_depth_switched_state_t st;
+    ap_depth_output_t out;
+    ap_depth_switched_init(&p, &st);
+    const ap_depth_input_t bad = depth_in(z, z_d, th, q, (double)NAN, u);
+    ap_depth_switched_step(&p, &st, &bad, &out, ap_s(0.01));
+    CHECK(st.nan_count == 1U); /* w is still checked finite */
+}
+
 static void test_switching(void)
 {
     const ap_depth_switched_params_t *p = &ap_defaults_table_7_2.depth_switched;
@@ -168,6 +204,7 @@ static void replay(const char *dir)
 int main(int argc, char **argv)
 {
     test_zero_and_golden();
+    test_thesis_f_q();
     test_switching();
     test_floor_schedule_limits_nan();
     replay(ap_test_vectors_dir(argc, argv));

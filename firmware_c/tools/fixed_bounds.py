@@ -229,6 +229,8 @@ def tick_bounds(name: str) -> dict[str, np.ndarray]:
     z, theta, qq, w = S("z"), S("theta"), S("q"), S("w")
     if cfg.depth == "switched":
         d = "depth_switched"
+        if not prm[d].fq_w_terms:  # Sec 5.3's f_q: evaluated at w = 0 (exact zeros)
+            w = E(np.zeros(n))
         fq = mul(M(d, "sin_theta"), fn(np.sin, theta))
         fq = add(fq, mul(M(d, "cos_theta"), fn(np.cos, theta)))
         fq = add(fq, mul(M(d, "w"), w))

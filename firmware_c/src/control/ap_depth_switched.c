@@ -60,7 +60,8 @@ void ap_depth_switched_step(const ap_depth_switched_params_t *params,
                               ap_div(ap_max(inp->u, params->u_min), params->u0), &scheduled);
             m = &scheduled;
         }
-        const ap_scalar_t fq = ap_f_q(m, inp->theta, inp->w, inp->q);
+        const ap_scalar_t fq = ap_f_q(m, inp->theta, params->fq_w_terms ? inp->w : AP_C(0.0),
+                                      inp->q);
         ap_scalar_t raw;
         ap_scalar_t theta_d;
         if (mode == AP_DEPTH_MODE_NEAR) {

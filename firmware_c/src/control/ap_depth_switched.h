@@ -10,6 +10,8 @@
  *   theta_d = -sign(z_d - z) theta_bar, x1 = theta - theta_d,
  *   delta_s = (-mu1_t mu2_t x1 - f_q - (mu1_t + mu2_t) q) / b_q.
  * With `schedule` the model is evaluated at max(u, u_min) / u0 (ap_pitch_model_at).
+ * Without `fq_w_terms` f_q is evaluated at w = 0: Sec 5.3's f_q, without the pitch model's
+ * w, w|w|, w^2 and w q terms (w is still checked finite).
  *
  * Units: z, z_d, z_s, z_hyst m; theta, theta_bar, delta_s rad; q rad/s; w, u, u_min, u0 m/s;
  * mu 1/s. Saturation: |delta_s| <= delta_max, `saturated` when clamped. Non-finite input
@@ -42,6 +44,7 @@ typedef struct {
     ap_pitch_model_t model; /* at the design speed u0 */
     ap_scalar_t u0;        /* m/s, design speed of model */
     bool schedule;         /* evaluate the model at the measured speed */
+    bool fq_w_terms;       /* f_q with the model's w terms (else Sec 5.3's f_q: w = 0) */
 } ap_depth_switched_params_t;
 
 typedef struct {
