@@ -1,7 +1,7 @@
 """`CAutopilot`: the C autopilot of firmware_c/ behind the Python Autopilot's interface.
 
     ap = CAutopilot(config, schedule, variant="c-fixed")   # or "c-double", "c-float"
-    gamma = ap.step_values(t_s, state12)                    # as autopilot.Autopilot
+    gamma = ap.step_values(t_s, state12, measured=None)     # as autopilot.Autopilot
 
 The gains are designed in Python, once: :func:`autopilot.registry.design_all` designs every
 controller, selected or not (the C struct carries them all; the selected ones are also kept as
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import math
 import os
 import re
 import shutil
@@ -82,7 +83,8 @@ HOST_SOURCES = ("host/ap_host.c",)
 COMPILE_FLAGS = ("-std=c11", "-O2", "-ffp-contract=off")
 TELEMETRY_FIELDS = ("t_s", "u_ref", "u_ref_dot", "depth_ref", "psi_ref", "segment", "theta_d",
                     "depth_mode", "sigma", "sat_surge", "sat_roll", "sat_depth", "sat_heading",
-                    "x_prop", "k_prop", "delta_s", "delta_r")
+                    "x_prop", "k_prop", "delta_s", "delta_r", "lim_x_prop_up",
+                    "lim_x_prop_down", "lim_delta_s_up", "lim_delta_s_down")
 _FIXED_LIMIT = 32767.0
 
 
@@ -246,6 +248,9 @@ def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Sched
     # Autopilot.step_values forms the ramp step as config.surge_accel_max_m_s2 * self.dt
     p.u_ref_step_max = lib.ap_host_integ_from_double(
         config.surge_accel_max_m_s2 * (1.0 / config.rate_hz))
+    # as Autopilot.__init__ forms them
+    p.fin_lag_max_rad = conv(math.radians(config.fin_lag_max_deg), "fin_lag_max_rad")
+    p.thrust_lag_max_n = conv(config.thrust_lag_max_n, "thrust_lag_max_n")
     for axis, c in registry.selected(config).items():
         if axis in registry.selector_axes():
             setattr(p, axis, c.c_value)
@@ -289,8 +294,9 @@ class CAutopilot:
         self.state = self.ffi.new("ap_state_t *")
         self.lib.ap_init(self.params, self.state)
         self._st = self.ffi.new("double[12]")
+        self._meas = self.ffi.new("double[4]")
         self._out = self.ffi.new("double[8]")
-        self._tm = self.ffi.new("double[17]")
+        self._tm = self.ffi.new(f"double[{len(TELEMETRY_FIELDS)}]")
 
     @property
     def rate_hz(self) -> float:
@@ -325,14 +331,23 @@ class CAutopilot:
     def clear_failsafe(self) -> None:
         self.lib.ap_clear_failsafe(self.state)
 
-    def step(self, t_s: float, state: np.ndarray) -> np.ndarray:
-        return step_array(self.step_values, t_s, state)
+    def step(self, t_s: float, state: np.ndarray, measured=None) -> np.ndarray:
+        return step_array(self.step_values, t_s, state, measured)
 
-    def step_values(self, t_s: float, st: list[float]) -> tuple[float, float, float, float]:
+    def step_values(self, t_s: float, st: list[float],
+                    measured=None) -> tuple[float, float, float, float]:
+        """As :meth:`autopilot.Autopilot.step_values`: ``measured`` None (no feedback) or the
+        four values the actuators delivered (NaN where unknown)."""
         if len(st) != 12:
             raise ValueError(f"state must have 12 values, got {len(st)}")
         self._st[0:12] = st
-        self.lib.ap_host_step(self.params, self.state, t_s, self._st, self._out)
+        meas = self.ffi.NULL
+        if measured is not None:
+            if len(measured) != 4:
+                raise ValueError(f"measured must have 4 values, got {len(measured)}")
+            self._meas[0:4] = measured
+            meas = self._meas
+        self.lib.ap_host_step(self.params, self.state, t_s, self._st, meas, self._out)
         out = self._out
         return (out[0], out[1], out[2], out[3])
 
@@ -350,4 +365,6 @@ class CAutopilot:
                          depth_mode=int(tm[7]), sigma=tm[8],
                          saturated={"surge": bool(tm[9]), "roll": bool(tm[10]),
                                     "depth": bool(tm[11]), "heading": bool(tm[12])},
+                         limited={"x_prop_up": bool(tm[17]), "x_prop_down": bool(tm[18]),
+                                  "delta_s_up": bool(tm[19]), "delta_s_down": bool(tm[20])},
                          inputs=(tm[13], tm[14], tm[15], tm[16]))

@@ -80,6 +80,18 @@ class AutopilotConfig:
         "implementation choice: the mission starts at rest; the ramp's slope is the u_d_dot "
         "of (4.8) (docs/reproduction.md)", "slope limit of the surge reference ramp",
         c_field="surge_accel_max_m_s2")
+    fin_lag_max_deg: float = param(
+        1.0, "AP_FB_FIN_LAG", "deg", 0.1, 15.0,
+        "implementation choice: 25 ms of the 40 deg/s fin servo's slew (a rate-limited fin); "
+        "a fin that follows trails its command by < 0.01 deg in Table 7.2, the feedback's "
+        "resolution", "actuator feedback: a stern plane this far behind its command, or this "
+        "near its limit, holds the depth integrator", si="deg", c_field="fin_lag_max_rad")
+    thrust_lag_max_n: float = param(
+        1.0, "AP_FB_THR_LAG", "N", 0.01, 20.0,
+        "implementation choice: 5 % of the 20 N thrust limit; the 0.4 s thruster lag trails "
+        "Table 7.2's thrust by more only while the surge ramp starts and stops",
+        "actuator feedback: a thrust this far behind its command, or this near its limit, "
+        "holds the surge integrator", c_field="thrust_lag_max_n")
     surge_fl: SurgeFLSpec = spec_field(SurgeFLSpec)
     surge_p: SurgePSpec = spec_field(SurgePSpec)
     roll_bs: RollSpec = spec_field(RollSpec)

@@ -4,11 +4,22 @@ It ties the reference schedule, the four selected controllers (Table 7.1 by defa
 feedback linearization, roll backstepping, depth nonlinear switched, heading SIMS), the
 actuator limits and the control rate together:
 
-    inputs = Autopilot.step(t_s, state)
+    inputs = Autopilot.step(t_s, state, measured=None)
 
 ``state`` is what the sensors give, in the order of plant_server.model
 ([x y z phi theta psi u v w p q r], SI, radians); ``inputs`` is [X_prop K_prop delta_s delta_r].
 The autopilot never sees the plant: only these numbers.
+
+Actuator feedback (anti-windup from the measured actuators, as PX4's saturation status and
+ArduPilot's limit flags): ``measured`` is None or [X_prop K_prop delta_s delta_r] as the
+actuators delivered them (FIN_Feedback unmixed, THR_Feedback; NaN where unknown). From it and
+the previous tick's command the autopilot computes, once per tick, whether the thrust and the
+stern plane can follow up and down (:func:`autopilot.controllers.common.actuator_limited`,
+thresholds ``thrust_lag_max_n`` and ``fin_lag_max_deg``, limits those of the selected units)
+and hands the flags to the units with integrators (surge feedback linearization, the cascaded
+depth loop), which then hold them. K_prop and delta_r feed no integrator and are not used.
+None or NaN: no feedback, every output exactly as without it. The previous command is
+forgotten on reset (the first tick after it compares only against the limits).
 
 Timing: call it at ``rate_hz``; every controller integrates with dt = 1/rate_hz (time is an
 argument; the sim time ``t_s`` selects the reference). A ``t_s`` that goes backwards means the
@@ -28,14 +39,17 @@ handled inside each controller (last good output held, counted in ``nan_count``)
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
 from autopilot import registry
 from autopilot.config import AutopilotConfig, load_autopilot_config
-from autopilot.controllers.common import finite
+from autopilot.controllers.common import actuator_limited, finite
 from autopilot.controllers.depth_cascaded import DepthInput
 from autopilot.controllers.heading_cascaded import HeadingInput
 from autopilot.controllers.roll import RollInput
@@ -51,12 +65,22 @@ __all__ = ["SAFE_INPUTS", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Un
 SAFE_INPUTS = (0.0, 0.0, 0.0, 0.0)
 
 
-def step_array(step_values, t_s: float, state) -> np.ndarray:
+#: Telemetry.limited without feedback (read-only: shared by every tick)
+NO_LIMITS = MappingProxyType({"x_prop_up": False, "x_prop_down": False, "delta_s_up": False,
+                              "delta_s_down": False})
+
+
+def step_array(step_values, t_s: float, state, measured=None) -> np.ndarray:
     """``step`` on numpy in and out, for any autopilot's ``step_values`` (Python or C)."""
     s = np.asarray(state, dtype=float)
     if s.shape != (12,):
         raise ValueError(f"state must have shape (12,), got {s.shape}")
-    return np.array(step_values(float(t_s), s.tolist()))
+    if measured is not None:
+        m = np.asarray(measured, dtype=float)
+        if m.shape != (4,):
+            raise ValueError(f"measured must have shape (4,), got {m.shape}")
+        measured = m.tolist()
+    return np.array(step_values(float(t_s), s.tolist(), measured))
 
 
 @dataclass(frozen=True)
@@ -96,6 +120,9 @@ class Telemetry:
     depth_mode: int = 0
     sigma: float = 0.0
     saturated: dict[str, bool] = field(default_factory=dict)
+    #: the measured actuators' limits handed to the units: x_prop_up, x_prop_down,
+    #: delta_s_up, delta_s_down (all False without feedback)
+    limited: Mapping[str, bool] = field(default_factory=lambda: NO_LIMITS)
     inputs: tuple[float, float, float, float] = SAFE_INPUTS
 
 
@@ -110,6 +137,16 @@ class Autopilot:
         self.model = model or load_design_model(config.design_model, config.design_speed_m_s)
         self.dt = 1.0 / config.rate_hz
         self.units = build_units(config, self.model, designed)
+        #: (step, params, state) of surge, roll, depth and heading: the hot path's lookups
+        self._calls = tuple((u.step, u.params, u.state)
+                            for u in (self.units[a] for a in registry.AXES))
+        self._step_max = config.surge_accel_max_m_s2 * self.dt  # the ramp's step per tick
+        self.fin_lag_max_rad = math.radians(config.fin_lag_max_deg)
+        self.thrust_lag_max_n = config.thrust_lag_max_n
+        sp, dp = self.units["surge"].params, self.units["depth"].params
+        #: (lo, hi, threshold) of the thrust and the stern plane, for :meth:`measured_limits`
+        self._x_limits = (sp.x_prop_min_n, sp.x_prop_max_n, self.thrust_lag_max_n)
+        self._ds_limits = (-dp.delta_max, dp.delta_max, self.fin_lag_max_rad)
         self.mode = Mode.INIT
         self.failsafe_cause = FailsafeCause.NONE
         self.ticks = 0
@@ -117,6 +154,7 @@ class Autopilot:
         self.telemetry = Telemetry()
         self._t_prev: float | None = None
         self._u_ref: float | None = None
+        self._last_command: tuple[float, float, float, float] | None = None
 
     @classmethod
     def from_scenario(cls, path: str | Path) -> Autopilot:
@@ -136,6 +174,7 @@ class Autopilot:
             u.reset(u.state)
         self._t_prev = None
         self._u_ref = None
+        self._last_command = None
         self.mode = Mode.INIT
 
     def enter_failsafe(self, cause: FailsafeCause) -> None:
@@ -147,12 +186,24 @@ class Autopilot:
             self.reset()
             self.failsafe_cause = FailsafeCause.NONE
 
-    def step(self, t_s: float, state: np.ndarray) -> np.ndarray:
-        """One control tick at sim time ``t_s`` with sensed ``state``; returns the inputs."""
-        return step_array(self.step_values, t_s, state)
+    def step(self, t_s: float, state: np.ndarray, measured=None) -> np.ndarray:
+        """One control tick at sim time ``t_s`` with sensed ``state`` and the actuators'
+        ``measured`` [X_prop K_prop delta_s delta_r] (None: no feedback); returns the inputs."""
+        return step_array(self.step_values, t_s, state, measured)
 
-    def step_values(self, t_s: float, st: list[float]) -> tuple[float, float, float, float]:
-        """:meth:`step` on plain floats (the process and runners' hot path)."""
+    def measured_limits(self, measured) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
+        """((thrust up, down), (delta_s up, down)): what the measured actuators cannot do,
+        against the previous command and the selected units' limits (module docstring)."""
+        x_m, _, ds_m, _ = measured
+        last = self._last_command
+        x_c, ds_c = (x_m, ds_m) if last is None else (last[0], last[2])
+        return (actuator_limited(x_m, x_c, *self._x_limits),
+                actuator_limited(ds_m, ds_c, *self._ds_limits))
+
+    def step_values(self, t_s: float, st: list[float],
+                    measured=None) -> tuple[float, float, float, float]:
+        """:meth:`step` on plain floats (the process and runners' hot path); ``measured`` is
+        None or four floats."""
         if self.mode == Mode.FAILSAFE:
             self.telemetry.inputs = SAFE_INPUTS
             return SAFE_INPUTS
@@ -169,19 +220,28 @@ class Autopilot:
         # surge reference ramp: start from the measured speed, slope <= accel max
         if self._u_ref is None:
             self._u_ref = u if finite(u) else 0.0
-        step_max = self.config.surge_accel_max_m_s2 * dt
+        step_max = self._step_max
         du = min(max(ref.u_d - self._u_ref, -step_max), step_max)
         self._u_ref += du
         u_ref_dot = du / dt
 
-        un = self.units
-        so = un["surge"].step(un["surge"].params, un["surge"].state,
-                              SurgeInput(self._u_ref, u_ref_dot, u), dt)
-        ro = un["roll"].step(un["roll"].params, un["roll"].state, RollInput(phi, p), dt)
-        do = un["depth"].step(un["depth"].params, un["depth"].state,
-                              DepthInput(z, ref.depth_d, theta, q, w, u), dt)
-        ho = un["heading"].step(un["heading"].params, un["heading"].state,
-                                HeadingInput(psi, ref.psi_d, 0.0, v, r), dt)
+        if measured is None:  # no feedback: the units' inputs as they were before it existed
+            si = SurgeInput(self._u_ref, u_ref_dot, u)
+            di = DepthInput(z, ref.depth_d, theta, q, w, u)
+            limited = NO_LIMITS
+        else:
+            (x_up, x_down), (ds_up, ds_down) = self.measured_limits(measured)
+            si = SurgeInput(self._u_ref, u_ref_dot, u, x_up, x_down)
+            di = DepthInput(z, ref.depth_d, theta, q, w, u, ds_up, ds_down)
+            limited = {"x_prop_up": x_up, "x_prop_down": x_down, "delta_s_up": ds_up,
+                       "delta_s_down": ds_down}
+
+        (s_step, s_p, s_s), (r_step, r_p, r_s), (d_step, d_p, d_s), (h_step, h_p, h_s) = \
+            self._calls
+        so = s_step(s_p, s_s, si, dt)
+        ro = r_step(r_p, r_s, RollInput(phi, p), dt)
+        do = d_step(d_p, d_s, di, dt)
+        ho = h_step(h_p, h_s, HeadingInput(psi, ref.psi_d, 0.0, v, r), dt)
         out = (so.x_prop_n, ro.k_prop_nm, do.delta_s, ho.delta_r)
         tm = self.telemetry
         tm.t_s, tm.u_ref, tm.u_ref_dot = t_s, self._u_ref, u_ref_dot
@@ -189,5 +249,7 @@ class Autopilot:
         tm.theta_d, tm.depth_mode, tm.sigma = do.theta_d, do.mode, ho.sigma
         tm.saturated = {"surge": so.saturated, "roll": ro.saturated, "depth": do.saturated,
                         "heading": ho.saturated}
+        tm.limited = limited
         tm.inputs = out
+        self._last_command = out
         return out

@@ -85,9 +85,14 @@ def test_inputs_outputs_and_models_are_mirrored():
     assert [f.name for f in fields(LateralModel)] == _c_fields(ffi, "ap_lateral_model_t")
     tm = [f.name for f in fields(Telemetry)]
     c_tm = _c_fields(ffi, "ap_telemetry_t")
-    assert [n for n in tm if n != "saturated"] == [n for n in c_tm if not n.startswith("sat")]
+    flags = ("saturated", "limited")  # Python's dicts, C's bools
+    assert [n for n in tm if n not in flags] == [n for n in c_tm
+                                                 if not n.startswith(("sat", "limited_"))]
     assert [f"saturated_{k}" for k in ("surge", "roll", "depth", "heading")] == [
         n for n in c_tm if n.startswith("sat")]
+    assert [f"limited_{k}" for k in ("x_prop_up", "x_prop_down", "delta_s_up",
+                                     "delta_s_down")] == [n for n in c_tm
+                                                          if n.startswith("limited_")]
 
 
 def test_modes_causes_and_selectors_are_the_registry_s_and_the_protocol_s():

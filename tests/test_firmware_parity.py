@@ -1,8 +1,9 @@
 """The C autopilot against its Python mirror (STYLE.md habit 8).
 
 * golden vectors (tests/vectors/, recorded from the Python mirror over the Table 7.2 mission
-  and the alternatives) replayed open loop through every C variant: outputs, fins and
-  telemetry within firmware_c/tests/ap_tolerances.h, discrete telemetry exact;
+  and the alternatives, with the actuator feedback) replayed open loop through every C
+  variant: outputs, fins and telemetry within firmware_c/tests/ap_tolerances.h, discrete
+  telemetry (segment, depth mode, the measured-actuator limits) exact;
 * the double build is bit-identical to the Python mirror on the same machine (both replay the
   stored inputs; both call this machine's libm for sin, cos and tanh);
 * the vectors are current: regenerated in process they give the same bytes, and the Python
@@ -30,6 +31,7 @@ import fwbuild  # noqa: E402
 import gen_vectors  # noqa: E402
 
 from autopilot import Autopilot  # noqa: E402
+from autopilot import c_binding as cb  # noqa: E402
 from autopilot.c_binding import CAutopilot  # noqa: E402
 from hil import generated  # noqa: E402
 from hil.inproc import run_inproc  # noqa: E402
@@ -42,6 +44,8 @@ TELEMETRY = {"u_ref": "U_REF", "u_ref_dot": "U_REF_DOT", "depth_ref": "DEPTH_REF
              "psi_ref": "PSI_REF", "theta_d": "THETA_D", "sigma": "SIGMA"}
 #: tm index of ap_host_telemetry for each telemetry column
 TM_INDEX = {"u_ref": 1, "u_ref_dot": 2, "depth_ref": 3, "psi_ref": 4, "theta_d": 6, "sigma": 8}
+N_TM = len(cb.TELEMETRY_FIELDS)
+LIMITS = ("lim_x_prop_up", "lim_x_prop_down", "lim_delta_s_up", "lim_delta_s_down")
 
 
 @pytest.fixture(scope="module")
@@ -55,17 +59,19 @@ def replay(variant: str, name: str, data: np.ndarray) -> dict[str, np.ndarray]:
     ap = CAutopilot(sc.autopilot, sc.schedule, variant)
     ffi, lib = ap.ffi, ap.lib
     cols = gen_vectors.COLUMNS
-    c_t, c_x = cols.index("t_s"), cols.index("x")
+    c_t, c_x, c_fb = cols.index("t_s"), cols.index("x"), cols.index("fb_x_prop")
     n = len(data)
     out = np.empty((n, 8))
-    tm = np.empty((n, 17))
-    st, o, t = ffi.new("double[12]"), ffi.new("double[8]"), ffi.new("double[17]")
+    tm = np.empty((n, N_TM))
+    st, o, t = ffi.new("double[12]"), ffi.new("double[8]"), ffi.new(f"double[{N_TM}]")
+    fb = ffi.new("double[4]")
     for k in range(n):
         st[0:12] = data[k, c_x:c_x + 12].tolist()
-        lib.ap_host_step(ap.params, ap.state, float(data[k, c_t]), st, o)
+        fb[0:4] = data[k, c_fb:c_fb + 4].tolist()
+        lib.ap_host_step(ap.params, ap.state, float(data[k, c_t]), st, fb, o)
         lib.ap_host_telemetry(ap.state, t)
         out[k] = ffi.unpack(o, 8)
-        tm[k] = ffi.unpack(t, 17)
+        tm[k] = ffi.unpack(t, N_TM)
     assert ap.nan_count == 0 and ap.ticks == n and ap.restarts == 0
     return {"out": out, "tm": tm}
 
@@ -102,6 +108,10 @@ def test_discrete_telemetry_and_fins(variant, name, vectors, replays):
     tm = r["tm"]
     assert np.array_equal(tm[:, 5], flags["segment"])
     assert np.array_equal(tm[:, 7], flags["depth_mode"])
+    for name in LIMITS:  # the integrators' holds from the feedback: exact in every build
+        j = cb.TELEMETRY_FIELDS.index(name)
+        assert np.array_equal(tm[:, j], flags[name]), name
+    assert sum(int(flags[name].sum()) for name in LIMITS) > 100  # the path is exercised
     # the mixer: upper = lower = delta_r, port = stbd = delta_s, exactly
     out = r["out"]
     assert np.array_equal(out[:, 4], out[:, 3]) and np.array_equal(out[:, 5], out[:, 3])
@@ -155,8 +165,9 @@ def python_replays(vectors):
     """The stored inputs through a fresh Python Autopilot on this machine."""
     out = {}
     for name, (head, data) in vectors.items():
-        c_x = head["cols"].index("x")
-        seen = [(float(row[0]), row[c_x:c_x + 12].tolist()) for row in data]
+        c_x, c_fb = head["cols"].index("x"), head["cols"].index("fb_x_prop")
+        seen = [(float(row[0]), row[c_x:c_x + 12].tolist(), row[c_fb:c_fb + 4].tolist())
+                for row in data]
         out[name] = gen_vectors.replay(gen_vectors.scenario_for(name), seen)
     return out
 
@@ -203,13 +214,14 @@ def test_vectors_are_the_python_mirrors_outputs(name, vectors, python_replays):
     sc = gen_vectors.scenario_for(name)
     ap = Autopilot(sc.autopilot, sc.schedule)
     cols = head["cols"]
-    c_x, c_out = cols.index("x"), cols.index("x_prop")
+    c_x, c_out, c_fb = cols.index("x"), cols.index("x_prop"), cols.index("fb_x_prop")
     for k in range(0, len(data)):
-        out = ap.step_values(float(data[k, 0]), data[k, c_x:c_x + 12].tolist())
+        out = ap.step_values(float(data[k, 0]), data[k, c_x:c_x + 12].tolist(),
+                             data[k, c_fb:c_fb + 4].tolist())
         assert out == tuple(data[k, c_out:c_out + 4]), k
     assert np.array_equal(python_replays[name], data)  # telemetry and flags too
     assert head["nrows"] == len(data) and len(cols) == len(gen_vectors.COLUMNS)
-    assert len(data) * len(cols) * 8 < 4_000_000  # a few MB per set at most
+    assert len(data) * len(cols) * 8 < 5_000_000  # a few MB per set at most (4.0 MB with feedback)
 
 
 def _mission(choices: dict[str, str]):

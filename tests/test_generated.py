@@ -167,20 +167,16 @@ PLANT_PROBE = """
 import hashlib, sys
 sys.path.insert(0, "firmware_c/tools")
 import gen_vectors as gv
-from hil.inproc import run_inproc
-from hil.links import make_quantizing_link
-sc = gv.scenario_for("table_7_2")
-link = gv.RecordingLink(make_quantizing_link(gv.LINK, sc))
-tr = run_inproc(sc, link=link)
-print(hashlib.sha256(tr.state.tobytes()).hexdigest(),
-      hashlib.sha256(repr(link.seen).encode()).hexdigest())
+seen, _, states = gv.fly(gv.scenario_for("table_7_2"))
+print(hashlib.sha256(states.tobytes()).hexdigest(),
+      hashlib.sha256(repr(seen).encode()).hexdigest())
 """
 
 
 def test_the_plant_trajectory_does_depend_on_libm_but_not_what_the_autopilot_sees():
     """Control for the test above: the plant's own trajectory (libm's sin, cos, expm1 at run
     time) differs between the two libm builds, the CAN-quantized inputs it hands the autopilot
-    do not."""
+    (the sensors and the actuator feedback) do not."""
     got = _run_all(_libm_envs(), [PY, "-c", PLANT_PROBE])
     assert all(rc == 0 for rc, _ in got.values()), got
     (state_a, seen_a), (state_b, seen_b) = (text.split() for _, text in got.values())
@@ -197,12 +193,12 @@ from autopilot.c_binding import CAutopilot
 out = []
 for name in gv.SETS:
     head, data = gv.load(name)
-    c_x = head["cols"].index("x")
-    seen = [(float(r[0]), r[c_x:c_x + 12].tolist()) for r in data]
+    c_x, c_fb = head["cols"].index("x"), head["cols"].index("fb_x_prop")
+    seen = [(float(r[0]), r[c_x:c_x + 12].tolist(), r[c_fb:c_fb + 4].tolist()) for r in data]
     sc = gv.scenario_for(name)
     py = gv.replay(sc, seen)
     ap = CAutopilot(sc.autopilot, sc.schedule, "c-double")
-    c = np.array([ap.step_values(t, s) for t, s in seen])
+    c = np.array([ap.step_values(t, s, m) for t, s, m in seen])
     c_out = head["cols"].index("x_prop")
     out += [hashlib.sha256(py.tobytes()).hexdigest(), hashlib.sha256(c.tobytes()).hexdigest(),
             str(np.array_equal(py, data)), str(np.array_equal(c, data[:, c_out:c_out + 4]))]

@@ -6,7 +6,9 @@
 The derivative acts on the measured pitch rate, not on the error: for a constant theta_d it is
 the thesis's K_theta_d d/dt(theta_d - theta), without the kick a depth step would give. Gains
 come from ``autopilot.design.depth_cascaded_params`` (%OS and Tp of Sec 5.2.2), never typed in.
-The depth integrator (K_iz, zero in the thesis) is held while theta_d or delta_s is saturated.
+The depth integrator (K_iz, zero in the thesis) is held while theta_d or delta_s is saturated,
+or while the measured stern plane cannot follow (``limited_up`` or ``limited_down``, computed by
+the autopilot from the actuator feedback; both False without feedback).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class DepthInput:
     q: float  # rad/s
     w: float  # m/s
     u: float  # m/s
+    limited_up: bool = False  # the measured delta_s cannot rise further (common.actuator_limited)
+    limited_down: bool = False  # ... cannot fall further
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,7 +77,9 @@ def step(params: DepthCascadedParams, state: DepthCascadedState, inp: DepthInput
     raw = params.K_theta_p * (theta_d - inp.theta) - params.K_theta_d * inp.q
     out = sat_sym(raw, params.delta_max)
     saturated = out != raw or theta_d != theta_raw
-    if not saturated:  # anti-windup: the integrator moves only while both stages are linear
+    if not (saturated or inp.limited_up or inp.limited_down):
+        # anti-windup: the integrator moves only while both stages are linear and the
+        # measured fin follows
         state.integ_ez += e_z * dt
     state.last_delta_s = out
     state.last_theta_d = theta_d

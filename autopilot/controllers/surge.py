@@ -8,7 +8,9 @@
   gives e_ddot + K_p_u e_dot + K_i_u e = 0; f_u(u) = f_uu u|u| + f_u0 from (4.3).
 
 Saturation: X_prop in [x_prop_min_n, x_prop_max_n]; the FL integrator is held while the
-output is saturated in the direction its error pushes. Non-finite input: last output held,
+output is saturated in the direction its error pushes, or while the measured thrust cannot
+follow in that direction (``limited_up`` / ``limited_down``, computed by the autopilot from the
+actuator feedback; both False without feedback). Non-finite input: last output held,
 ``nan_count`` incremented, state untouched.
 """
 
@@ -24,6 +26,8 @@ class SurgeInput:
     u_d: float  # m/s, desired surge speed
     u_d_dot: float  # m/s^2, its derivative (feedforward)
     u: float  # m/s, measured surge speed
+    limited_up: bool = False  # the measured thrust cannot rise further (common.actuator_limited)
+    limited_down: bool = False  # ... cannot fall further
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +111,7 @@ def fl_step(params: SurgeFLParams, state: SurgeFLState, inp: SurgeInput,
     raw = (-f_u + inp.u_d_dot - params.K_p_u * e_u - params.K_i_u * state.integ_e_u) / params.b_u
     out = sat(raw, params.x_prop_min_n, params.x_prop_max_n)
     # d(out)/d(integ) = -K_i_u / b_u < 0
-    state.integ_e_u = integrate_clamped(state.integ_e_u, e_u, dt, out < raw, out > raw, -1.0)
+    state.integ_e_u = integrate_clamped(state.integ_e_u, e_u, dt, out < raw or inp.limited_up,
+                                        out > raw or inp.limited_down, -1.0)
     state.last_x_prop_n = out
     return SurgeOutput(out, out != raw)

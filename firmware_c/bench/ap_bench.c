@@ -34,10 +34,15 @@ int main(int argc, char **argv)
         cols[i] = ap_vectors_col(&v, names[i]);
     }
     const size_t c_t = ap_vectors_col(&v, "t_s");
+    const size_t c_fb = ap_vectors_col(&v, "fb_x_prop"); /* then k_prop, delta_s, delta_r */
     for (size_t k = 0U; k < v.rows; ++k) {
         in[k].t_s = ap_s(ap_vectors_at(&v, k, c_t));
         for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
             in[k].state[i] = ap_s(ap_vectors_at(&v, k, cols[i]));
+        }
+        in[k].has_measured = true; /* the recorded actuator feedback */
+        for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+            in[k].measured[i] = ap_s(ap_vectors_at(&v, k, c_fb + i));
         }
     }
     ap_init(&p, &st);

@@ -37,6 +37,10 @@ static void clear_telemetry(ap_telemetry_t *tm)
     tm->saturated_roll = false;
     tm->saturated_depth = false;
     tm->saturated_heading = false;
+    tm->limited_x_prop_up = false;
+    tm->limited_x_prop_down = false;
+    tm->limited_delta_s_up = false;
+    tm->limited_delta_s_down = false;
     for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
         tm->inputs[i] = AP_C(0.0);
     }
@@ -71,6 +75,10 @@ void ap_reset(ap_state_t *state)
     state->t_prev = AP_C(0.0);
     state->has_u_ref = false;
     state->u_ref = ap_integ_zero();
+    state->has_last_command = false;
+    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+        state->last_command[i] = AP_C(0.0);
+    }
     state->mode = AP_MODE_INIT;
 }
 
@@ -141,6 +149,24 @@ static void run_heading(const ap_params_t *params, ap_state_t *state,
     }
 }
 
+/* Autopilot.measured_limits: what the measured thrust and stern plane cannot do (ap_autopilot.h, 5.) */
+static void measured_limits(const ap_params_t *params, const ap_state_t *state,
+                            const ap_input_t *in, ap_limited_t *lim_x, ap_limited_t *lim_ds)
+{
+    const ap_scalar_t x_m = in->measured[0];
+    const ap_scalar_t ds_m = in->measured[2];
+    const ap_scalar_t x_c = state->has_last_command ? state->last_command[0] : x_m;
+    const ap_scalar_t ds_c = state->has_last_command ? state->last_command[2] : ds_m;
+    const bool p_unit = params->surge == AP_SURGE_P;
+    const ap_scalar_t x_lo = p_unit ? params->surge_p.x_prop_min_n : params->surge_fl.x_prop_min_n;
+    const ap_scalar_t x_hi = p_unit ? params->surge_p.x_prop_max_n : params->surge_fl.x_prop_max_n;
+    const ap_scalar_t ds_max = (params->depth == AP_DEPTH_CASCADED_PID)
+                                   ? params->depth_cascaded.delta_max
+                                   : params->depth_switched.delta_max;
+    *lim_x = ap_actuator_limited(x_m, x_c, x_lo, x_hi, params->thrust_lag_max_n);
+    *lim_ds = ap_actuator_limited(ds_m, ds_c, ap_neg(ds_max), ds_max, params->fin_lag_max_rad);
+}
+
 void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
              ap_output_t *out)
 {
@@ -178,10 +204,16 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
         const ap_scalar_t u_ref = ap_integ_value(state->u_ref);
         const ap_scalar_t u_ref_dot = ap_integ_div(du, dt);
 
-        const ap_surge_input_t si = {u_ref, u_ref_dot, st[AP_U]};
+        ap_limited_t lim_x = {false, false};
+        ap_limited_t lim_ds = {false, false};
+        if (in->has_measured) {
+            measured_limits(params, state, in, &lim_x, &lim_ds);
+        }
+
+        const ap_surge_input_t si = {u_ref, u_ref_dot, st[AP_U], lim_x.up, lim_x.down};
         const ap_roll_input_t ri = {st[AP_PHI], st[AP_P]};
-        const ap_depth_input_t di = {st[AP_Z], ref.depth_d, st[AP_THETA], st[AP_Q], st[AP_W],
-                                     st[AP_U]};
+        const ap_depth_input_t di = {st[AP_Z],     ref.depth_d, st[AP_THETA], st[AP_Q],
+                                     st[AP_W],     st[AP_U],    lim_ds.up,    lim_ds.down};
         const ap_heading_input_t hi = {st[AP_PSI], ref.psi_d, AP_C(0.0), st[AP_V], st[AP_R]};
         ap_surge_output_t so;
         ap_roll_output_t ro;
@@ -212,10 +244,18 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
         tm->saturated_roll = ro.saturated;
         tm->saturated_depth = dout.saturated;
         tm->saturated_heading = ho.saturated;
+        tm->limited_x_prop_up = lim_x.up;
+        tm->limited_x_prop_down = lim_x.down;
+        tm->limited_delta_s_up = lim_ds.up;
+        tm->limited_delta_s_down = lim_ds.down;
         tm->inputs[0] = out->x_prop_n;
         tm->inputs[1] = out->k_prop_nm;
         tm->inputs[2] = out->delta_s;
         tm->inputs[3] = out->delta_r;
+        state->has_last_command = true;
+        for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+            state->last_command[i] = tm->inputs[i];
+        }
     }
 }
 

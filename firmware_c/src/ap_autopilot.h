@@ -3,6 +3,7 @@
  * (autopilot/core.py, step_values).
  *
  *   ap_step(params, state, in, out):  in = {t_s, [x y z phi theta psi u v w p q r]} (SI, rad)
+ *                                           + the actuator feedback (has_measured, measured[4])
  *                                     out = {X_prop, K_prop, delta_s, delta_r, four fins}
  *
  * One tick, in the order of the Python mirror:
@@ -16,11 +17,19 @@
  *      per tick; u_ref_dot = du / dt is the feedforward of (4.8). The ramp runs in the
  *      integrator format (ap_scalar.h): 0.0025 m/s is 163.84 LSB of Q16.16, and a ramp in
  *      Q16.16 would end a tick early with a 4.7 N feedforward step.
- *   5. the selected controllers (Table 7.1 by default; params.surge/depth/heading select the
- *      alternatives) with dt = params.dt: surge(u_ref, u_ref_dot, u), roll(phi, p),
- *      depth(z, depth_d, theta, q, w, u), heading(psi, psi_d, 0, v, r). Each saturates at its
- *      limit and handles non-finite input itself (last output held, its nan_count + 1).
- *   6. the fin mixer (ap_mixer.h) and the telemetry.
+ *   5. actuator feedback (Autopilot.measured_limits): with has_measured, what the measured thrust and
+ *      stern plane cannot do (ap_actuator_limited against the previous tick's command, the
+ *      measured value itself on the first tick after a reset, with the selected surge unit's
+ *      x_prop limits and the depth unit's delta_max, thresholds thrust_lag_max_n and
+ *      fin_lag_max_rad); without it, or where a measured value is not finite, nothing is
+ *      limited and the tick is exactly as it was before feedback existed. measured[1]
+ *      (K_prop) and measured[3] (delta_r) feed no integrator and are not read.
+ *   6. the selected controllers (Table 7.1 by default; params.surge/depth/heading select the
+ *      alternatives) with dt = params.dt: surge(u_ref, u_ref_dot, u, thrust limited up/down),
+ *      roll(phi, p), depth(z, depth_d, theta, q, w, u, delta_s limited up/down),
+ *      heading(psi, psi_d, 0, v, r). Each saturates at its limit and handles non-finite input
+ *      itself (last output held, its nan_count + 1).
+ *   7. the fin mixer (ap_mixer.h), the telemetry, and the command kept for step 5.
  *
  * Gains are designed in Python (autopilot/design.py) and arrive in ap_params_t (the binding
  * fills it; firmware_c/generated/ap_defaults_table_7_2.c is the target's copy). ap_params_t,
@@ -66,6 +75,10 @@
 typedef struct {
     ap_scalar_t t_s;
     ap_scalar_t state[AP_N_STATES];
+    bool has_measured; /* false: no actuator feedback (measured is not read) */
+    /* X_prop K_prop delta_s delta_r as the actuators delivered them (THR_Feedback, and
+     * FIN_Feedback unmixed; the latest received); a non-finite value: unknown */
+    ap_scalar_t measured[AP_N_INPUTS];
 } ap_input_t;
 
 typedef struct {
@@ -91,6 +104,10 @@ typedef struct {
     bool saturated_roll;
     bool saturated_depth;
     bool saturated_heading;
+    bool limited_x_prop_up; /* step 5's flags handed to the units */
+    bool limited_x_prop_down;
+    bool limited_delta_s_up;
+    bool limited_delta_s_down;
     ap_scalar_t inputs[AP_N_INPUTS]; /* X_prop K_prop delta_s delta_r */
 } ap_telemetry_t;
 
@@ -103,6 +120,8 @@ typedef struct {
     ap_scalar_t t_prev;
     bool has_u_ref;
     ap_integ_t u_ref; /* m/s, the ramped surge reference */
+    bool has_last_command;
+    ap_scalar_t last_command[AP_N_INPUTS]; /* the previous tick's output, for step 5 */
     ap_surge_fl_state_t surge_fl;
     ap_surge_p_state_t surge_p;
     ap_roll_state_t roll;

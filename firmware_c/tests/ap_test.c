@@ -61,7 +61,7 @@ void ap_vectors_load(ap_vectors_t *v, const char *dir, const char *name)
         if (sscanf(line, "%31s %127s", key, val) != 2 || key[0] == '#') {
             continue;
         }
-        if (strcmp(key, "format") == 0 && strcmp(line, "format ap-vectors 1") != 0) {
+        if (strcmp(key, "format") == 0 && strcmp(line, "format ap-vectors 2") != 0) {
             die("unknown format", line);
         } else if (strcmp(key, "rows") == 0) {
             v->rows = (size_t)strtoul(val, NULL, 10);
@@ -147,6 +147,14 @@ int32_t ap_vectors_flag(const ap_vectors_t *v, size_t row, const char *field)
         r = (f / 256) % 2;
     } else if (strcmp(field, "sat_heading") == 0) {
         r = (f / 512) % 2;
+    } else if (strcmp(field, "lim_x_prop_up") == 0) {
+        r = (f / 1024) % 2;
+    } else if (strcmp(field, "lim_x_prop_down") == 0) {
+        r = (f / 2048) % 2;
+    } else if (strcmp(field, "lim_delta_s_up") == 0) {
+        r = (f / 4096) % 2;
+    } else if (strcmp(field, "lim_delta_s_down") == 0) {
+        r = (f / 8192) % 2;
     } else {
         die("no such flag", field);
     }

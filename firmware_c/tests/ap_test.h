@@ -42,7 +42,8 @@ void ap_vectors_free(ap_vectors_t *v);
 size_t ap_vectors_col(const ap_vectors_t *v, const char *name);
 double ap_vectors_at(const ap_vectors_t *v, size_t row, size_t col);
 /* fields packed in the flags column: "segment", "depth_mode", "sat_surge", "sat_roll",
- * "sat_depth", "sat_heading" */
+ * "sat_depth", "sat_heading", "lim_x_prop_up", "lim_x_prop_down", "lim_delta_s_up",
+ * "lim_delta_s_down" */
 int32_t ap_vectors_flag(const ap_vectors_t *v, size_t row, const char *field);
 /* the generated Table 7.2 params with the vector set's controller choices */
 void ap_params_for(const ap_vectors_t *v, ap_params_t *p);

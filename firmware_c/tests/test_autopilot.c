@@ -7,13 +7,20 @@
 
 #include "ap_test.h"
 
+/* row's inputs: the states and the recorded actuator feedback (has_measured) */
 static void input_at(const ap_vectors_t *v, size_t row, ap_input_t *in)
 {
     static const char *const names[AP_N_STATES] = {"x", "y", "z", "phi", "theta", "psi",
                                                    "u", "v", "w", "p", "q", "r"};
+    static const char *const fb[AP_N_INPUTS] = {"fb_x_prop", "fb_k_prop", "fb_delta_s",
+                                                "fb_delta_r"};
     in->t_s = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, "t_s")));
     for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
         in->state[i] = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, names[i])));
+    }
+    in->has_measured = true;
+    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+        in->measured[i] = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, fb[i])));
     }
 }
 
@@ -66,6 +73,8 @@ static void test_mission(const char *dir, const char *name)
     size_t flag_mismatch = 0U;
     size_t fin_mismatch = 0U;
     size_t sat_unexplained = 0U;
+    size_t lim_mismatch = 0U;
+    size_t lim_count = 0U;
     ap_vectors_load(&v, dir, name);
     ap_params_for(&v, &p);
     CHECK(ap_params_check(&p) == AP_OK);
@@ -120,6 +129,17 @@ static void test_mission(const char *dir, const char *name)
                 }
             }
         }
+        /* the measured actuators' limits (from the recorded feedback) */
+        const bool lim[4] = {tm->limited_x_prop_up, tm->limited_x_prop_down,
+                             tm->limited_delta_s_up, tm->limited_delta_s_down};
+        const char *const lim_names[4] = {"lim_x_prop_up", "lim_x_prop_down", "lim_delta_s_up",
+                                          "lim_delta_s_down"};
+        for (uint32_t i = 0U; i < 4U; ++i) {
+            if ((lim[i] ? 1 : 0) != ap_vectors_flag(&v, k, lim_names[i])) {
+                lim_mismatch++;
+            }
+            lim_count += lim[i] ? 1U : 0U;
+        }
         if (out.fins.upper_rudder_rad != out.delta_r || out.fins.lower_rudder_rad != out.delta_r ||
             out.fins.port_stern_rad != out.delta_s || out.fins.stbd_stern_rad != out.delta_s) {
             fin_mismatch++;
@@ -141,6 +161,10 @@ static void test_mission(const char *dir, const char *name)
     CHECK(flag_mismatch == 0U);
     CHECK(sat_unexplained == 0U);
     CHECK(fin_mismatch == 0U);
+    printf("  measured-actuator limits %zu, differing from Python's %zu\n", lim_count,
+           lim_mismatch);
+    CHECK(lim_count > 0U); /* the feedback path is exercised */
+    CHECK(lim_mismatch == 0U);
     CHECK(ap_nan_count(&p, &st) == 0U && st.restarts == 0U && st.ticks == (uint32_t)v.rows);
     ap_vectors_free(&v);
 }
@@ -287,10 +311,62 @@ static void test_params_check(void)
     CHECK(!ap_params_choices_known(&p));
 }
 
+/* tests/test_feedback.py's surge runs: 0.5 m/s held while the ramp climbs; mode 0 no
+ * feedback, 1 NaN feedback, 2 the thrust at its limit, 3 2 N behind the command, 4 0.5 N behind,
+ * 5 2 N ahead. Returns the FL integrator after 20 ticks; *held: it did not move after tick 1. */
+static double surge_run(int mode, bool *held)
+{
+    const ap_params_t *p = &ap_defaults_table_7_2;
+    ap_state_t st;
+    ap_input_t in;
+    ap_output_t out;
+    memset(&out, 0, sizeof(out));
+    ap_init(p, &st);
+    zeros(&in, 0.0);
+    in.state[AP_U] = ap_s(0.5);
+    double after_first = 0.0;
+    for (int k = 0; k < 20; ++k) {
+        in.t_s = ap_s(0.01 * (double)k);
+        in.has_measured = (k > 0) && (mode > 0);
+        const double c = ap_d(out.x_prop_n);
+        const double x = (mode == 1)   ? (double)NAN
+                         : (mode == 2) ? 20.0
+                         : (mode == 3) ? (c - 2.0)
+                         : (mode == 4) ? (c - 0.5)
+                                       : (c + 2.0);
+        in.measured[0] = ap_s(x);
+        in.measured[1] = ap_s(0.0);
+        in.measured[2] = ap_s(0.0);
+        in.measured[3] = ap_s(0.0);
+        ap_step(p, &st, &in, &out);
+        if (k == 1) {
+            after_first = ap_host_integ_to_double(st.surge_fl.integ_e_u);
+        }
+    }
+    const double last = ap_host_integ_to_double(st.surge_fl.integ_e_u);
+    *held = last == after_first;
+    return last;
+}
+
+static void test_feedback(void)
+{
+    bool held = false;
+    const double free_run = surge_run(0, &held);
+    CHECK(!held && free_run < 0.0);
+    CHECK(surge_run(1, &held) == free_run && !held); /* NaN: no feedback, bit for bit */
+    CHECK(surge_run(4, &held) == free_run);          /* within the threshold */
+    CHECK(surge_run(5, &held) == free_run);          /* ahead: cannot fall; pushed up */
+    (void)surge_run(2, &held);
+    CHECK(held); /* at its limit */
+    (void)surge_run(3, &held);
+    CHECK(held); /* lagging */
+}
+
 int main(int argc, char **argv)
 {
     const char *dir = ap_test_vectors_dir(argc, argv);
     test_zero_case();
+    test_feedback();
     test_mission(dir, "table_7_2");
     test_mission(dir, "table_7_2_alternatives");
     test_failsafe();

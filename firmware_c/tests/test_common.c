@@ -74,10 +74,30 @@ static void test_integrate_clamped(void)
                 1e-12 + 10000.0 * 1e-5 * 1.2e-7);
 }
 
+/* tests/test_feedback.py's table of actuator_limited: limits -5 .. 20, threshold 1 */
+static void test_actuator_limited(void)
+{
+    const double cases[][4] = {
+        /* measured, commanded, up, down */
+        {5.0, 5.0, 0.0, 0.0},   {5.0, 5.9, 0.0, 0.0},   {5.0, 6.5, 1.0, 0.0},
+        {5.0, 3.5, 0.0, 1.0},   {19.0, 19.0, 1.0, 0.0}, {18.9, 18.9, 0.0, 0.0},
+        {-4.0, -4.0, 0.0, 1.0}, {20.0, 15.0, 1.0, 1.0},
+    };
+    for (size_t i = 0U; i < sizeof(cases) / sizeof(cases[0]); ++i) {
+        const ap_limited_t l = ap_actuator_limited(ap_s(cases[i][0]), ap_s(cases[i][1]),
+                                                   ap_s(-5.0), ap_s(20.0), ap_s(1.0));
+        CHECK(l.up == (cases[i][2] != 0.0) && l.down == (cases[i][3] != 0.0));
+    }
+    const ap_limited_t none = ap_actuator_limited(ap_s((double)NAN), ap_s(5.0), ap_s(-5.0),
+                                                  ap_s(20.0), ap_s(1.0));
+    CHECK(!none.up && !none.down); /* no feedback */
+}
+
 int main(void)
 {
     test_sat_max();
     test_wrap_pi();
     test_integrate_clamped();
+    test_actuator_limited();
     return ap_test_done("common");
 }

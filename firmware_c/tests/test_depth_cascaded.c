@@ -6,8 +6,8 @@
 
 static ap_depth_input_t depth_in(double z, double z_d, double theta, double q)
 {
-    const ap_depth_input_t in = {ap_s(z), ap_s(z_d), ap_s(theta), ap_s(q), ap_s(0.0),
-                                 ap_s(1.54)};
+    const ap_depth_input_t in = {ap_s(z),   ap_s(z_d),  ap_s(theta), ap_s(q),
+                                 ap_s(0.0), ap_s(1.54), false,       false};
     return in;
 }
 
@@ -46,6 +46,16 @@ static void test_cases(void)
     CHECK(out.saturated);
     CHECK_CLOSE(ap_host_integ_to_double(st.integ_ez), (5.0 - 4.97) * 0.01,
                 1e-15 + ap_lsb() * 0.02);
+    /* linear, but the measured stern plane cannot follow (either way): held too */
+    for (int i = 0; i < 2; ++i) {
+        in = depth_in(4.97, 5.0, -0.01, 0.0);
+        in.limited_up = i == 0;
+        in.limited_down = i == 1;
+        ap_depth_cascaded_step(&p, &st, &in, &out, ap_s(0.01));
+        CHECK(!out.saturated);
+        CHECK_CLOSE(ap_host_integ_to_double(st.integ_ez), (5.0 - 4.97) * 0.01,
+                    1e-15 + ap_lsb() * 0.02);
+    }
     /* non-finite z counts; w and u are not read by this law */
     const ap_scalar_t held = out.delta_s;
     in.z = ap_s((double)NAN);
@@ -77,7 +87,9 @@ static void replay(const char *dir)
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "theta"))),
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "q"))),
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "w"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u")))};
+            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u"))),
+            ap_vectors_flag(&v, k, "lim_delta_s_up") != 0,
+            ap_vectors_flag(&v, k, "lim_delta_s_down") != 0};
         ap_depth_output_t out;
         ap_depth_cascaded_step(&p.depth_cascaded, &st, &in, &out, p.dt);
         ap_err_add(&e, k, ap_d(out.delta_s), ap_vectors_at(&v, k, ap_vectors_col(&v, "delta_s")));

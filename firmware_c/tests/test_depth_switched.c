@@ -8,7 +8,8 @@
 static ap_depth_input_t depth_in(double z, double z_d, double theta, double q, double w,
                                  double u)
 {
-    const ap_depth_input_t in = {ap_s(z), ap_s(z_d), ap_s(theta), ap_s(q), ap_s(w), ap_s(u)};
+    const ap_depth_input_t in = {ap_s(z), ap_s(z_d), ap_s(theta), ap_s(q),
+                                 ap_s(w), ap_s(u),   false,       false};
     return in;
 }
 
@@ -186,7 +187,9 @@ static void replay(const char *dir)
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "theta"))),
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "q"))),
             ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "w"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u")))};
+            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u"))),
+            false, /* the switched law has no integrator: the limits change nothing */
+            false};
         ap_depth_output_t out;
         ap_depth_switched_step(&p.depth_switched, &st, &in, &out, p.dt);
         ap_err_add(&e, k, ap_d(out.delta_s), ap_vectors_at(&v, k, ap_vectors_col(&v, "delta_s")));

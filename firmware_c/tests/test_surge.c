@@ -12,7 +12,7 @@ static double col(const ap_vectors_t *v, size_t row, const char *name)
 
 static ap_surge_input_t surge_in(double u_d, double u_d_dot, double u)
 {
-    const ap_surge_input_t in = {ap_s(u_d), ap_s(u_d_dot), ap_s(u)};
+    const ap_surge_input_t in = {ap_s(u_d), ap_s(u_d_dot), ap_s(u), false, false};
     return in;
 }
 
@@ -64,6 +64,17 @@ static void test_fl_limits_and_windup(void)
     ap_surge_fl_step(p, &st, &in, &out, ap_s(0.01));
     CHECK(out.saturated && ap_d(out.x_prop_n) == 20.0);
     CHECK(ap_d(ap_integ_value(st.integ_e_u)) > 0.0);
+    /* not saturated, but the measured thrust cannot rise (limited_up) while e_u < 0 pushes
+     * up: held; limited_down only: it integrates */
+    ap_surge_fl_init(p, &st);
+    in = surge_in(1.0, 0.0, 0.9);
+    in.limited_up = true;
+    ap_surge_fl_step(p, &st, &in, &out, ap_s(0.01));
+    CHECK(!out.saturated && ap_d(ap_integ_value(st.integ_e_u)) == 0.0);
+    in.limited_up = false;
+    in.limited_down = true;
+    ap_surge_fl_step(p, &st, &in, &out, ap_s(0.01));
+    CHECK(!out.saturated && ap_d(ap_integ_value(st.integ_e_u)) < 0.0);
 }
 
 static void test_fl_nonfinite(void)
@@ -139,8 +150,11 @@ static void replay(const char *dir, const char *name, bool fl)
     ap_surge_p_init(&p.surge_p, &sp);
     ap_err_init(&e, fl ? "surge_fl x_prop (N)" : "surge_p x_prop (N)", AP_TOL(X_PROP));
     for (size_t k = 0U; k < v.rows; ++k) {
-        const ap_surge_input_t in = surge_in(col(&v, k, "u_ref"), col(&v, k, "u_ref_dot"),
-                                             col(&v, k, "u"));
+        ap_surge_input_t in = surge_in(col(&v, k, "u_ref"), col(&v, k, "u_ref_dot"),
+                                       col(&v, k, "u"));
+        /* the measured thrust's limits the autopilot handed to the unit */
+        in.limited_up = ap_vectors_flag(&v, k, "lim_x_prop_up") != 0;
+        in.limited_down = ap_vectors_flag(&v, k, "lim_x_prop_down") != 0;
         ap_surge_output_t out;
         if (fl) {
             ap_surge_fl_step(&p.surge_fl, &sf, &in, &out, p.dt);

@@ -20,7 +20,8 @@ carries its exact value v (the Python mirror's double) and a bound e on |fixed -
     surge ramp (Q32.32)                             e_uref(k+1) = max(e_ud, e_uref(k) + e_step)
 
 It assumes the fixed build takes the same branches as Python (depth mode, which saturation
-bound, the cascaded heading's rate limit), which the parity tests check tick by tick (mode
+bound, the cascaded heading's rate limit, the measured actuators' limits that hold the
+integrators), which the parity tests check tick by tick (mode and the measured-actuator limits
 exact; saturation flags equal except within the tolerance of the limit), and it refuses a tick
 where a wrap lies within the error of the branch cut. The bound of an output is the largest
 per-tick bound over the mission. Vectorised over the ticks with numpy.
@@ -202,8 +203,11 @@ def tick_bounds(name: str) -> dict[str, np.ndarray]:
         e_u = sub(u, u_ref)
         sat_flag = flags["sat_surge"].astype(bool)
         x_py = _col(head, data, "x_prop")
-        # Python integrates unless saturated in the direction the error pushes (push = -e_u)
-        active = ~((sat_flag & (x_py > 0) & (-e_u.v > 0)) | (sat_flag & (x_py < 0) & (-e_u.v < 0)))
+        # Python integrates unless saturated, or the measured thrust limited, in the direction
+        # the error pushes (push = -e_u)
+        high = (sat_flag & (x_py > 0)) | flags["lim_x_prop_up"].astype(bool)
+        low = (sat_flag & (x_py < 0)) | flags["lim_x_prop_down"].astype(bool)
+        active = ~((high & (-e_u.v > 0)) | (low & (-e_u.v < 0)))
         integ = integrator(e_u, dt, active)
         f_u = add(mul(mul(P(p, "f_uu"), u), absv(u)), P(p, "f_u0"))
         num = add(neg(f_u), u_ref_dot)
@@ -264,8 +268,8 @@ def tick_bounds(name: str) -> dict[str, np.ndarray]:
     else:
         d = "depth_cascaded"
         e_z = sub(depth_d, z)
-        sat_flag = flags["sat_depth"].astype(bool)
-        integ = integrator(e_z, dt, ~sat_flag)
+        held = (flags["sat_depth"] | flags["lim_delta_s_up"] | flags["lim_delta_s_down"])
+        integ = integrator(e_z, dt, ~held.astype(bool))
         theta_raw = add(mul(P(d, "K_pz"), e_z), mul(P(d, "K_iz"), integ))
         theta_d = sat_sym(theta_raw, P(d, "theta_max"))
         raw = sub(mul(P(d, "K_theta_p"), sub(theta_d, theta)), mul(P(d, "K_theta_d"), qq))

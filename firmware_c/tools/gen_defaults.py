@@ -12,6 +12,7 @@ byte-identical to what autopilot/c_binding.py fills for the same scenario in eve
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import fields, is_dataclass
 from pathlib import Path
@@ -83,7 +84,9 @@ def render(scenario: Path = SCENARIO) -> tuple[str, str]:
     src = head + [f'#include "{NAME}.h"', "", f"const ap_params_t {NAME} = {{",
                   f"    .dt = AP_C({_literal(dt)}),",
                   f"    .surge_accel_max_m_s2 = AP_C({_literal(cfg.surge_accel_max_m_s2)}),",
-                  f"    .u_ref_step_max = AP_INTEG_C({_literal(cfg.surge_accel_max_m_s2 * dt)}),"]
+                  f"    .u_ref_step_max = AP_INTEG_C({_literal(cfg.surge_accel_max_m_s2 * dt)}),",
+                  f"    .fin_lag_max_rad = AP_C({_literal(math.radians(cfg.fin_lag_max_deg))}),",
+                  f"    .thrust_lag_max_n = AP_C({_literal(cfg.thrust_lag_max_n)}),"]
     selected = registry.selected(cfg)
     for axis in registry.selector_axes():
         src.append(f"    .{axis} = {selected[axis].c_name},")

@@ -39,6 +39,8 @@ HEAD_FIELDS = (
     ("ap_scalar_t", "surge_accel_max_m_s2", "SURGE_ACC_MAX (kept for the record; the ramp "
                                             "uses:)"),
     ("ap_integ_t", "u_ref_step_max", "m/s per tick, surge_accel_max_m_s2 * dt, > 0"),
+    ("ap_scalar_t", "fin_lag_max_rad", "rad, AP_FB_FIN_LAG (actuator feedback)"),
+    ("ap_scalar_t", "thrust_lag_max_n", "N, AP_FB_THR_LAG (actuator feedback)"),
 )
 TAIL_FIELDS = (("ap_schedule_t", "schedule", "the reference schedule"),)
 

@@ -1,5 +1,6 @@
 """Golden vectors of the C/Python mirror: the Table 7.2 mission flown in process with the
-Python autopilot over the CAN link's codecs, recorded tick by tick (STYLE.md habit 8).
+Python autopilot over the CAN link's codecs, with the actuator feedback a real node sends,
+recorded tick by tick (STYLE.md habit 8).
 
     .venv/bin/python firmware_c/tools/gen_vectors.py          # write tests/vectors/
     .venv/bin/python firmware_c/tools/gen_vectors.py --check  # exit 1 if stale
@@ -14,15 +15,24 @@ read them. Columns per tick k:
     x .. r                  the 12 states the autopilot saw: the plant's sensors put through
                             the TORK CAN codecs (hil/links.py make_quantizing_link("can"):
                             1 mm, 1 mm/s, 0.01 deg, 0.01 deg/s), as over any CAN transport
+    fb_x_prop fb_k_prop fb_delta_s fb_delta_r    the actuator feedback it was given
+                            (``measured`` of Autopilot.step_values): the plant's actuators as
+                            THR_Feedback and FIN_Feedback carry them, on their DBC cycle (20 ms:
+                            every second tick, held between), through the CAN codec (0.001 N,
+                            0.0001 N m, 0.01 deg), the fins unmixed (protocol.mixer.unmix)
     x_prop k_prop delta_s delta_r        its outputs
     u_ref u_ref_dot depth_ref psi_ref theta_d sigma      its telemetry
     flags                   segment + 16 depth_mode + 64 sat_surge + 128 sat_roll
-                            + 256 sat_depth + 512 sat_heading (an exact integer)
+                            + 256 sat_depth + 512 sat_heading + 1024 lim_x_prop_up
+                            + 2048 lim_x_prop_down + 4096 lim_delta_s_up
+                            + 8192 lim_delta_s_down (an exact integer; lim_*: Telemetry.limited)
 
 Sets: ``table_7_2`` (the Table 7.1 controllers, 180 s) and ``table_7_2_alternatives`` (surge p,
 depth cascaded_pid, heading cascaded together, the first 60 s: the ramp, the 5 m depth step and
 the 60 deg turn). The recording is checked on the spot: a fresh Python Autopilot fed the
-recorded inputs must give the run's commands bit for bit.
+recorded inputs (states and feedback) must give the run's commands bit for bit. The loop is
+hil/inproc.py's (plant sensors and actuators at t_k, the autopilot, the command through the
+link, the plant advanced), with the feedback frames added as the plant's nodes send them.
 
 Why the CAN link (docs/numerics.md, "The golden vectors and the plant's libm"): the plant calls
 libm at run time (sin, cos, expm1), whose builds differ in the last bit, but the autopilot
@@ -37,6 +47,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -48,53 +59,68 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from autopilot import Autopilot  # noqa: E402
-from hil.inproc import run_inproc  # noqa: E402
 from hil.links import make_quantizing_link  # noqa: E402
 from hil.scenario import Scenario, load_scenario  # noqa: E402
+from plant_server.plant import Plant  # noqa: E402
+from protocol import can_codec as cc  # noqa: E402
+from protocol.mixer import unmix  # noqa: E402
 
 VECTORS_DIR = ROOT / "tests" / "vectors"
 SCENARIO = ROOT / "hil" / "scenarios" / "table_7_2.toml"
-FORMAT = "ap-vectors 1"
+FORMAT = "ap-vectors 2"
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+MEASURED = ("fb_x_prop", "fb_k_prop", "fb_delta_s", "fb_delta_r")
 OUTPUTS = ("x_prop", "k_prop", "delta_s", "delta_r")
 TELEMETRY = ("u_ref", "u_ref_dot", "depth_ref", "psi_ref", "theta_d", "sigma")
-COLUMNS = ("t_s", *STATES, *OUTPUTS, *TELEMETRY, "flags")
+COLUMNS = ("t_s", *STATES, *MEASURED, *OUTPUTS, *TELEMETRY, "flags")
+#: flag -> (its bit's shift, its value count); Telemetry.limited's keys with "lim_"
 FLAG_BITS = {"segment": (0, 16), "depth_mode": (4, 4), "sat_surge": (6, 2),
-             "sat_roll": (7, 2), "sat_depth": (8, 2), "sat_heading": (9, 2)}
+             "sat_roll": (7, 2), "sat_depth": (8, 2), "sat_heading": (9, 2),
+             "lim_x_prop_up": (10, 2), "lim_x_prop_down": (11, 2), "lim_delta_s_up": (12, 2),
+             "lim_delta_s_down": (13, 2)}
+LIMITED = ("x_prop_up", "x_prop_down", "delta_s_up", "delta_s_down")
 ALTERNATIVES = {"surge": "p", "depth": "cascaded_pid", "heading": "cascaded"}
 SETS = {"table_7_2": ({}, None), "table_7_2_alternatives": (ALTERNATIVES, 60.0)}
 #: the codecs every tick goes through, both ways (make_quantizing_link)
 LINK = "can"
 
 
-class RecordingLink:
-    """An in-process link that keeps what the autopilot was given."""
+class FeedbackNodes:
+    """The plant's fin and thruster nodes as the autopilot hears them: FIN_Feedback and
+    THR_Feedback with the actuators' outputs on their DBC cycle, each through the CAN codec's
+    quantization; between frames the latest is held. :meth:`at` gives ``measured``."""
 
-    def __init__(self, link) -> None:
-        self.link = link
-        self.name = link.name
-        self.seen: list[tuple[float, list[float]]] = []
+    def __init__(self, rate_hz: float) -> None:
+        self.codec = cc.default_codec()
+        dt_ms = 1000.0 / rate_hz
+        self.period = {name: max(1, round(self.codec.info(name).cycle_time_ms / dt_ms))
+                       for name in ("FIN_Feedback", "THR_Feedback")}
+        self.measured = [math.nan] * 4
 
-    def to_autopilot(self, k: int, t_s: float, plant) -> tuple[float, list[float]]:
-        t_seen, seen = self.link.to_autopilot(k, t_s, plant)
-        self.seen.append((t_seen, list(seen)))
-        return t_seen, seen
-
-    def to_plant(self, gamma):
-        return self.link.to_plant(gamma)
+    def at(self, k: int, a) -> list[float]:
+        """[X_prop K_prop delta_s delta_r] the autopilot holds at tick k, ``a`` the plant's
+        actuator outputs at t_k."""
+        if k % self.period["THR_Feedback"] == 0:
+            t = self.codec.quantize(cc.ThrusterFeedback(a.x_prop_n, a.k_prop_nm))
+            self.measured[0], self.measured[1] = t.x_prop_n, t.k_prop_nm
+        if k % self.period["FIN_Feedback"] == 0:
+            d = unmix(self.codec.quantize(cc.FinFeedback(
+                a.upper_rudder_rad, a.lower_rudder_rad, a.port_stern_rad, a.stbd_stern_rad)))
+            self.measured[2], self.measured[3] = d.delta_s_rad, d.delta_r_rad
+        return list(self.measured)
 
 
 def flags_of(tm) -> int:
-    sat = tm.saturated
+    sat, lim = tm.saturated, tm.limited
     return (tm.segment + 16 * tm.depth_mode + 64 * sat["surge"] + 128 * sat["roll"]
-            + 256 * sat["depth"] + 512 * sat["heading"])
+            + 256 * sat["depth"] + 512 * sat["heading"] + 1024 * lim["x_prop_up"]
+            + 2048 * lim["x_prop_down"] + 4096 * lim["delta_s_up"]
+            + 8192 * lim["delta_s_down"])
 
 
 def unpack_flags(flags: np.ndarray) -> dict[str, np.ndarray]:
     f = flags.astype(np.int64)
-    return {"segment": f % 16, "depth_mode": (f // 16) % 4, "sat_surge": (f // 64) % 2,
-            "sat_roll": (f // 128) % 2, "sat_depth": (f // 256) % 2,
-            "sat_heading": (f // 512) % 2}
+    return {name: (f >> shift) % count for name, (shift, count) in FLAG_BITS.items()}
 
 
 def scenario_for(name: str) -> Scenario:
@@ -103,32 +129,59 @@ def scenario_for(name: str) -> Scenario:
     return replace(sc, duration_s=duration) if duration else sc
 
 
-def replay(sc: Scenario, seen: list[tuple[float, list[float]]]) -> np.ndarray:
-    """rows x len(COLUMNS): the inputs (t_k, the 12 states) through a fresh Python Autopilot,
-    with its outputs and telemetry."""
+Seen = tuple[float, list[float], list[float]]  # t_k, the 12 states, measured
+
+
+def replay(sc: Scenario, seen: list[Seen]) -> np.ndarray:
+    """rows x len(COLUMNS): the inputs (t_k, the 12 states, the feedback) through a fresh
+    Python Autopilot, with its outputs and telemetry."""
     ap = Autopilot(sc.autopilot, sc.schedule)
     rows = np.empty((len(seen), len(COLUMNS)))
-    for k, (t_k, state) in enumerate(seen):
-        out = ap.step_values(t_k, state)
+    for k, (t_k, state, measured) in enumerate(seen):
+        out = ap.step_values(t_k, state, measured)
         tm = ap.telemetry
-        rows[k] = (t_k, *state, *out, tm.u_ref, tm.u_ref_dot, tm.depth_ref, tm.psi_ref,
-                   tm.theta_d, tm.sigma, flags_of(tm))
+        rows[k] = (t_k, *state, *measured, *out, tm.u_ref, tm.u_ref_dot, tm.depth_ref,
+                   tm.psi_ref, tm.theta_d, tm.sigma, flags_of(tm))
     return rows
 
 
+def fly(sc: Scenario, feedback: bool = True) -> tuple[list[Seen], np.ndarray, np.ndarray]:
+    """Fly ``sc`` in process over the CAN link: (what the autopilot was given, its commands,
+    the plant's states t_0 .. t_n); ``feedback`` False: ``measured`` None (recorded as NaN)."""
+    link = make_quantizing_link(LINK, sc)
+    nodes = FeedbackNodes(sc.autopilot.rate_hz)
+    ap = Autopilot(sc.autopilot, sc.schedule)
+    plant = Plant(sc.initial_state, options=sc.plant)
+    dt = 1.0 / sc.autopilot.rate_hz
+    n = int(round(sc.duration_s / dt))
+    seen: list[Seen] = []
+    cmds = np.empty((n, 4))
+    states = np.empty((n + 1, 12))
+    states[0] = plant.state
+    for k in range(n):
+        measured = nodes.at(k, plant.actuators)
+        t_seen, state = link.to_autopilot(k, k * dt, plant)
+        gamma = ap.step_values(t_seen, state, measured if feedback else None)
+        plant.command(link.to_plant(gamma))
+        plant.advance(dt)
+        seen.append((t_seen, list(state), measured if feedback else [math.nan] * 4))
+        cmds[k] = gamma
+        states[k + 1] = plant.state
+        if not all(map(math.isfinite, plant.state)):
+            raise RuntimeError(f"the mission did not complete: non-finite state at tick {k}")
+    return seen, cmds, states
+
+
 def record(sc: Scenario) -> np.ndarray:
-    """rows x len(COLUMNS): fly ``sc`` in process, then replay the inputs through a fresh
-    Python Autopilot for the telemetry (checked against the run's commands)."""
-    link = RecordingLink(make_quantizing_link(LINK, sc))
-    tr = run_inproc(sc, link=link)
-    if "error" in tr.meta:
-        raise RuntimeError(f"the mission did not complete: {tr.meta['error']}")
-    rows = replay(sc, link.seen)
+    """rows x len(COLUMNS): fly ``sc`` in process with feedback, then replay the inputs through
+    a fresh Python Autopilot for the telemetry (checked against the run's commands)."""
+    seen, cmds, _ = fly(sc)
+    rows = replay(sc, seen)
     c_out = COLUMNS.index("x_prop")
     for k in range(len(rows)):
         out = tuple(rows[k, c_out:c_out + 4])
-        if out != tuple(tr.cmd[k]):
-            raise RuntimeError(f"replay differs from the run at tick {k}: {out} vs {tr.cmd[k]}")
+        if out != tuple(cmds[k]):
+            raise RuntimeError(f"replay differs from the run at tick {k}: {out} vs {cmds[k]}")
     if not np.all(np.isfinite(rows)):
         raise RuntimeError("non-finite value in the recording")
     return rows

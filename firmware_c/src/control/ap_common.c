@@ -31,6 +31,18 @@ ap_scalar_t ap_wrap_pi(ap_scalar_t angle)
     return ap_sub(ap_mod_floor(ap_add(angle, AP_PI), AP_TWO_PI), AP_PI);
 }
 
+ap_limited_t ap_actuator_limited(ap_scalar_t measured, ap_scalar_t commanded, ap_scalar_t lo,
+                                 ap_scalar_t hi, ap_scalar_t lag_max)
+{
+    ap_limited_t r = {false, false};
+    if (ap_is_finite(measured)) {
+        const ap_scalar_t lag = ap_sub(commanded, measured);
+        r.up = (measured >= ap_sub(hi, lag_max)) || (lag > lag_max);
+        r.down = (measured <= ap_add(lo, lag_max)) || (lag < ap_neg(lag_max));
+    }
+    return r;
+}
+
 ap_integ_t ap_integrate_clamped(ap_integ_t integ, ap_scalar_t err, ap_scalar_t dt,
                                 bool saturated_high, bool saturated_low, ap_scalar_t gain_sign)
 {

@@ -8,7 +8,9 @@
  *   ap_<unit>_step(params, state, inp, out, dt);
  *   dt is an argument, never stored; nothing reads a clock; no heap, no globals.
  *   Every output is saturated at the actuator limit in the params and says so (saturated);
- *   integrators do not wind up while the output is saturated in the direction of the error.
+ *   integrators do not wind up while the output is saturated in the direction of the error,
+ *   nor while the measured actuator cannot follow in that direction (limited_up /
+ *   limited_down of the input, from ap_actuator_limited and the actuator feedback).
  *   A non-finite input (or dt) changes no state but nan_count (saturating at UINT32_MAX) and
  *   returns the last good output (zero before the first good step). In the fixed build
  *   "non-finite" is AP_FIX_NAN, the conversion of a non-finite value (ap_fix.h).
@@ -60,6 +62,18 @@ static inline uint32_t ap_count_up(uint32_t n)
  * exact integer arithmetic with pi_Q = 205887/65536 and the period 2 pi_Q: the identity on
  * [-pi_Q, pi_Q), off by 0.83 LSB per turn of input beyond. */
 ap_scalar_t ap_wrap_pi(ap_scalar_t angle);
+
+/* What a measured actuator cannot do (autopilot/controllers/common.py actuator_limited). */
+typedef struct {
+    bool up;   /* it cannot move its output further up */
+    bool down; /* ... further down */
+} ap_limited_t;
+
+/* up: measured >= hi - lag_max (near its upper limit) or commanded - measured > lag_max (it
+ * trails a command above it); down: the mirror images. Non-finite measured (no feedback): both
+ * false. commanded, lo, hi, lag_max finite. Fixed: exact (sums and comparisons only). */
+ap_limited_t ap_actuator_limited(ap_scalar_t measured, ap_scalar_t commanded, ap_scalar_t lo,
+                                 ap_scalar_t hi, ap_scalar_t lag_max);
 
 /* Conditional integration (anti-windup): integ + err * dt unless the output is saturated and
  * the integrator would push it further (gain_sign = sign of d(output)/d(integrator)).

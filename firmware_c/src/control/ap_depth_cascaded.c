@@ -36,7 +36,8 @@ void ap_depth_cascaded_step(const ap_depth_cascaded_params_t *params,
                                        ap_mul(params->K_theta_d, inp->q));
         const ap_scalar_t o = ap_sat_sym(raw, params->delta_max);
         const bool saturated = (o != raw) || (theta_d != theta_raw);
-        if (!saturated) { /* anti-windup: the integrator moves only while both are linear */
+        if (!(saturated || inp->limited_up || inp->limited_down)) {
+            /* anti-windup: only while both stages are linear and the measured fin follows */
             state->integ_ez = ap_integ_add(state->integ_ez, e_z, dt);
         }
         state->last_delta_s = o;

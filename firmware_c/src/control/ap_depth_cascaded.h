@@ -7,7 +7,9 @@
  *
  * Units: z, z_d m (down positive); theta rad; q rad/s; delta_s rad; K_pz rad/m; K_iz
  * rad/(m s). Saturation: both stages; `saturated` if either clamps; the depth integrator
- * moves only while both are linear. Non-finite input (z, z_d, theta, q, dt; w and u are not
+ * moves only while both are linear and the measured stern plane follows (neither limited_up
+ * nor limited_down, from the actuator feedback; both false without it; the switched law has
+ * no integrator and ignores them). Non-finite input (z, z_d, theta, q, dt; w and u are not
  * used): last delta_s and theta_d held, nan_count + 1, mode 0.
  */
 #ifndef AP_DEPTH_CASCADED_H
@@ -22,6 +24,8 @@ typedef struct {
     ap_scalar_t q;     /* rad/s */
     ap_scalar_t w;     /* m/s */
     ap_scalar_t u;     /* m/s */
+    bool limited_up;   /* the measured delta_s cannot rise further (ap_actuator_limited) */
+    bool limited_down; /* ... cannot fall further */
 } ap_depth_input_t;
 
 typedef struct {

@@ -60,8 +60,9 @@ void ap_surge_fl_step(const ap_surge_fl_params_t *params, ap_surge_fl_state_t *s
         const ap_scalar_t raw = ap_div(num, params->b_u);
         const ap_scalar_t o = ap_sat(raw, params->x_prop_min_n, params->x_prop_max_n);
         /* d(out)/d(integ) = -K_i_u / b_u < 0 */
-        state->integ_e_u = ap_integrate_clamped(state->integ_e_u, e_u, dt, o < raw, o > raw,
-                                                AP_C(-1.0));
+        state->integ_e_u = ap_integrate_clamped(state->integ_e_u, e_u, dt,
+                                                (o < raw) || inp->limited_up,
+                                                (o > raw) || inp->limited_down, AP_C(-1.0));
         state->last_x_prop_n = o;
         out->x_prop_n = o;
         out->saturated = o != raw;

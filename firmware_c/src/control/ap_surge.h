@@ -7,7 +7,9 @@
  *
  * Units: u, u_d m/s; u_d_dot m/s^2; X_prop N; K_P_u N/(m/s); K_p_u 1/s; K_i_u 1/s^2; b_u 1/kg.
  * Saturation: X_prop in [x_prop_min_n, x_prop_max_n], `saturated` when clamped; the FL
- * integrator is held while the output is saturated in the direction its error pushes.
+ * integrator is held while the output is saturated in the direction its error pushes, or
+ * while the measured thrust cannot follow in that direction (limited_up / limited_down, from
+ * the actuator feedback; both false without it).
  * Non-finite input (u_d, u, dt; and u_d_dot for FL): last output held, nan_count + 1.
  * Fixed build: the integrator is Q32.32 (exact accumulation); 1/b_u = 31.4 scales one LSB of
  * the numerator to 4.8e-4 N.
@@ -21,6 +23,8 @@ typedef struct {
     ap_scalar_t u_d;     /* m/s, desired surge speed */
     ap_scalar_t u_d_dot; /* m/s^2, its derivative (feedforward) */
     ap_scalar_t u;       /* m/s, measured surge speed */
+    bool limited_up;     /* the measured thrust cannot rise further (ap_actuator_limited) */
+    bool limited_down;   /* ... cannot fall further */
 } ap_surge_input_t;
 
 typedef struct {

@@ -2,6 +2,7 @@
 #include "ap_host.h"
 
 #include <math.h>
+#include <stddef.h>
 
 ap_scalar_t ap_host_from_double(double x)
 {
@@ -87,13 +88,17 @@ uint32_t ap_host_sizeof_state(void)
 }
 
 void ap_host_step(const ap_params_t *params, ap_state_t *state, double t_s, const double *st,
-                  double *out)
+                  const double *measured, double *out)
 {
     ap_input_t in;
     ap_output_t o;
     in.t_s = ap_host_from_double(t_s);
     for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
         in.state[i] = ap_host_from_double(st[i]);
+    }
+    in.has_measured = measured != NULL;
+    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+        in.measured[i] = (measured != NULL) ? ap_host_from_double(measured[i]) : AP_C(0.0);
     }
     ap_step(params, state, &in, &o);
     out[0] = ap_host_to_double(o.x_prop_n);
@@ -125,4 +130,8 @@ void ap_host_telemetry(const ap_state_t *state, double *tm)
     for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
         tm[13U + i] = ap_host_to_double(t->inputs[i]);
     }
+    tm[17] = t->limited_x_prop_up ? 1.0 : 0.0;
+    tm[18] = t->limited_x_prop_down ? 1.0 : 0.0;
+    tm[19] = t->limited_delta_s_up ? 1.0 : 0.0;
+    tm[20] = t->limited_delta_s_down ? 1.0 : 0.0;
 }
