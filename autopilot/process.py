@@ -48,10 +48,11 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.bus_nodes import SENSOR_KINDS, CanAutopilotNode, MavlinkAutopilotNode
 from autopilot.config import ConfigError, load_autopilot_config, scenario_duration_s
 from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
+from autopilot.node import AutopilotNode
+from autopilot.pilot import Action, Pilot
 from hil.faults import FaultError, FaultInjector
 from hil.realtime import (
     LOCKSTEP_PRIORITY,
@@ -64,10 +65,11 @@ from hil.recording import Timeline
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
 from hil.transports.mavlink_udp import UdpTransport, udp_port
-from protocol import mavlink_codec as mc
+from protocol import kinds
+from protocol.can import CanLink
+from protocol.mavlink import AUTOPILOT_ID, MavlinkLink
 
 EXIT_OK, EXIT_USAGE, EXIT_PLANT_GONE, EXIT_TRANSPORT = 0, 2, 4, 5
-STATUS_PERIOD_S = 0.1
 COMPUTE_TIMED_EVERY = 10  # lockstep: steps between compute-time samples (nan between)
 
 
@@ -138,15 +140,13 @@ class AutopilotProcess:
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.faults = FaultInjector.from_specs(args.fault, "autopilot")
-        if args.link == "can":
-            self.node = CanAutopilotNode(self.rate)
-        else:
-            self.node = MavlinkAutopilotNode(self.rate)
+        self.link = CanLink() if args.link == "can" else MavlinkLink(AUTOPILOT_ID)
+        self.node = AutopilotNode(self.link, self.rate)
+        self.pilot = Pilot(self.ap, self.node, self.n, args.sensor_timeout_s)
         self.transport = self._open_transport()
         if isinstance(self.transport, CanTransport):
-            self.transport.ignore_ids = set(self.node.own_ids)
-        self._names = ({i.frame_id: i.name.lower() for i in self.node.codec.frames}
-                       if args.link == "can" else {})
+            self.transport.ignore_ids = {k.frame_id for k in kinds.KINDS
+                                         if k.side == "autopilot"}
         self.timeline = Timeline(args.run_id, self.out / "autopilot.rrd", not args.no_rerun)
         n = self.n + 1
         self.rec_tick = np.full(n, -1, dtype=np.int64)
@@ -161,15 +161,6 @@ class AutopilotProcess:
         self.rec_rx = np.zeros(n)  # frames received so far
         self.rec_invalid = np.zeros(n)  # sensor frames rejected so far
         self.count = 0
-        self.repeats = 0
-        self.overruns = 0
-        self.restarts = 0
-        self.events: list[dict] = []
-        self._cached: tuple[int, tuple, float] | None = None
-        self._waited: set[str] = set()  # kinds a tick was declined for, until they come back
-        self.declined = 0
-        self._invalid_at_valid = dict.fromkeys(SENSOR_KINDS, 0)
-        self._last_status_t = -math.inf
         self.gcs = GcsLink(args.gcs_port) if args.gcs_port else None
 
     def _open_transport(self):
@@ -183,53 +174,21 @@ class AutopilotProcess:
         return UdpTransport(a.mavlink_port, a.mavlink_peer_port, a.spin_us * 1e-6)
 
     # --- bus -----------------------------------------------------------------------------------
-    def _component(self, pkt) -> str | tuple[str, ...]:
-        if isinstance(pkt, tuple):
-            return self._names.get(pkt[0], "?")
-        if mc.mavlink.MAVLINK_MSG_ID_TORK_AP_STATUS in mc.message_ids(pkt):
-            return "ap_status"
-        return ("ap_fincmd", "ap_thrustercmd")  # HIL_ACTUATOR_CONTROLS carries both
-
     def _send(self, pkts: list, k: int, t_s: float) -> None:
         if self.faults:
-            pkts = self.faults.apply_packets(t_s, k, pkts, self._component)
+            pkts = self.faults.apply_packets(t_s, k, pkts, self.link.components)
         self.transport.send(pkts, t_s)
 
     def _events(self, pkts: list, now_s: float):
-        """The node's tick events of received frames, in order (each handled before the
-        frames after it are looked at); ``now_s``: the wall clock (real time; lockstep 0)."""
+        """The node's tick events of received packets, in order (each handled before the
+        packets after it are looked at); ``now_s``: the wall clock (real time; lockstep 0)."""
         receive = self.node.receive
-        if self.args.link == "can":
-            for fid, data in pkts:
-                ev = receive(fid, data, now_s)
-                if ev is not None:
-                    yield ev
-        else:
-            for d in pkts:
-                ev = receive(d, now_s)
-                if ev is not None:
-                    yield ev
+        for p in pkts:
+            ev = receive(p, now_s)
+            if ev is not None:
+                yield ev
 
     # --- one control step ----------------------------------------------------------------------
-    def _check_sensors(self, k: int, t_s: float, now_s: float | None) -> None:
-        if self.ap.mode == Mode.FAILSAFE:
-            return
-        cache, per = self.node.cache, self.node.periods_s
-        if now_s is None:  # lockstep: sim time
-            stale = cache.stale_kinds(t_s, self.args.sensor_timeout_s, "sim", per)
-        else:
-            stale = cache.stale_kinds(now_s, self.args.sensor_timeout_s, "wall", per)
-        for kind in SENSOR_KINDS:
-            if kind not in stale:
-                self._invalid_at_valid[kind] = self.node.invalid.get(kind, 0)
-        if stale:
-            invalid = any(self.node.invalid.get(kd, 0) > self._invalid_at_valid[kd]
-                          for kd in stale)
-            cause = FailsafeCause.SENSOR_INVALID if invalid else FailsafeCause.SENSOR_TIMEOUT
-            self.ap.enter_failsafe(cause)
-            self.events.append({"tick": k, "t_s": t_s, "event": "failsafe",
-                                "cause": cause.name, "kinds": stale})
-
     def _step(self, k: int, t_s: float, lockstep: bool, jitter: float = 0.0) -> None:
         if self.args.crash_after_ticks is not None and self.count >= self.args.crash_after_ticks:
             import os
@@ -237,19 +196,13 @@ class AutopilotProcess:
             os._exit(17)  # a test aid: die like a crashed process, without cleaning up
         timed = not lockstep or self.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
-        state = self.node.state()
-        gamma = self.ap.step_values(t_s, state)
+        pilot = self.pilot
+        state, gamma = pilot.compute(t_s)
         if self.faults:
             gamma = tuple(self.faults.apply_values(t_s, list(gamma), sensors=False))
-        self._cached = (k, gamma, t_s)
-        pkts = self._commands(k, gamma, t_s, lockstep)
-        if t_s - self._last_status_t >= STATUS_PERIOD_S - 1e-9:
-            self._last_status_t = t_s
-            pkts = pkts + self.node.status(int(self.ap.mode), int(self.ap.failsafe_cause),
-                                           0, self.overruns)
-            if self.gcs is not None:
-                self.gcs.send(k, t_s, state, gamma, int(self.ap.mode),
-                              int(self.ap.failsafe_cause))
+        pkts, status = pilot.answer(k, t_s, gamma, lockstep)
+        if status and self.gcs is not None:
+            self.gcs.send(k, t_s, state, gamma, int(self.ap.mode), int(self.ap.failsafe_cause))
         self._send(pkts, k, t_s)
         i = self.count
         if i < len(self.rec_tick):
@@ -267,33 +220,14 @@ class AutopilotProcess:
             self.rec_invalid[i] = sum(self.node.invalid.values())
             self.count += 1
 
-    def _missing(self, k: int) -> set[str]:
-        """Sensor kinds due with tick k (by their cycle) that did not come with it."""
-        c = self.node.cache
-        return {kind for kind in SENSOR_KINDS
-                if k % self.node.periods[kind] == 0 and c.last_tick[kind] != c.ticks_seen - 1}
-
-    def _commands(self, k: int, gamma: tuple, t_s: float, lockstep: bool) -> list:
-        if isinstance(self.node, CanAutopilotNode):
-            return self.node.commands(gamma, k, lockstep)
-        return self.node.commands(gamma, k, t_s, lockstep)
-
-    def _restart(self, k: int, t_s: float) -> None:
-        """The plant started again (its sim time went back): everything of the old run goes."""
-        self.restarts += 1
-        self.ap.reset()
-        self.ap.clear_failsafe()
-        self._flush_timeline()  # the old run's rows go out before they are overwritten
+    def _restart(self, ev) -> None:
+        """The plant started again: the old run's records go out before they are overwritten
+        (the pilot forgets the rest, :meth:`autopilot.pilot.Pilot.restart`)."""
+        self._flush_timeline()
         self.timeline.reset()
         self.count = 0
-        self._cached = None
-        self._waited.clear()
-        self._last_status_t = -math.inf
-        self._invalid_at_valid = {kd: self.node.invalid.get(kd, 0) for kd in SENSOR_KINDS}
-        self.node.cache.restart()
         if self.faults:
             self.faults.reset()
-        self.events.append({"tick": k, "t_s": t_s, "event": "plant restarted"})
 
     # --- loops ---------------------------------------------------------------------------------
     def run_lockstep(self) -> int:
@@ -306,7 +240,8 @@ class AutopilotProcess:
         last_rx = clock()
         heard = False
         while True:
-            finished = self._cached is not None and self._cached[0] >= self.n - 1
+            cached = self.pilot.cached
+            finished = cached is not None and cached.tick >= self.n - 1
             wait = 0.5 if finished else min(1.0, idle)
             pkts = self.transport.recv_batch(wait)
             if not pkts:
@@ -316,34 +251,28 @@ class AutopilotProcess:
                 if finished and now - last_rx >= 0.5:
                     return EXIT_OK
                 if now - last_rx > idle:
-                    self.events.append({"event": "plant gone", "idle_s": now - last_rx})
+                    self.pilot.events.append({"event": "plant gone", "idle_s": now - last_rx})
                     return EXIT_PLANT_GONE
                 continue
             heard = True
-            for ev in self._events(pkts, 0.0):
-                if self._on_tick(ev):
+            receive = self.node.receive
+            for p in pkts:  # each tick handled before the packets after it are looked at
+                ev = receive(p)
+                if ev is not None and self._on_tick(ev):
                     return EXIT_OK
 
     def _on_tick(self, ev) -> bool:
-        """One lockstep tick marker; True at the plant's end marker."""
+        """One lockstep tick marker (:meth:`autopilot.pilot.Pilot.on_tick`); True at the
+        plant's end marker."""
         if ev.restarted:
-            self._restart(ev.tick, ev.sim_time_s)
-        if ev.tick >= self.n and not ev.restarted:  # the plant's end marker
-            return True
-        if self._cached is not None and ev.tick == self._cached[0]:
-            self.repeats += 1
-            k, gamma, t_s = self._cached
-            self._send(self._commands(k, gamma, t_s, True), k, t_s)
-            return False
-        missing = self._missing(ev.tick)
-        self._waited &= missing  # kinds that came back may be waited for again
-        if missing - self._waited:
-            self._waited |= missing
-            self.declined += 1
-            return False  # no answer: the plant will publish tick k again
-        self._check_sensors(ev.tick, ev.sim_time_s, None)
-        self._step(ev.tick, ev.sim_time_s, True)
-        return False
+            self._restart(ev)
+        act = self.pilot.on_tick(ev)
+        if act is Action.STEP:
+            self._step(ev.tick, ev.sim_time_s, True)
+        elif act is Action.REPEAT:
+            a = self.pilot.cached
+            self._send(self.pilot.repeat(), a.tick, a.t_s)
+        return act is Action.END
 
     def run_realtime(self) -> int:
         """Deadlines at t0 + n dt with t0 half a period after the plant's first tick (its
@@ -378,18 +307,19 @@ class AutopilotProcess:
                     last_rx = time.monotonic()
                     for ev in self._events(pkts, last_rx):
                         if ev.restarted:
-                            self._restart(ev.tick, ev.sim_time_s)
+                            self._restart(ev)
+                            self.pilot.restart(ev.tick, ev.sim_time_s)
                         t_sim, tick = ev.sim_time_s, ev.tick
             now = time.monotonic()
             if now - last_rx > a.idle_timeout_s:
                 return EXIT_PLANT_GONE
-            self._check_sensors(tick, t_sim, now)
+            self.pilot.check_sensors(tick, t_sim, now)
             self._step(tick, t_sim, False, jitter=now - deadline)
             end = time.monotonic()
             n_step += 1
             if end > t0 + n_step * self.dt:  # ran into the next period: skip what it passed
                 n_next = int((end - t0) / self.dt)
-                self.overruns += n_next - n_step + 1
+                self.pilot.overruns += n_next - n_step + 1
                 n_step = n_next
         return EXIT_OK
 
@@ -420,7 +350,7 @@ class AutopilotProcess:
         self.transport.close()  # first: the hub writes its capture while we write ours
         n = self.count
         self._flush_timeline()
-        for ev in self.events:
+        for ev in self.pilot.events:
             self.timeline.event("/autopilot/events", int(ev.get("tick", 0)),
                                 float(ev.get("t_s", 0.0)), json.dumps(ev), "WARN")
         self.timeline.close()
@@ -433,9 +363,9 @@ class AutopilotProcess:
         info = {
             "ticks": n, "exit_code": rc, "error": error, "mode": self.args.mode,
             "controllers": self.args.controllers, "link": self.args.link,
-            "repeated_ticks_answered": self.repeats, "restarts": self.restarts,
-            "ticks_declined_for_lost_frames": self.declined,
-            "overruns": self.overruns,
+            "repeated_ticks_answered": self.pilot.repeats, "restarts": self.pilot.restarts,
+            "ticks_declined_for_lost_frames": self.pilot.declined,
+            "overruns": self.pilot.overruns,
             "jitter_us": ({"p50": float(np.percentile(jit, 50)), "p99": float(
                 np.percentile(jit, 99)), "max": float(np.max(jit))} if jit is not None and n
                 else None),
@@ -445,7 +375,7 @@ class AutopilotProcess:
             "failsafe_cause": FailsafeCause(self.ap.failsafe_cause).name,
             "nan_count": int(self.ap.nan_count),
             "transport": self.transport.stats(), "node": self.node.stats(),
-            "faults": dict(self.faults.counts), "events": self.events[:1000],
+            "faults": dict(self.faults.counts), "events": self.pilot.events[:1000],
         }
         (self.out / "autopilot.json").write_text(json.dumps(info, indent=2) + "\n")
 
@@ -469,7 +399,7 @@ class GcsLink:
         from protocol import mavlink_codec as mc
 
         self.mc = mc
-        self.enc = mc.MavlinkEncoder(*mc.AUTOPILOT_ID)
+        self.enc = mc.MavlinkEncoder(*AUTOPILOT_ID)
         (local,) = free_udp_ports(1)
         self.udp = UdpTransport(local, port)
         self.n = 0
@@ -500,7 +430,7 @@ class GcsLink:
         except mc.ProtocolError:
             self.errors += 1
         self.n += 1
-        self.udp.send([out])
+        self.udp.send([MavlinkLink.packet(out)])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,15 +43,18 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from protocol import kinds
+from protocol.packet import Packet
+
 KINDS = ("drop", "duplicate", "corrupt", "delay", "off", "stuck", "noise")
 VALUE_KINDS = ("stuck", "noise")
-COMPONENTS = ("nav_attitude", "nav_rates", "nav_velocity", "nav_depth", "nav_position",
-              "sim_tick", "fin_feedback", "thr_feedback", "ap_fincmd", "ap_thrustercmd",
-              "ap_status", "fin_status", "thr_status", "nav_status", "sim_status", "*")
-#: indices into the 12-state (sensors) or into gamma [X_prop K_prop delta_s delta_r] (commands)
-VALUE_INDEX = {"nav_attitude": (3, 4, 5), "nav_rates": (9, 10, 11), "nav_velocity": (6, 7, 8),
-               "nav_depth": (2,), "nav_position": (0, 1), "ap_fincmd": (2, 3),
-               "ap_thrustercmd": (0, 1)}
+#: the components: the kind table's (protocol.kinds.COMPONENTS), and ``*`` for all
+COMPONENTS = (*kinds.COMPONENTS, "*")
+#: indices into the 12-state (sensors) or into gamma [X_prop K_prop delta_s delta_r]
+#: (commands) of the components whose values a value fault acts on (the kind table's)
+VALUE_INDEX = {k.component: k.state or k.inputs for k in kinds.KINDS
+               if k.role in (kinds.Role.SENSOR, kinds.Role.COMMAND)}
+_SIDE = {k.component: k.side for k in kinds.KINDS}
 
 
 class FaultError(ValueError):
@@ -137,7 +140,7 @@ def side_of(fault: Fault) -> tuple[str, ...]:
     """Which process applies it: the one that sends the component's frames."""
     if fault.component == "*":
         return ("plant", "autopilot")
-    return ("autopilot",) if fault.component.startswith("ap_") else ("plant",)
+    return (_SIDE[fault.component],)
 
 
 class FaultInjector:
@@ -168,7 +171,7 @@ class FaultInjector:
         for f in self.faults:
             if f.kind not in VALUE_KINDS or f.component not in VALUE_INDEX:
                 continue
-            if f.component.startswith("ap_") == sensors:
+            if (_SIDE[f.component] == "autopilot") == sensors:
                 continue
             idx = VALUE_INDEX[f.component]
             if not f.active(t_s):
@@ -185,8 +188,8 @@ class FaultInjector:
             self.counts[f.text] += 1
         return out
 
-    def apply_packets(self, t_s: float, tick: int, packets: list, component_of: Callable[
-            [object], str | tuple[str, ...]]) -> list:
+    def apply_packets(self, t_s: float, tick: int, packets: list[Packet], component_of: Callable[
+            [Packet], str | tuple[str, ...]]) -> list[Packet]:
         """drop, duplicate, corrupt, delay and off on one tick's packets (in order)."""
         out: list = [p for due, p in self._delayed if due <= tick]
         self._delayed = [(due, p) for due, p in self._delayed if due > tick]
@@ -213,15 +216,10 @@ class FaultInjector:
         return out
 
 
-def _flip_bit(pkt: object, rng: random.Random) -> object:
-    if isinstance(pkt, tuple):  # CAN (id, data)
-        fid, data = pkt
-        b = bytearray(data)
-        bit = rng.randrange(len(b) * 8)
-        b[bit // 8] ^= 1 << (bit % 8)
-        return (fid, bytes(b))
-    b = bytearray(pkt)  # a MAVLink datagram
+def _flip_bit(pkt: Packet, rng: random.Random) -> Packet:
+    """``pkt`` with one random bit of its data flipped (a CAN frame or a MAVLink datagram)."""
+    b = bytearray(pkt.data)
     if b:
         bit = rng.randrange(len(b) * 8)
         b[bit // 8] ^= 1 << (bit % 8)
-    return bytes(b)
+    return pkt._replace(data=bytes(b))

@@ -84,8 +84,7 @@ def run_inproc(scenario: Scenario, link=None, controllers: str = "py",
             t_k = k * dt
             t_seen, seen = link.to_autopilot(k, t_k, plant)
             gamma = ap.step_values(t_seen, seen)
-            cmd = link.to_plant(gamma)
-            plant.command(cmd)
+            plant.command(link.to_plant(gamma))
             tr.gamma[k] = plant.gamma()
             plant.advance(dt)
             tr.state[k + 1] = plant.state

@@ -40,6 +40,7 @@ from hil.summary import build_summary
 from hil.trajectory import Trajectory
 from hil.transports.mavlink_udp import free_ports, free_udp_ports
 from hil.transports.netns import pdeathsig, unshare_available
+from protocol.mixer import unmix_angles
 
 PY = sys.executable
 MULTICAST_GROUP = "239.74.163.2"
@@ -410,9 +411,9 @@ def collect(out_dir: Path, scenario: Scenario, mode: str) -> tuple[Trajectory, d
     if pn is not None:
         tr.state[:] = pn["state"][: n + 1]
         tr.gamma[:] = pn["gamma"]
-        rx = pn["cmd_rx"]
-        tr.cmd[:] = np.column_stack([rx[:, 4], rx[:, 5], 0.5 * (rx[:, 2] + rx[:, 3]),
-                                     0.5 * (rx[:, 0] + rx[:, 1])])
+        rx = pn["cmd_rx"]  # the four fins, thrust, roll moment the plant accepted
+        dr, ds = unmix_angles(rx[:, 0], rx[:, 1], rx[:, 2], rx[:, 3])
+        tr.cmd[:] = np.column_stack([rx[:, 4], rx[:, 5], ds, dr])
     if an is not None and n:
         ticks = an["tick"]
         if mode == "lockstep":

@@ -192,6 +192,12 @@ class TlogWriter:
         for pkt in split_mavlink(data):
             self.fh.write(stamp + pkt)
 
+    def packets(self, t_s: float, packets) -> None:
+        """Log MAVLink :class:`protocol.packet.Packet` s (datagrams) at sim time ``t_s``."""
+        t_us = int(round(t_s * 1e6))
+        for p in packets:
+            self.write(t_us, p.data)
+
     def close(self) -> None:
         self.fh.close()
 
@@ -207,6 +213,10 @@ class CandumpWriter:
 
     def write(self, t_s: float, frame_id: int, data: bytes) -> None:
         self.frames.append((t_s, frame_id, data))
+
+    def packets(self, t_s: float, packets) -> None:
+        """Log CAN :class:`protocol.packet.Packet` s at sim time ``t_s``."""
+        self.frames += [(t_s, fid, data) for _, fid, data in packets]
 
     def close(self) -> None:
         from hil.transports.canhub import RECORD, CandumpLog

@@ -1,10 +1,11 @@
 """Scenario files: one mission per TOML file, headed by what it verifies (STYLE.md habit 10).
 
-Tables: ``[scenario]`` (name, duration_s), ``[autopilot]`` and ``[[references]]`` (parsed by
-:mod:`autopilot.config`), ``[initial_state]`` (named states, angles in degrees), ``[plant]``
-(integration substeps, rudder disturbance, forced surge speed, sensor noise) and
-``[acceptance]`` with ``[acceptance.when.<controller>]`` overrides that apply when that
-alternative controller is selected. Parsing is strict; errors name the key and the file.
+This module owns the whole file: it composes the plant's parser (:mod:`plant_server.scenario`:
+``[scenario] duration_s``, ``[initial_state]``, ``[plant]``, the rate) and the autopilot's
+(:mod:`autopilot.config`: ``[autopilot]``, ``[[references]]``), and adds ``[scenario] name``
+and ``[acceptance]`` with ``[acceptance.when.<controller>]`` overrides that apply when that
+alternative controller is selected. Parsing is strict; errors (:class:`ConfigError`) name the
+key and the file. :func:`dump_scenario` writes the effective scenario a run's processes fly.
 """
 
 from __future__ import annotations
@@ -24,11 +25,8 @@ from autopilot.config import (
 )
 from autopilot.params import values
 from autopilot.reference import Schedule
-from plant_server.plant import PlantOptions, SensorNoise
-
-STATE_KEYS = ("x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "u_m_s", "v_m_s", "w_m_s",
-              "p_deg_s", "q_deg_s", "r_deg_s")
-DEG_KEYS = {"phi_deg", "theta_deg", "psi_deg", "p_deg_s", "q_deg_s", "r_deg_s"}
+from plant_server.plant import PlantOptions
+from plant_server.scenario import ScenarioError, parse_plant_sections, plant_sections_toml
 
 
 @dataclass(frozen=True)
@@ -108,45 +106,11 @@ def load_scenario(path: str | Path) -> Scenario:
     if not isinstance(name, str):
         raise ConfigError(f"{where}: scenario.name must be a string")
     schedule = parse_references(doc.get("references"), where)
-    duration = _num(sc.get("duration_s", schedule.t_end_s), "scenario.duration_s", where)
-    if duration <= 0:
-        raise ConfigError(f"{where}: scenario.duration_s must be > 0")
+    try:
+        ps = parse_plant_sections(doc, where)
+    except ScenarioError as exc:
+        raise ConfigError(str(exc)) from None
     ap = parse_autopilot(doc.get("autopilot", {}), where)
-
-    init = doc.get("initial_state", {})
-    _check_keys(init, set(STATE_KEYS), "initial_state", where)
-    state = []
-    for k in STATE_KEYS:
-        v = _num(init.get(k, 0.0), f"initial_state.{k}", where)
-        state.append(math.radians(v) if k in DEG_KEYS else v)
-
-    pl = doc.get("plant", {})
-    _check_keys(pl, {"substeps", "rudder_disturbance_amp_rad", "rudder_disturbance_freq_hz",
-                     "noise_std", "noise_bias", "noise_seed", "actuator_dynamics"}, "plant", where)
-    substeps = int(_num(pl.get("substeps", 1), "plant.substeps", where))
-    if not 1 <= substeps <= 100:
-        raise ConfigError(f"{where}: plant.substeps must be in [1, 100]")
-
-    def vec(key: str) -> tuple[float, ...]:
-        v = pl.get(key, [0.0] * 12)
-        if not isinstance(v, list) or len(v) != 12:
-            raise ConfigError(f"{where}: plant.{key} must list 12 numbers (SI, radians)")
-        return tuple(_num(x, f"plant.{key}", where) for x in v)
-
-    noise = SensorNoise(vec("noise_std"), vec("noise_bias"),
-                        int(_num(pl.get("noise_seed", 0), "plant.noise_seed", where)))
-    if any(x < 0 for x in noise.std):
-        raise ConfigError(f"{where}: plant.noise_std must be >= 0")
-    actuator_dynamics = pl.get("actuator_dynamics", True)
-    if not isinstance(actuator_dynamics, bool):
-        raise ConfigError(f"{where}: plant.actuator_dynamics must be true or false")
-    plant = PlantOptions(
-        substeps=substeps,
-        rudder_disturbance_amp_rad=_num(pl.get("rudder_disturbance_amp_rad", 0.0),
-                                        "plant.rudder_disturbance_amp_rad", where),
-        rudder_disturbance_freq_hz=_num(pl.get("rudder_disturbance_freq_hz", 0.1),
-                                        "plant.rudder_disturbance_freq_hz", where),
-        noise=noise, actuator_dynamics=actuator_dynamics)
 
     acc_doc = doc.get("acceptance", {})
     _check_keys(acc_doc, {f.name for f in fields(Acceptance)} | {"when"}, "acceptance", where)
@@ -162,7 +126,8 @@ def load_scenario(path: str | Path) -> Scenario:
             raise ConfigError(f"{where}: [acceptance.when.{key}]: unknown controller "
                               f"(one of {sorted(valid)})")
         when[key] = _acceptance_fields(table, f"acceptance.when.{key}", where)
-    return Scenario(name, where, duration, ap, schedule, tuple(state), plant, base, when)
+    return Scenario(name, where, ps.duration_s, ap, schedule, ps.initial_state, ps.plant,
+                    base, when)
 
 
 # --- writing a scenario back (the orchestrator hands its effective scenario to the processes) --
@@ -204,17 +169,7 @@ def dump_scenario(s: Scenario) -> str:
                 f"t1_s = {_toml_value(seg.t1_s)}", f"u_m_s = {_toml_value(seg.u_m_s)}",
                 f"depth_m = {_toml_value(seg.depth_m)}",
                 f"heading_deg = {_toml_value(math.degrees(seg.heading_rad))}"]
-    out += ["", "[initial_state]"]
-    for key, v in zip(STATE_KEYS, s.initial_state):
-        out.append(f"{key} = {_toml_value(math.degrees(v) if key in DEG_KEYS else v)}")
-    p = s.plant
-    out += ["", "[plant]", f"substeps = {p.substeps}",
-            f"rudder_disturbance_amp_rad = {_toml_value(p.rudder_disturbance_amp_rad)}",
-            f"rudder_disturbance_freq_hz = {_toml_value(p.rudder_disturbance_freq_hz)}",
-            f"noise_std = {_toml_value(list(p.noise.std))}",
-            f"noise_bias = {_toml_value(list(p.noise.bias))}",
-            f"noise_seed = {p.noise.seed}",
-            f"actuator_dynamics = {_toml_value(p.actuator_dynamics)}", "", "[acceptance]"]
+    out += ["", *plant_sections_toml(s.initial_state, s.plant), "", "[acceptance]"]
     out += [f"{f.name} = {_toml_value(getattr(s.acceptance_base, f.name))}"
             for f in fields(s.acceptance_base)]
     for key, over in s.acceptance_when.items():

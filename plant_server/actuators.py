@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from plant_server.params import VehicleParams
+from protocol.mixer import mix_angles, unmix_angles
 
 
 def clip(x: float, lo: float, hi: float) -> float:
@@ -56,14 +57,11 @@ class ActuatorState:
     k_prop_nm: float = 0.0
 
     def gamma(self) -> tuple[float, float, float, float]:
-        """Gamma of (3.72) seen by the hull: [X_prop, K_prop, delta_s, delta_r], with the
-        paired deflections the mean of each pair (the mixer of protocol/README.md)."""
-        return (
-            self.x_prop_n,
-            self.k_prop_nm,
-            0.5 * (self.port_stern_rad + self.stbd_stern_rad),
-            0.5 * (self.upper_rudder_rad + self.lower_rudder_rad),
-        )
+        """Gamma of (3.72) seen by the hull: [X_prop, K_prop, delta_s, delta_r], the paired
+        deflections unmixed from the four fins (:func:`protocol.mixer.unmix_angles`)."""
+        dr, ds = unmix_angles(self.upper_rudder_rad, self.lower_rudder_rad,
+                              self.port_stern_rad, self.stbd_stern_rad)
+        return (self.x_prop_n, self.k_prop_nm, ds, dr)
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,9 +76,9 @@ class ActuatorCommand:
     @staticmethod
     def from_gamma(x_prop_n: float, k_prop_nm: float, delta_s_rad: float,
                    delta_r_rad: float) -> ActuatorCommand:
-        """Both fins of a pair get the paired deflection."""
-        return ActuatorCommand(delta_r_rad, delta_r_rad, delta_s_rad, delta_s_rad,
-                               x_prop_n, k_prop_nm)
+        """Both fins of a pair get the paired deflection (:func:`protocol.mixer.mix_angles`;
+        a non-finite one the servos hold against)."""
+        return ActuatorCommand(*mix_angles(delta_r_rad, delta_s_rad), x_prop_n, k_prop_nm)
 
 
 NEUTRAL = ActuatorCommand()
@@ -100,3 +98,14 @@ def actuators_step(state: ActuatorState, cmd: ActuatorCommand, dt: float,
         lag_step(state.k_prop_nm, cmd.k_prop_nm, dt, p.k_prop_tau_s, -p.k_prop_max_nm,
                  p.k_prop_max_nm),
     )
+
+
+def actuators_follow(state: ActuatorState, cmd: ActuatorCommand) -> ActuatorState:
+    """Ideal actuators (no dynamics): every output is its command, a non-finite command holds
+    the present output."""
+    fin = math.isfinite
+    return ActuatorState(*(c if fin(c) else y for c, y in zip(
+        (cmd.upper_rudder_rad, cmd.lower_rudder_rad, cmd.port_stern_rad, cmd.stbd_stern_rad,
+         cmd.x_prop_n, cmd.k_prop_nm),
+        (state.upper_rudder_rad, state.lower_rudder_rad, state.port_stern_rad,
+         state.stbd_stern_rad, state.x_prop_n, state.k_prop_nm), strict=True)))

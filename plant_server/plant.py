@@ -18,7 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plant_server.actuators import ActuatorCommand, ActuatorState, actuators_step
+from plant_server.actuators import (
+    ActuatorCommand,
+    ActuatorState,
+    actuators_follow,
+    actuators_step,
+)
 from plant_server.model import rhs_for, rk4_step
 from plant_server.params import VehicleParams, default_params
 
@@ -65,11 +70,16 @@ class Plant:
 
     def gamma(self) -> tuple[float, float, float, float]:
         """Gamma of (3.72) the hull feels now (actuator outputs plus the rudder disturbance)."""
-        x_prop, k_prop, ds, dr = self.actuators.gamma()
+        return self.gamma_of(self.actuators, self.t_s)
+
+    def gamma_of(self, actuators: ActuatorState, t_s: float) -> tuple[float, float, float, float]:
+        """Gamma of (3.72) of actuator outputs ``actuators`` at sim time ``t_s`` (the rudder
+        disturbance added): :meth:`gamma` of an earlier moment, from what it was then."""
+        x_prop, k_prop, ds, dr = actuators.gamma()
         o = self.options
         if o.rudder_disturbance_amp_rad:
             dr += o.rudder_disturbance_amp_rad * math.sin(
-                2.0 * math.pi * o.rudder_disturbance_freq_hz * self.t_s)
+                2.0 * math.pi * o.rudder_disturbance_freq_hz * t_s)
         return (x_prop, k_prop, ds, dr)
 
     def advance(self, dt: float) -> None:
@@ -79,10 +89,7 @@ class Plant:
             if self.options.actuator_dynamics:
                 self.actuators = actuators_step(self.actuators, self.cmd, h, self.params)
             else:
-                c = self.cmd
-                self.actuators = ActuatorState(c.upper_rudder_rad, c.lower_rudder_rad,
-                                               c.port_stern_rad, c.stbd_stern_rad, c.x_prop_n,
-                                               c.k_prop_nm)
+                self.actuators = actuators_follow(self.actuators, self.cmd)
             self.state = rk4_step(self._rhs, self.state, list(self.gamma()), h)
             self.t_s += h
 

@@ -47,21 +47,18 @@ from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.can_link import CanTransport, TransportError, parse_can_options
 from hil.transports.mavlink_udp import UdpTransport, udp_port
-from plant_server.bus_nodes import CanPlantNode, MavlinkPlantNode
+from plant_server.lockstep import PlantLockstep
+from plant_server.node import PlantNode
 from plant_server.params import ParamsError, default_params, load_params
 from plant_server.plant import Plant, PlantOptions, SensorNoise
-from protocol import can_codec as cc
-from protocol import mavlink_codec as mc
+from plant_server.scenario import load_plant_scenario
+from protocol import kinds
+from protocol.can import CanLink
+from protocol.errors import ProtocolError
+from protocol.geometry import euler_to_quaternion
+from protocol.mavlink import PLANT_ID, MavlinkLink
 
 EXIT_OK, EXIT_USAGE, EXIT_LOCKSTEP_LOST, EXIT_TRANSPORT, EXIT_SIM_ERROR = 0, 2, 4, 5, 6
-START_RETRY_S = 0.2  # tick 0 again while the autopilot starts
-WAIT_TIMED_EVERY = 10  # lockstep: the wait for the answer is timed on these ticks (nan between)
-PROGRESS_EVERY = 32  # lockstep: ticks between looks at the clock for the progress line
-#: fault components of the plant's MAVLink datagrams: one carries a tick's sensors and the
-#: tick, the other (every few ticks) the actuator feedback
-MAVLINK_SAMPLE_COMPONENTS = ("sim_tick", "nav_attitude", "nav_rates", "nav_velocity",
-                             "nav_depth", "nav_position")
-MAVLINK_FEEDBACK_COMPONENTS = ("fin_feedback", "thr_feedback")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -102,8 +99,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 class PlantServer:
     def __init__(self, args: argparse.Namespace) -> None:
-        from hil.scenario import load_scenario
-
         for name in ("speed", "lockstep_timeout_s", "command_timeout_s", "start_timeout_s"):
             v = getattr(args, name)
             if not (math.isfinite(v) and v > 0.0):
@@ -112,32 +107,33 @@ class PlantServer:
             raise ValueError("--lockstep-retries and --spin-us must be >= 0")
         if not 0 <= args.rt_priority <= 99:
             raise ValueError(f"--rt-priority must be in 0..99, got {args.rt_priority}")
-        self.scenario = load_scenario(args.scenario)  # ConfigError is a ValueError
+        self.scenario = sc = load_plant_scenario(args.scenario)  # a ValueError
         self.args = args
         self.params = load_params(args.params) if args.params else default_params()
-        sc = self.scenario
-        self.rate = sc.autopilot.rate_hz
-        self.dt = 1.0 / self.rate
-        self.n = int(round(sc.duration_s / self.dt))
+        self.rate = sc.rate_hz
+        self.dt = sc.dt_s
+        self.n = sc.n_ticks
         self.plant = Plant(sc.initial_state, self.params, sc.plant)
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.faults = FaultInjector.from_specs(args.fault, "plant")
         if args.link == "can":
-            self.node = CanPlantNode(self.params, self.rate, args.command_timeout_s)
+            self.link = CanLink()
             opts = parse_can_options(args.can_option)
             self.transport = CanTransport(args.can_interface, args.can_channel,
                                           spin_s=args.spin_us * 1e-6, **opts)
-            self.transport.ignore_ids = set(self.node.own_ids)
-            self._names = {i.frame_id: i.name.lower() for i in self.node.codec.frames}
+            self.transport.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == "plant"}
             self.capture = None if args.no_capture else CandumpWriter(self.out / "bus.log")
         else:
             if not args.mavlink_port or not args.mavlink_peer_port:
                 raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
-            self.node = MavlinkPlantNode(self.params, self.rate, args.command_timeout_s)
+            self.link = MavlinkLink(PLANT_ID)
             self.transport = UdpTransport(args.mavlink_port, args.mavlink_peer_port,
                                           args.spin_us * 1e-6)
             self.capture = None if args.no_capture else TlogWriter(self.out / "link.tlog")
+        self.node = PlantNode(self.link, self.params, self.rate, args.command_timeout_s)
+        self.lockstep = PlantLockstep(self.n, self.dt, args.lockstep_timeout_s,
+                                      args.lockstep_retries, args.start_timeout_s)
         self.timeline = Timeline(args.run_id, self.out / "plant.rrd", not args.no_rerun)
         # per-tick records
         n = self.n
@@ -149,122 +145,82 @@ class PlantServer:
         self.rejected_total = np.zeros(n)  # commands rejected (E2E or range) so far
         self.k_done = 0
         self._row = None  # tick k's rows not yet written (lockstep)
+        self._sensed_k: list[float] = []  # what tick k published (a retransmission's values)
         self.error: str | None = None
         self.sched = "other"  # the loop's scheduling class
         self.events: list[dict] = []
 
-    # --- capture and faults ------------------------------------------------------------------
-    def _component(self, pkt) -> str | tuple[str, ...]:
-        if isinstance(pkt, tuple):
-            return self._names.get(pkt[0], "?")
-        if mc.mavlink.MAVLINK_MSG_ID_TORK_HIL_ACTUATOR_FEEDBACK in mc.message_ids(pkt):
-            return MAVLINK_FEEDBACK_COMPONENTS
-        return MAVLINK_SAMPLE_COMPONENTS  # one datagram carries the tick's sensors
-
+    # --- the bus: faults and capture ---------------------------------------------------------
     def _send(self, pkts: list, k: int, t_s: float) -> None:
         if self.faults:
-            pkts = self.faults.apply_packets(t_s, k, pkts, self._component)
+            pkts = self.faults.apply_packets(t_s, k, pkts, self.link.components)
         self.transport.send(pkts, t_s)
         if self.capture is not None:
-            for p in pkts:
-                self._capture(t_s, p)
-
-    def _capture(self, t_s: float, pkt) -> None:
-        if isinstance(self.capture, CandumpWriter):
-            self.capture.write(t_s, pkt[0], pkt[1])
-        elif self.capture is not None:
-            self.capture.write(int(round(t_s * 1e6)), pkt)
+            self.capture.packets(t_s, pkts)
 
     def _take(self, pkts: list, t_s: float, now_s: float) -> None:
-        """Hand received frames or datagrams to the node (``now_s``: the wall clock for the
-        real-time command timeout; lockstep passes 0)."""
-        node, cap = self.node, self.capture
-        if self.args.link == "can":
-            for fid, data in pkts:
-                node.receive(fid, data, now_s)
-        else:
-            for d in pkts:
-                node.receive(d, now_s)
-        if cap is not None:
-            for p in pkts:
-                self._capture(t_s, p)
+        """Hand received packets to the node (``now_s``: the wall clock for the real-time
+        command timeout; lockstep passes 0)."""
+        receive = self.node.receive
+        for p in pkts:
+            receive(p, now_s)
+        if self.capture is not None:
+            self.capture.packets(t_s, pkts)
 
-    # --- the loops -----------------------------------------------------------------------------
     def _sensed(self, t_s: float) -> list[float]:
         s = self.plant.sensors()
         if self.faults:
             s = self.faults.apply_values(t_s, s, sensors=True)
         return s
 
+    # --- lockstep: plant_server.lockstep.PlantIO ------------------------------------------------
+    clock = staticmethod(time.monotonic)
+
+    def publish(self, k: int) -> None:
+        t_k = k * self.dt
+        self._sensed_k = sensed = self._sensed(t_k)
+        self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
+        self._record()  # tick k-1's rows, while the autopilot works on tick k
+
+    def republish(self, k: int) -> None:
+        if k > 0:
+            self.events.append({"tick": k, "event": "lockstep retransmit"})
+        t_k = k * self.dt
+        self._send(self.node.publish(k, t_k, self._sensed_k, self.plant.actuators), k, t_k)
+
+    def receive(self, timeout_s: float) -> bool:
+        pkts = self.transport.recv_batch(timeout_s)
+        if not pkts:
+            return False
+        self._take(pkts, self._row_t, 0.0)
+        return True
+
+    def ready(self, k: int) -> bool:
+        return self.node.command_ready(k)
+
+    def advance(self, k: int, wait_s: float) -> None:
+        self.wait_s[k] = wait_s
+        self._apply_and_advance(k, self.node.command_now(), record=False)
+
+    def timed_out(self, k: int) -> None:
+        self.node.lockstep_timeouts += 1
+
+    def progress(self, t_s: float) -> None:
+        print(f"progress {t_s:.3f}", flush=True)
+
+    @property
+    def _row_t(self) -> float:
+        return self.node.tick * self.dt
+
+    # --- the loops -----------------------------------------------------------------------------
     def run_lockstep(self) -> int:
         if not self.args.spin_us and set_fifo(self.args.rt_priority):
             self.sched = "fifo"
-        clock = time.monotonic
         self.state[0] = self.plant.state
-        last_progress = clock()
-        for k in range(self.n):
-            t_k = k * self.dt
-            sensed = self._sensed(t_k)
-            self._send(self.node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
-            self._record()  # tick k-1's rows, while the autopilot works on tick k
-            timed = k % WAIT_TIMED_EVERY == 0
-            t_wait = clock() if timed else 0.0
-            if not self._await_answer(k, t_k, sensed):
-                return EXIT_LOCKSTEP_LOST
-            if timed:
-                self.wait_s[k] = clock() - t_wait
-            self._apply_and_advance(k, self.node.command_now(), record=False)
-            if k % PROGRESS_EVERY == 0:
-                now = clock()
-                if now - last_progress > 0.5:
-                    print(f"progress {t_k + self.dt:.3f}", flush=True)
-                    last_progress = now
-        self._record()
-        # the end marker: the final state and tick n, which needs no answer
-        t_n = self.n * self.dt
-        self._send(self.node.publish(self.n, t_n, self._sensed(t_n), self.plant.actuators),
-                   self.n, t_n)
+        if not self.lockstep.run(self):
+            self.error = self.lockstep.error
+            return EXIT_LOCKSTEP_LOST
         return EXIT_OK
-
-    def _await_answer(self, k: int, t_k: float, sensed: list[float]) -> bool:
-        """Wait for the complete answer to tick k, publishing tick k again when it does not
-        come in time; False when the retransmissions ran out (``self.error`` says so).
-
-        Before the first answer the autopilot may still be starting (and its port or
-        connection not there yet): tick 0 is published again every START_RETRY_S until
-        --start-timeout-s; later ticks every --lockstep-timeout-s, --lockstep-retries times.
-        The timer is the wait's own timeout; the clock is read only when frames came that did
-        not complete the answer."""
-        a, node, clock = self.args, self.node, time.monotonic
-        interval = START_RETRY_S if k == 0 else a.lockstep_timeout_s
-        limit = int(a.start_timeout_s / START_RETRY_S) if k == 0 else a.lockstep_retries
-        retries = 0
-        deadline = None
-        wait = interval
-        while True:
-            pkts = self.transport.recv_batch(wait)
-            if pkts:
-                self._take(pkts, t_k, 0.0)
-                if node.command_ready(k):
-                    return True
-                now = clock()  # frames, but not (all of) the answer: wait for the rest
-                if deadline is None:
-                    deadline = now + interval
-                wait = deadline - now
-                if wait > 0.0:
-                    continue
-            retries += 1  # the interval passed without the answer
-            if k > 0:
-                node.lockstep_timeouts += 1
-            if retries > limit:
-                self.error = (f"lockstep lost at tick {k}: no answer after {retries - 1} "
-                              f"retransmissions")
-                return False
-            if k > 0:
-                self.events.append({"tick": k, "event": "lockstep retransmit"})
-            self._send(node.publish(k, t_k, sensed, self.plant.actuators), k, t_k)
-            deadline = None
-            wait = interval
 
     def run_realtime(self) -> int:
         """Timeline columns are sent at the end only: nothing in the loop may stall it. Waits
@@ -310,9 +266,10 @@ class PlantServer:
         """Command, integrate [t_k, t_k+1]; the rows of tick k are written now or, with
         ``record=False`` (lockstep), by :meth:`_record` once tick k+1 is out (the plant
         waits for the answer then; nothing in between changes what the rows hold)."""
-        self.plant.command(cmd)
-        self._row = (k, self.plant.gamma(), cmd)
-        self.plant.advance(self.dt)
+        plant = self.plant
+        plant.command(cmd)
+        self._row = (k, plant.actuators, plant.t_s, cmd)  # gamma from them, in _record
+        plant.advance(self.dt)
         self.k_done = k + 1
         if not all(map(math.isfinite, self.plant.state)):
             self._record()
@@ -324,9 +281,9 @@ class PlantServer:
         """The rows of the last tick advanced (see :meth:`_apply_and_advance`)."""
         if self._row is None:
             return
-        k, gamma, cmd = self._row
+        k, actuators, t_s, cmd = self._row
         self._row = None
-        self.gamma[k] = gamma
+        self.gamma[k] = self.plant.gamma_of(actuators, t_s)
         self.cmd_rx[k] = (cmd.upper_rudder_rad, cmd.lower_rudder_rad, cmd.port_stern_rad,
                           cmd.stbd_stern_rad, cmd.x_prop_n, cmd.k_prop_nm)
         self.state[k + 1] = self.plant.state
@@ -368,7 +325,7 @@ class PlantServer:
         if self.timeline.enabled:
             self.timeline.static_path("/world/path", self.state[: n + 1, :3])
             s = self.state[n]
-            q = mc.euler_to_quaternion(s[3], s[4], s[5])  # (w, x, y, z)
+            q = euler_to_quaternion(s[3], s[4], s[5])  # (w, x, y, z)
             self.timeline.pose("/world/vehicle_pose", n, n * self.dt, s[:3],
                                (q[1], q[2], q[3], q[0]))
             for ev in self.events:
@@ -435,7 +392,7 @@ def main(argv: list[str] | None = None) -> int:
     except ArithmeticError as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_SIM_ERROR
-    except (TransportError, OSError, cc.ProtocolError) as exc:
+    except (TransportError, OSError, ProtocolError) as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_TRANSPORT
     finally:

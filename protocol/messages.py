@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import NamedTuple
 
 __all__ = [
     "PROTOCOL_VERSION",
@@ -306,11 +307,11 @@ class DecodeStatus(enum.Enum):
     __hash__ = object.__hash__
 
 
-@_frozen
-class Decoded:
+class Decoded(NamedTuple):
     """One decoded frame or packet. ``message`` is None unless the payload passed CRC and range
     checks; ``counter`` is the alive counter (CAN) or sequence number (MAVLink) whenever the
-    CRC passed."""
+    CRC passed. (A named tuple, not a dataclass: receivers make one per frame, and a tuple is
+    made in half the time.)"""
     status: DecodeStatus
     message: object | None
     counter: int | None

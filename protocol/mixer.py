@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from protocol.errors import ProtocolError
 from protocol.messages import FinCommand, FinFeedback
 
-__all__ = ["FIN_LIMIT_RAD", "Deflection", "mix", "unmix", "within_limit"]
+__all__ = ["FIN_LIMIT_RAD", "Deflection", "mix", "mix_angles", "unmix", "unmix_angles",
+           "within_limit"]
 
 FIN_LIMIT_RAD = math.radians(15.0)  # mechanical limit of every fin
 
@@ -35,19 +36,38 @@ class Deflection:
     delta_s_rad: float
 
 
+_INF = math.inf
+
+
 def _finite(name: str, value: float) -> float:
+    if type(value) is float and -_INF < value < _INF:  # the common case, checked first
+        return value
     if not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ProtocolError(f"{name} must be a finite number, got {value!r}")
     return float(value)
 
 
+def mix_angles(delta_r_rad: float, delta_s_rad: float) -> tuple[float, float, float, float]:
+    """The mixer's arithmetic on plain numbers, unchecked: (upper, lower, port, stbd) =
+    (delta_r, delta_r, delta_s, delta_s). For values already checked; :func:`mix` checks."""
+    return delta_r_rad, delta_r_rad, delta_s_rad, delta_s_rad
+
+
+def unmix_angles(upper: float, lower: float, port: float,
+                 stbd: float) -> tuple[float, float]:
+    """The unmixer's arithmetic on plain numbers, unchecked: (delta_r, delta_s) =
+    ((upper + lower) / 2, (port + stbd) / 2). For values known finite (the plant's actuator
+    outputs, a record's columns); :func:`unmix` checks."""
+    return 0.5 * (upper + lower), 0.5 * (port + stbd)
+
+
 def mix(delta_r_rad: float, delta_s_rad: float) -> FinCommand:
     """The fin command for deflections ``(delta_r, delta_s)``: upper = lower = delta_r,
     port = stbd = delta_s. No saturation; non-finite input raises ProtocolError."""
-    dr = _finite("delta_r_rad", delta_r_rad)
-    ds = _finite("delta_s_rad", delta_s_rad)
-    return FinCommand(upper_rudder_rad=dr, lower_rudder_rad=dr, port_stern_rad=ds,
-                      stbd_stern_rad=ds)
+    up, lo, po, st = mix_angles(_finite("delta_r_rad", delta_r_rad),
+                                _finite("delta_s_rad", delta_s_rad))
+    return FinCommand(upper_rudder_rad=up, lower_rudder_rad=lo, port_stern_rad=po,
+                      stbd_stern_rad=st)
 
 
 def unmix(fins: FinCommand | FinFeedback) -> Deflection:
@@ -56,7 +76,8 @@ def unmix(fins: FinCommand | FinFeedback) -> Deflection:
     lo = _finite("lower_rudder_rad", fins.lower_rudder_rad)
     po = _finite("port_stern_rad", fins.port_stern_rad)
     st = _finite("stbd_stern_rad", fins.stbd_stern_rad)
-    return Deflection(delta_r_rad=0.5 * (up + lo), delta_s_rad=0.5 * (po + st))
+    dr, ds = unmix_angles(up, lo, po, st)
+    return Deflection(delta_r_rad=dr, delta_s_rad=ds)
 
 
 def within_limit(fins: FinCommand | FinFeedback, limit_rad: float = FIN_LIMIT_RAD) -> bool:

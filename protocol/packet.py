@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Sequence
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 from protocol.messages import Decoded, DecodeStatus, Tick
+
+if TYPE_CHECKING:
+    from protocol.kinds import Kind
 
 __all__ = ["Link", "LinkAdapter", "Packet"]
 
@@ -43,11 +46,19 @@ class LinkAdapter(Protocol):
     ``tick`` is the tick the messages belong to or answer (a link that names it otherwise than
     the messages do, MAVLink, needs it). ``decode(packet)``: a list of :class:`Decoded` whose
     messages are in the same vocabulary on both links. ``components(packet)``: the fault
-    components (``hil.faults``) the packet carries. ``counts``: statuses seen."""
+    components (``hil.faults``) the packet carries. ``counts``: statuses seen.
+    ``cycle_ms(kind)``: how often the link carries a :class:`protocol.kinds.Kind` (0: with
+    every tick; None: not at all), the schedule a node publishes on. ``units(messages)``:
+    ``messages`` grouped into what one packet carries (CAN: each alone; MAVLink: a datagram's
+    group), so a node that cannot encode one unit still sends the others."""
     link: Link
     counts: dict[DecodeStatus, int]
 
     def carries(self, message_type: type) -> bool: ...
+
+    def cycle_ms(self, kind: Kind) -> float | None: ...
+
+    def units(self, messages: Sequence[object]) -> list[list[object]]: ...
 
     def encode(self, messages: Sequence[object], *, tick: Tick | None = None,
                lockstep: bool = True) -> list[Packet]: ...

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from hil.faults import FaultError, FaultInjector, parse_fault, side_of
+from protocol.packet import Packet
 
 
 @pytest.mark.parametrize("bad", ["drop", "explode:nav_depth", "drop:nav_sonar",
@@ -23,7 +24,7 @@ def test_sides():
 
 
 def _pkts(n=10):
-    return [(0x103, bytes([i]) * 8) for i in range(n)]
+    return [Packet.can(0x103, bytes([i]) * 8) for i in range(n)]
 
 
 def comp(_):
@@ -47,7 +48,7 @@ def test_duplicate_corrupt_delay():
     assert len(d.apply_packets(0, 0, _pkts(3), comp)) == 6
     c = FaultInjector.from_specs(["corrupt:nav_depth"], "plant")
     out = c.apply_packets(0, 0, _pkts(5), comp)
-    for (_, a), (_, b) in zip(out, _pkts(5)):
+    for (_, _, a), (_, _, b) in zip(out, _pkts(5)):
         assert bin(int.from_bytes(a, "little") ^ int.from_bytes(b, "little")).count("1") == 1
     late = FaultInjector.from_specs(["delay:nav_depth:ticks=2"], "plant")
     assert late.apply_packets(0, 0, _pkts(2), comp) == []
@@ -97,7 +98,7 @@ def test_reset_forgets_held_frames_and_stuck_values():
     the old run must not leak into it."""
     inj = FaultInjector.from_specs(["delay:ap_fincmd:ticks=3", "stuck:ap_thrustercmd"],
                                    "autopilot")
-    assert inj.apply_packets(0.0, 0, ["old"], lambda p: "ap_fincmd") == []
+    assert inj.apply_packets(0.0, 0, [Packet.can(0x20, b"old")], lambda p: "ap_fincmd") == []
     assert inj.apply_values(0.0, [5.0, 0.0, 0.0, 0.0], sensors=False)[0] == 5.0
     inj.reset()
     assert inj.apply_packets(0.03, 3, [], lambda p: "ap_fincmd") == []  # "old" is gone

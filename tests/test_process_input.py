@@ -11,6 +11,7 @@ import pytest
 from autopilot.config import ConfigError
 from autopilot.process import AutopilotProcess
 from autopilot.process import build_parser as ap_parser
+from hil.scenario import load_scenario
 from plant_server.server import PlantServer
 from plant_server.server import build_parser as plant_parser
 
@@ -26,13 +27,25 @@ def _scenario(tmp_path: Path, old: str, new: str) -> str:
     return str(p)
 
 
-BAD_SCENARIOS = [
+#: what both processes read: [scenario] duration_s
+BAD_FOR_BOTH = [
     ("duration_s = 10.0", "duration_s = inf", "duration_s"),
     ("duration_s = 10.0", "duration_s = -1.0", "duration_s"),
     ('[scenario]\nname = "smoke_10s"\nduration_s = 10.0', "scenario = 5", "[scenario]"),
+]
+#: the autopilot's sections (the plant never reads them)
+BAD_FOR_AUTOPILOT = [
     ("u_min_m_s = 0.3", "u_min_m_s = 0.0", "u_min_m_s"),
     ("theta_bar_deg = 20.0", "theta_bar_deg = 95.0", "theta_bar_deg"),
 ]
+#: the plant's sections (plant_server.scenario; the autopilot never reads them)
+BAD_FOR_PLANT = [
+    ("substeps = 1", "substeps = 0", "substeps"),
+    ("[initial_state]\nu_m_s = 1.54", "[initial_state]\nu_m_s = 1.54\nspeed = 2", "speed"),
+    ("[initial_state]\nu_m_s = 1.54", "[initial_state]\nu_m_s = nan", "u_m_s"),
+    ("rate_hz = 100", "rate_hz = -100", "rate_hz"),
+]
+BAD_SCENARIOS = BAD_FOR_BOTH + BAD_FOR_AUTOPILOT
 
 
 @pytest.mark.parametrize("old,new,named", BAD_SCENARIOS)
@@ -43,7 +56,7 @@ def test_the_autopilot_rejects_a_bad_scenario(old, new, named, tmp_path):
         AutopilotProcess(args)
 
 
-@pytest.mark.parametrize("old,new,named", BAD_SCENARIOS)
+@pytest.mark.parametrize("old,new,named", BAD_FOR_BOTH + BAD_FOR_PLANT)
 def test_the_plant_rejects_a_bad_scenario(old, new, named, tmp_path):
     path = _scenario(tmp_path, old, new)
     args = plant_parser().parse_args(["--scenario", path, "--out", str(tmp_path / "o"), *MAV])
@@ -65,9 +78,33 @@ def test_a_table_that_is_not_a_table_is_named(tmp_path):
         PlantServer(args)
     q = tmp_path / "bad2.toml"
     q.write_text(SMOKE.read_text().replace("[acceptance]\n", "[acceptance]\nwhen = 4\n", 1))
-    args = plant_parser().parse_args(["--scenario", str(q), "--out", str(tmp_path / "o"), *MAV])
-    with pytest.raises(ValueError, match=r"acceptance.when\] must be a table"):
-        PlantServer(args)
+    with pytest.raises(ConfigError, match=r"acceptance.when\] must be a table"):
+        load_scenario(q)  # the acceptance is the run's (hil), neither process reads it
+
+
+@pytest.mark.parametrize("old,new,named", BAD_FOR_AUTOPILOT + BAD_FOR_PLANT)
+def test_the_whole_scenario_is_checked_once_by_hil(old, new, named, tmp_path):
+    """hil.scenario composes both parsers: what either process rejects, the run rejects
+    before anything starts, naming the key and the file."""
+    with pytest.raises(ConfigError, match=named) as exc:
+        load_scenario(_scenario(tmp_path, old, new))
+    assert "bad.toml" in str(exc.value)
+
+
+@pytest.mark.parametrize("old,new,named", BAD_FOR_AUTOPILOT)
+def test_the_plant_does_not_read_the_autopilots_sections(old, new, named, tmp_path):
+    from hil.transports.mavlink_udp import free_udp_ports
+
+    path = _scenario(tmp_path, old, new)
+    mav = ["--link", "mavlink", *(x for pair in zip(("--mavlink-port", "--mavlink-peer-port"),
+                                                    map(str, free_udp_ports(2))) for x in pair)]
+    args = plant_parser().parse_args(["--scenario", path, "--out", str(tmp_path / "o"), *mav,
+                                      "--no-rerun"])
+    server = PlantServer(args)
+    try:
+        assert server.n == 1000 and server.rate == 100.0
+    finally:
+        server.transport.close()
 
 
 @pytest.mark.parametrize("parser", [ap_parser, plant_parser])

@@ -1,8 +1,7 @@
 """The kind table (protocol/kinds.py): every frame of the DBC and every message of the MAVLink
 sample in it once, the sensor kinds' state indices disjoint and complete over the 12 states,
-lookups, agreement with the copies the autopilot and the fault injector still keep (until they
-read the table; the plant's sensor frames are compared in test_protocol_packet.py), and the
-generated C header."""
+lookups, the fault injector's components and value indices read from it, and the generated C
+header."""
 
 from __future__ import annotations
 
@@ -13,7 +12,6 @@ import shutil
 import cantools
 import pytest
 
-from autopilot import bus_nodes as ap_nodes
 from hil import faults
 from hil.protocol_tools import cbuild
 from protocol import kinds
@@ -124,7 +122,7 @@ def test_from_state_and_write_state_round_trip():
         kind("tick").from_state([0.0] * 12)
 
 
-# --- the copies that still exist elsewhere (they are to read the table; until then, equal) -----
+# --- what reads the table ----------------------------------------------------------------------
 
 def test_fault_components_and_value_indices_are_the_tables():
     assert kinds.COMPONENTS + ("*",) == faults.COMPONENTS
@@ -134,8 +132,16 @@ def test_fault_components_and_value_indices_are_the_tables():
         assert faults.side_of(faults.parse_fault(f"drop:{k.component}")) == (k.side,)
 
 
-def test_the_autopilots_sensor_kinds_are_the_tables():
-    assert ap_nodes.SENSOR_KINDS == kinds.SENSOR_NAMES
+def test_the_autopilot_node_caches_the_tables_sensor_kinds():
+    from autopilot.node import SensorCache
+
+    cache = SensorCache()
+    assert tuple(cache.last_tick) == kinds.SENSOR_NAMES
+    for k in SENSORS:
+        msg = k.from_state([0.1 * i for i in range(12)])
+        assert cache.update(msg, 0.0)
+    assert cache.x == [0.1 * i for i in range(12)]
+    assert not cache.update(Tick(0, 0.0), 0.0)
 
 
 # --- the C header --------------------------------------------------------------------------------

@@ -4,13 +4,14 @@ the nodes send today, all-or-none encoding, fault components, and the command's 
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import pytest
 
-from autopilot.bus_nodes import MavlinkAutopilotNode
+from autopilot.node import AutopilotNode
 from plant_server.actuators import ActuatorState
-from plant_server.bus_nodes import CanPlantNode, MavlinkPlantNode
+from plant_server.node import PlantNode
 from plant_server.params import default_params
 from protocol import kinds
 from protocol.can import CanLink
@@ -72,16 +73,62 @@ def test_both_adapters_offer_the_same_interface():
 
 # --- CAN -----------------------------------------------------------------------------------------
 
+#: sha256 of what the plant's and the autopilot's nodes sent for 25 ticks (below) before they
+#: were one link-agnostic node per side (CanPlantNode / MavlinkPlantNode and the autopilot's):
+#: the rewrite on the link adapters sends the same bytes
+NODE_BYTES_SHA256 = {
+    "can": "9b53dba3c3be3b373145fd076e2696f05ce466f995c3dabc29b2caedd89f9d85",
+    "mavlink": "92c17992be36f6b6d0eaf518642c07ee6124d150ccf3baeb58e429147bdb93ee",
+}
+
+
+@pytest.mark.parametrize("name", ["can", "mavlink"])
+def test_the_nodes_send_the_bytes_of_the_nodes_before_them(name):
+    links = (CanLink(), CanLink()) if name == "can" else (MavlinkLink(PLANT_ID),
+                                                           MavlinkLink(AUTOPILOT_ID))
+    plant, ap = PlantNode(links[0], default_params(), 100.0), AutopilotNode(links[1], 100.0)
+    h = hashlib.sha256()
+    enc = (lambda x: repr((x.id, x.data))) if name == "can" else (lambda x: repr(x.data))
+    for k in range(25):
+        sensed = [1.0 + k, 2.0 - k, 3.0 + 0.01 * k, 0.1, -0.05, 3.5 + 0.1 * k, 1.5, 0.01,
+                  -0.02, 0.001, 0.002, -0.003]
+        a = ActuatorState(0.01 * k, 0.012 * k, -0.02 * k, -0.021 * k, 3.0 * k, -0.1 * k)
+        for x in plant.publish(k, k * 0.01, sensed, a):
+            h.update(enc(x).encode())
+        for x in ap.commands((5.0 + k, 0.1, 0.05 - 0.001 * k, -0.02), k, k * 0.01):
+            h.update(enc(x).encode())
+        if k % 10 == 0:
+            for x in ap.status(1, 0, 0, k):
+                h.update(enc(x).encode())
+    assert h.hexdigest() == NODE_BYTES_SHA256[name]
+
+
 def test_can_link_sends_the_plant_nodes_bytes():
     """The frames of the sensor kinds and the tick, built from the kind table, are byte for
-    byte the CAN plant node's (tick 1: no position, feedback or heartbeats are due)."""
-    node = CanPlantNode(default_params(), 100.0)
+    byte the plant node's (tick 1: no position, feedback or heartbeats are due)."""
+    node = PlantNode(CanLink(), default_params(), 100.0)
     link = CanLink()
     node.publish(0, 0.0, SENSED, ActuatorState())
     link.encode(_sensors_and_tick(0, 0.0))  # same counters as the node's after tick 0
     sent = node.publish(1, 0.01, SENSED, ActuatorState())
     msgs = [m for m in _sensors_and_tick(1, 0.01) if kinds.kind(type(m)).name != "position"]
-    assert [(p.id, p.data) for p in link.encode(msgs)] == sent
+    assert link.encode(msgs) == sent
+
+
+def test_the_links_schedules_and_units():
+    """cycle_ms: the DBC's cycle on CAN; on MAVLink the sample and the answer with every tick,
+    the feedback and the AP status on their frames' cycle, the other nodes' status not at all.
+    units: what one packet carries."""
+    can, mav = CanLink(), MavlinkLink(PLANT_ID)
+    for k in kinds.KINDS:
+        assert can.cycle_ms(k) == k.info.cycle_time_ms
+    assert [mav.cycle_ms(kinds.kind(n)) for n in (
+        "depth", "position", "tick", "fin_command", "fin_feedback", "ap_status",
+        "fin_status")] == [0.0, 0.0, 0.0, 0.0, 20.0, 100.0, None]
+    msgs = [FinFeedback(0.0, 0.0, 0.0, 0.0), *_sensors_and_tick(0, 0.0),
+            ThrusterFeedback(0.0, 0.0), FinStatus(0, 0, 0)]
+    assert can.units(msgs) == [[m] for m in msgs]
+    assert mav.units(msgs) == [[msgs[0], msgs[-2]], msgs[1:-2], [msgs[-1]]]
 
 
 def test_can_link_round_trip_and_components():
@@ -111,14 +158,14 @@ def test_can_link_encodes_all_or_none():
 # --- MAVLink -------------------------------------------------------------------------------------
 
 def test_mavlink_link_sends_the_plant_nodes_datagrams():
-    node = MavlinkPlantNode(default_params(), 100.0)
+    node = PlantNode(MavlinkLink(PLANT_ID), default_params(), 100.0)
     link = MavlinkLink(PLANT_ID)
     a = ActuatorState(0.1, 0.12, -0.2, -0.21, 30.0, -1.5)
     sent = node.publish(0, 0.0, SENSED, a)
     fb = [FinFeedback(a.upper_rudder_rad, a.lower_rudder_rad, a.port_stern_rad,
                       a.stbd_stern_rad), ThrusterFeedback(a.x_prop_n, a.k_prop_nm)]
     packets = link.encode([*fb, *_sensors_and_tick(0, 0.0)])
-    assert [p.data for p in packets] == sent
+    assert packets == sent
     assert [link.components(p) for p in packets] == [
         ("fin_feedback", "thr_feedback"),
         ("nav_attitude", "nav_rates", "nav_velocity", "nav_depth", "nav_position", "sim_tick")]
@@ -147,9 +194,9 @@ def test_mavlink_command_answers_the_tick_by_its_time():
     plant.encode(_sensors_and_tick(tick.tick, tick.sim_time_s))
     fins, thr = mix(-0.05, 0.1), ThrusterCommand(30.0, -1.0, tick_echo_of(tick.tick))
     (cmd,) = ap.encode([fins, thr], tick=tick)
-    # the bytes the MAVLink autopilot node sends for the same answer
-    node = MavlinkAutopilotNode(100.0)
-    assert [cmd.data] == node.commands((30.0, -1.0, 0.1, -0.05), tick.tick, tick.sim_time_s)
+    # the bytes the autopilot node sends for the same answer
+    node = AutopilotNode(MavlinkLink(AUTOPILOT_ID), 100.0)
+    assert [cmd] == node.commands((30.0, -1.0, 0.1, -0.05), tick.tick, tick.sim_time_s)
     q = quantize_command(HilCommand(tick.sim_time_s, 30.0, -1.0, 0.1, -0.05))  # float32
     assert [d.message for d in plant.decode(cmd)] == [
         mix(q.delta_r_rad, q.delta_s_rad), ThrusterCommand(q.x_prop_n, q.k_prop_nm, 4464)]

@@ -31,6 +31,7 @@ from hil.orchestrate import run_processes
 from hil.scenario import load_scenario
 from hil.summary import build_summary
 from hil.transports.can_link import CanTransport
+from protocol.packet import Packet
 
 pytestmark = pytest.mark.socketcan
 SCEN = Path(__file__).resolve().parents[1] / "hil" / "scenarios"
@@ -185,7 +186,7 @@ def test_python_can_hands_over_error_and_remote_frames_and_the_transport_drops_t
             (True, False, 0x004), (False, True, 0x123), (False, False, 0x124)]
         assert got[0].data[1] == 0x10  # the error class bits arrive as sent
         assert [m.arbitration_id for m in _drain(quiet)] == [0x123, 0x124]  # no error frame
-        assert tp.recv(1.0) == (0x124, b"\x01\x02")
+        assert tp.recv(1.0) == Packet.can(0x124, b"\x01\x02")
         assert tp.recv(0.2) is None  # the error and remote frames were dropped, not queued
         assert tp.stats()["frames_received"] == 1
     finally:
@@ -205,7 +206,7 @@ def test_acceptance_filters_are_set_in_the_kernel():
             tx.send(can.Message(arbitration_id=fid, data=bytes([fid & 0xFF]),
                                 is_extended_id=False))
         assert [m.arbitration_id for m in _drain(flt)] == [0x100, 0x10F]
-        assert tp.recv(1.0) == (0x7F0, b"\xf0") and tp.recv(0.2) is None
+        assert tp.recv(1.0) == Packet.can(0x7F0, b"\xf0") and tp.recv(0.2) is None
     finally:
         flt.shutdown()
         tx.shutdown()
@@ -243,7 +244,9 @@ def test_a_run_ignores_error_and_remote_frames_on_the_bus(recorded_run):
     frame; the lockstep run still gives the in-process trajectory bit for bit."""
     sc, _, s, _, jam = recorded_run
     ref = build_summary(run_inproc(sc, make_quantizing_link("can", sc)), sc, "inproc")
-    assert jam.remote > 300 and jam.error == jam.remote  # it answered most of the run's frames
+    # it answered a good part of the run's ~600 frames (all of them on an idle machine; fewer
+    # when the lockstep loops in SCHED_FIFO outrun its thread on a loaded one)
+    assert jam.remote > 100 and jam.error == jam.remote
     assert s["trajectory_sha256"] == ref["trajectory_sha256"]
     assert s["bus"]["lost"] == 0 and s["bus"]["crc_faults"] == 0
     assert s["bus"]["frames_sent"] == s["bus"]["frames_received"]  # none of the jam counted

@@ -15,6 +15,8 @@ import pytest
 from hil.transports.can_link import CanTransport, TransportError
 from hil.transports.canhub import CanHubBus, HubServer, pack, unpack
 from hil.transports.mavlink_udp import UdpTransport, free_udp_ports
+from protocol.mavlink import MavlinkLink
+from protocol.packet import Packet
 
 
 def _exchange(a, b, frames):
@@ -24,7 +26,13 @@ def _exchange(a, b, frames):
     assert b.recv(0.05) is None
 
 
-FRAMES = [(0x100, bytes(range(8))), (0x020, b"\x01" * 8), (0x7FF, b"\xff" * 8)]
+FRAMES = [Packet.can(0x100, bytes(range(8))), Packet.can(0x020, b"\x01" * 8),
+          Packet.can(0x7FF, b"\xff" * 8)]
+PAIRS = [(p.id, p.data) for p in FRAMES]  # what the fast paths read: (id, data)
+
+
+def _dgrams(*data: bytes) -> list[Packet]:
+    return [MavlinkLink.packet(d) for d in data]
 
 
 def test_virtual_bus_inside_one_process():
@@ -89,8 +97,8 @@ def test_udp_pair_on_loopback():
     pa, pb = free_udp_ports(2)
     a, b = UdpTransport(pa, pb), UdpTransport(pb, pa)
     try:
-        a.send([b"hello", b"world"])
-        assert b.recv(1.0) == b"hello" and b.recv(1.0) == b"world"
+        a.send(_dgrams(b"hello", b"world"))
+        assert b.recv(1.0).data == b"hello" and b.recv(1.0).data == b"world"
         assert b.recv(0.05) is None
         assert a.sock.getsockname()[0] == "127.0.0.1"
     finally:
@@ -307,7 +315,7 @@ def test_hub_clients_take_the_local_socket_and_fall_back_to_tcp():
         while len(got) < 3 and time.monotonic() < deadline:
             frames, _ = tcp.drain_raw()
             got += frames
-        assert got == FRAMES
+        assert got == PAIRS
     finally:
         local.shutdown()
         tcp.shutdown()
@@ -422,11 +430,11 @@ def test_socketcan_path_reads_can_frames_and_passes_over_error_remote_and_extend
         frames, more = path.drain()
         assert frames == [(0x100, b"\x01\x02\x03"), (0x7FF, bytes(8))] and not more
         assert path.stats()["error_frames"] == 1 and path.stats()["other_frames"] == 2
-        path.send([(0x020, b"\xaa" * 8), (0x021, b"\xbb")], 0.0)  # one sendmmsg
+        path.send([Packet.can(0x020, b"\xaa" * 8), Packet.can(0x021, b"\xbb")], 0.0)  # one call
         assert kernel.recv(64) == CAN_FRAME.pack(0x020, 8, b"\xaa" * 8)
         assert kernel.recv(64) == CAN_FRAME.pack(0x021, 1, b"\xbb")
         with pytest.raises(can.CanOperationError):
-            path.send([(0x800, b"")], 0.0)  # not a standard id
+            path.send([Packet.can(0x800, b"")], 0.0)  # not a standard id
     finally:
         kernel.close()
         ours.close()
@@ -465,7 +473,7 @@ def test_multicast_path_is_python_cans_wire_format_and_survives_garbage():
         rx = _MulticastPath(bus_b)
         time.sleep(0.05)
         frames, _ = rx.drain()
-        assert frames == FRAMES
+        assert frames == PAIRS
         assert rx.stats()["bad_datagrams"] == 1 and rx.stats()["other_frames"] == 1
     finally:
         a.close()
@@ -476,12 +484,12 @@ def test_udp_transport_takes_every_queued_datagram_in_one_batch():
     pa, pb = free_udp_ports(2)
     a, b = UdpTransport(pa, pb), UdpTransport(pb, pa)
     try:
-        a.send([b"one", b"", b"two", b"three"])
+        a.send(_dgrams(b"one", b"", b"two", b"three"))
         got = []
         deadline = time.monotonic() + 2.0
         while len(got) < 3 and time.monotonic() < deadline:
             got += b.recv_batch(1.0)
-        assert got == [b"one", b"two", b"three"] and b.recv_batch(0.05) == []
+        assert got == _dgrams(b"one", b"two", b"three") and b.recv_batch(0.05) == []
         assert a.stats()["datagrams_sent"] == 3 and b.stats()["datagrams_received"] == 3
     finally:
         a.close()

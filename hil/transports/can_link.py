@@ -32,6 +32,9 @@ import can
 
 from hil.transports.fastpath import TransportError, fast_path
 from hil.transports.mmsg import Waiter
+from protocol.packet import Link, Packet
+
+_CAN, _new = Link.CAN, tuple.__new__
 
 MULTICAST_GROUP = "239.74.163.2"  # administratively scoped IPv4 group (with hop_limit = 0)
 
@@ -88,12 +91,12 @@ class CanTransport:
             self._fast.echoes = True
         self._more = False  # the last read may have left frames queued
         self._waiter: Waiter | None = None
-        self._pending: deque[tuple[int, bytes]] = deque()  # read, not yet handed out
+        self._pending: deque[Packet] = deque()  # read, not yet handed out
 
     # --- sending --------------------------------------------------------------------------
-    def send(self, frames: list[tuple[int, bytes]], timestamp: float = 0.0) -> None:
-        """Send frames in order; a bus error (the hub or the interface lost) is a
-        :class:`TransportError`."""
+    def send(self, frames: list[Packet], timestamp: float = 0.0) -> None:
+        """Send frames (CAN :class:`Packet` s) in order; a bus error (the hub or the interface
+        lost) is a :class:`TransportError`."""
         try:
             if self._fast is not None:
                 self._fast.send(frames, timestamp)
@@ -101,7 +104,7 @@ class CanTransport:
                 # takes them before it waits (one wake-up per tick fewer)
                 self._more = self._more or self._fast.echoes
             else:
-                for fid, data in frames:
+                for _, fid, data in frames:
                     self.bus.send(can.Message(arbitration_id=fid, data=data,
                                               is_extended_id=False, timestamp=timestamp))
         except can.CanError as exc:
@@ -111,13 +114,13 @@ class CanTransport:
         self.sent += len(frames)
 
     # --- receiving ------------------------------------------------------------------------
-    def recv(self, timeout: float | None) -> tuple[int, bytes] | None:
+    def recv(self, timeout: float | None) -> Packet | None:
         """The next frame from another node, or None after ``timeout``."""
         if not self._pending:
             self._pending.extend(self.recv_batch(timeout))
         return self._pending.popleft() if self._pending else None
 
-    def recv_batch(self, timeout: float | None) -> list[tuple[int, bytes]]:
+    def recv_batch(self, timeout: float | None) -> list[Packet]:
         """Every frame from other nodes that is pending, waiting at most about ``timeout``
         (None: for ever) for the first; [] when none came. A bus error is a
         :class:`TransportError`."""
@@ -134,16 +137,16 @@ class CanTransport:
         except OSError as exc:
             raise TransportError(f"CAN receive failed: {exc}") from exc
 
-    def _keep(self, frames: list[tuple[int, bytes]]) -> list[tuple[int, bytes]]:
+    def _keep(self, frames: list[tuple[int, bytes]]) -> list[Packet]:
+        """The frames of other nodes, as packets (counted)."""
         ignore = self.ignore_ids
-        if ignore:
-            n = len(frames)
-            frames = [f for f in frames if f[0] not in ignore]
-            self.echoes += n - len(frames)
-        self.received += len(frames)
-        return frames
+        n = len(frames)
+        out = [_new(Packet, (_CAN, i, d)) for i, d in frames if i not in ignore]
+        self.echoes += n - len(out)
+        self.received += len(out)
+        return out
 
-    def _recv_fast(self, timeout: float | None) -> list[tuple[int, bytes]]:
+    def _recv_fast(self, timeout: float | None) -> list[Packet]:
         fast = self._fast
         if self._more:  # frames may be queued already: no wait before the read
             frames, self._more = fast.drain()
@@ -185,9 +188,9 @@ class CanTransport:
                 if wait <= 0.0:
                     return []
 
-    def _recv_generic(self, timeout: float | None) -> list[tuple[int, bytes]]:
+    def _recv_generic(self, timeout: float | None) -> list[Packet]:
         """python-can's ``recv`` per frame: the first with ``timeout``, then what is queued."""
-        out: list[tuple[int, bytes]] = []
+        out: list[Packet] = []
         deadline = None if timeout is None else time.monotonic() + timeout
         wait = timeout
         while True:
@@ -204,7 +207,7 @@ class CanTransport:
                 self.echoes += 1
             elif not (msg.is_error_frame or msg.is_remote_frame):
                 self.received += 1
-                out.append((msg.arbitration_id, bytes(msg.data)))
+                out.append(Packet(_CAN, msg.arbitration_id, bytes(msg.data)))
             if out:
                 wait = 0.0
             elif deadline is not None:

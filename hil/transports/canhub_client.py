@@ -108,10 +108,11 @@ class CanHubBus(can.BusABC):
 
     # --- the raw path (no can.Message objects): what CanTransport uses on this backend ------
 
-    def send_raw(self, frames: list[tuple[int, bytes]], timestamp: float = 0.0) -> None:
-        """Send standard-id data frames (id, data) in one write."""
+    def send_raw(self, frames, timestamp: float = 0.0) -> None:
+        """Send standard-id data frames in one write: (id, data) pairs or anything whose last
+        two items are the id and the data (a :class:`protocol.packet.Packet`)."""
         rec = RECORD.pack
-        self._tx.extend(rec(timestamp, fid & ID_MASK, len(data), data) for fid, data in frames)
+        self._tx.extend([rec(timestamp, f[-2] & ID_MASK, len(f[-1]), f[-1]) for f in frames])
         if not self._batch:
             self.flush_tx_buffer()
 

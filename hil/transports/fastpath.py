@@ -13,8 +13,9 @@ tick's frames on the bus's own socket in as few system calls as the backend allo
 * ``udp_multicast`` (IPv4): python-can's datagrams (a msgpack map per frame, byte for byte
   what ``can.interfaces.udp_multicast`` sends), one ``sendmmsg`` / ``recvmmsg``.
 
-Each path has ``fileno()`` (to wait on), ``drain() -> (frames, more)`` (no waiting; ``more``:
-the read was full, read again before waiting), ``send(frames, timestamp)``, ``stats()`` and
+Each path has ``fileno()`` (to wait on), ``drain() -> (frames, more)`` (no waiting; frames as
+(id, data) pairs; ``more``: the read was full, read again before waiting), ``send(packets,
+timestamp)`` (:class:`protocol.packet.Packet` s), ``stats()`` and
 ``echoes`` (the bus hands a node its own frames back).
 Error, remote and extended frames are counted and passed over (the TORK bus is standard-id
 data frames); a datagram that is not a frame is counted, never raised.
@@ -25,11 +26,13 @@ from __future__ import annotations
 import select
 import struct
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import can
 
 from hil.transports.mmsg import MultiSocket
+from protocol.packet import Packet
 
 CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_ERR_FLAG = 0x80000000, 0x40000000, 0x20000000
 CAN_SFF_MASK = 0x7FF
@@ -64,7 +67,7 @@ class _HubPath:
         self.fileno = bus.fileno
         self.drain = bus.drain_raw
 
-    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+    def send(self, frames: Sequence[Packet], timestamp: float) -> None:
         self.bus.send_raw(frames, timestamp)
 
     def stats(self) -> dict:
@@ -115,13 +118,13 @@ class _SocketcanPath(_DatagramPath):
             out.append((can_id & CAN_SFF_MASK, d[8:8 + n]))
         return out, more
 
-    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+    def send(self, frames: Sequence[Packet], timestamp: float) -> None:
         pack = CAN_FRAME.pack
-        for fid, data in frames:
+        for _, fid, data in frames:
             if len(data) > 8 or not 0 <= fid <= CAN_SFF_MASK:
                 raise can.CanOperationError(f"not a classic standard-id frame: {fid:#x} "
                                             f"with {len(data)} bytes")
-        self._send_all([pack(fid, len(data), data) for fid, data in frames])
+        self._send_all([pack(fid, len(data), data) for _, fid, data in frames])
 
     def stats(self) -> dict:
         return {"error_frames": self.error_frames, "other_frames": self.other_frames,
@@ -173,10 +176,10 @@ class _MulticastPath(_DatagramPath):
                           "data": data, "is_fd": False, "bitrate_switch": False,
                           "error_state_indicator": False})
 
-    def send(self, frames: list[tuple[int, bytes]], timestamp: float) -> None:
+    def send(self, frames: Sequence[Packet], timestamp: float) -> None:
         """One datagram per frame, all in one ``sendmmsg``."""
         dg = self.datagram
-        self._send_all([dg(fid, data, timestamp) for fid, data in frames])
+        self._send_all([dg(fid, data, timestamp) for _, fid, data in frames])
 
     def stats(self) -> dict:
         return {"bad_datagrams": self.bad_datagrams, "other_frames": self.other_frames,

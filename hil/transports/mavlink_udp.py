@@ -15,6 +15,10 @@ import socket
 import time
 
 from hil.transports.mmsg import MultiSocket, Waiter
+from protocol.mavlink import MavlinkLink
+from protocol.packet import Packet
+
+_packet = MavlinkLink.packet
 
 HOST = "127.0.0.1"
 MAX_DATAGRAM = 1 << 16
@@ -47,16 +51,17 @@ class UdpTransport:
         self.waiter = Waiter(self.ms.fd)
         self._probe = bytearray(MAX_DATAGRAM)  # the spin's receive buffer
         self._more = False
-        self._pending: collections.deque[bytes] = collections.deque()
+        self._pending: collections.deque[Packet] = collections.deque()
         self.sent = 0
         self.received = 0
         self.bytes_sent = 0
         self.bytes_received = 0
         self.dropped_tx = 0  # datagrams the socket did not take (buffer full)
 
-    def send(self, datagrams: list[bytes], timestamp: float = 0.0) -> None:
-        """Send the non-empty datagrams in order, in one system call."""
-        out = [d for d in datagrams if d]
+    def send(self, datagrams: list[Packet], timestamp: float = 0.0) -> None:
+        """Send the non-empty datagrams (MAVLink :class:`Packet` s) in order, in one system
+        call."""
+        out = [p.data for p in datagrams if p.data]
         if not out:
             return
         n = self.ms.send_all(out)
@@ -65,13 +70,13 @@ class UdpTransport:
         self.sent += len(out)
         self.bytes_sent += sum(map(len, out))
 
-    def recv(self, timeout: float | None) -> bytes | None:
+    def recv(self, timeout: float | None) -> Packet | None:
         """The next datagram, or None after ``timeout``."""
         if not self._pending:
             self._pending.extend(self.recv_batch(timeout))
         return self._pending.popleft() if self._pending else None
 
-    def recv_batch(self, timeout: float | None) -> list[bytes]:
+    def recv_batch(self, timeout: float | None) -> list[Packet]:
         """Every datagram queued, waiting at most ``timeout`` (None: for ever) for the first;
         [] when none came."""
         if self._pending:
@@ -104,10 +109,10 @@ class UdpTransport:
             if out or timeout is not None:
                 return self._count(out)
 
-    def _count(self, out: list[bytes]) -> list[bytes]:
+    def _count(self, out: list[bytes]) -> list[Packet]:
         self.received += len(out)
         self.bytes_received += sum(map(len, out))
-        return out
+        return [_packet(d) for d in out]
 
     def close(self) -> None:
         self.sock.close()

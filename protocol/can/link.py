@@ -7,11 +7,13 @@ from collections.abc import Sequence
 
 from protocol.can.codec import TorkCanCodec, default_codec
 from protocol.can.counters import E2EReceiver, E2ESender
-from protocol.kinds import kind
+from protocol.kinds import Kind, kind
 from protocol.messages import Decoded, Tick
 from protocol.packet import Link, Packet
 
 __all__ = ["CanLink"]
+
+_new, _CAN = tuple.__new__, Link.CAN
 
 
 class CanLink:
@@ -39,14 +41,22 @@ class CanLink:
             return False
         return True
 
+    def cycle_ms(self, k: Kind) -> float | None:
+        """The frame's ``GenMsgCycleTime`` in the DBC, ms (every kind is a frame of its own)."""
+        return float(self.codec.info(k.frame).cycle_time_ms)
+
+    def units(self, messages: Sequence[object]) -> list[list[object]]:
+        """Every message is a unit of its own (one frame each)."""
+        return [[m] for m in messages]
+
     def encode(self, messages: Sequence[object], *, tick: Tick | None = None,
                lockstep: bool = True) -> list[Packet]:
         """One frame per message, in order; the counters advance only if all encode."""
-        return [Packet(Link.CAN, i, d) for i, d in self.sender.encode_all(list(messages))]
+        return [_new(Packet, (_CAN, i, d)) for i, d in self.sender.encode_all(messages)]
 
     def decode(self, packet: Packet) -> list[Decoded]:
         """The frame with its E2E status (counted in :attr:`counts`)."""
-        return [self.receiver.receive(packet.id, packet.data)]
+        return [self.receiver.receive(packet[1], packet[2])]
 
     def components(self, packet: Packet) -> tuple[str, ...]:
         c = self._component.get(packet.id)

@@ -18,15 +18,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from protocol.errors import ProtocolError
-from protocol.kinds import KINDS, SENSOR_NAMES, components_of_mavlink, kind
+from protocol.kinds import KINDS, SENSOR_NAMES, Kind, Role, components_of_mavlink, kind
 from protocol.mavlink.assembler import SampleAssembler
 from protocol.mavlink.decoder import MavlinkDecoder
 from protocol.mavlink.encoder import MavlinkEncoder
-from protocol.mavlink.framing import message_id, message_ids
+from protocol.mavlink.framing import HEADER_LEN, MAGIC_V2, message_id, message_ids
 from protocol.messages import (
     ApStatus,
     Decoded,
     DecodeStatus,
+    FinCommand,
     HilActuatorFeedback,
     HilCommand,
     HilNav,
@@ -36,7 +37,7 @@ from protocol.messages import (
     Tick,
     tick_echo_of,
 )
-from protocol.mixer import mix, unmix
+from protocol.mixer import mix_angles, unmix_angles
 from protocol.numbers import round_half_away
 from protocol.packet import Link, Packet
 
@@ -50,7 +51,10 @@ DATAGRAMS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("status", ("ap_status",)),
 )
 _CARRIED = {k.message_type for k in KINDS if k.mavlink}
+_GROUP_OF = {name: group for group, names in DATAGRAMS for name in names}
+_NAME_OF = {k.message_type: k.name for k in KINDS if k.mavlink}
 _REMEMBERED_TICKS = 256
+_new, _MAV = tuple.__new__, Link.MAVLINK
 
 
 class MavlinkLink:
@@ -63,6 +67,7 @@ class MavlinkLink:
         self.decoder = MavlinkDecoder(fast=fast)
         self.assembler = SampleAssembler()
         self._published: dict[int, int] = {}  # time_usec -> tick of the samples sent
+        self._plans: dict[tuple[type, ...], tuple] = {}  # message types -> _plan
 
     @property
     def counts(self):
@@ -71,60 +76,87 @@ class MavlinkLink:
     def carries(self, message_type: type) -> bool:
         return message_type in _CARRIED
 
+    def cycle_ms(self, k: Kind) -> float | None:
+        """How often the link carries kind ``k``, ms: the sample (sensors and tick) and the
+        answer with every tick (0), the feedback and the AP status on the DBC cycle of their
+        CAN frames; None for a kind the link does not carry (the other nodes' status)."""
+        if k.message_type not in _CARRIED:
+            return None
+        if k.role in (Role.SENSOR, Role.TICK, Role.COMMAND):
+            return 0.0
+        return float(k.info.cycle_time_ms)
+
+    def units(self, messages: Sequence[object]) -> list[list[object]]:
+        """``messages`` grouped into the datagrams they travel in (:data:`DATAGRAMS` order);
+        a message the link does not carry is a unit of its own (it cannot be encoded)."""
+        groups: dict[str, list[object]] = {}
+        alone: list[list[object]] = []
+        for m in messages:
+            if type(m) not in _CARRIED:
+                alone.append([m])
+            else:
+                groups.setdefault(_GROUP_OF[kind(type(m)).name], []).append(m)
+        return [groups[g] for g, _ in DATAGRAMS if g in groups] + alone
+
     @staticmethod
     def packet(datagram: bytes | bytearray) -> Packet:
         """A received datagram as a :class:`Packet` (id: its first message id, -1 if none)."""
         data = bytes(datagram)
-        ids = message_ids(data)
-        return Packet(Link.MAVLINK, ids[0] if ids else -1, data)
+        ok = len(data) >= HEADER_LEN and data[0] == MAGIC_V2
+        return _new(Packet, (_MAV, message_id(data) if ok else -1, data))
 
     def encode(self, messages: Sequence[object], *, tick: Tick | None = None,
                lockstep: bool = True) -> list[Packet]:
         """One datagram per group present in ``messages``, all or none (ProtocolError for a
         message the link does not carry, an incomplete group, or feedback or a command
-        without a ``tick``)."""
-        by_name: dict[str, object] = {}
-        for m in messages:
-            if type(m) not in _CARRIED:
-                raise ProtocolError(f"not carried by the MAVLink link: {m!r}")
-            name = kind(type(m)).name
-            if name in by_name:
-                raise ProtocolError(f"two {name} messages in one encode")
-            by_name[name] = m
+        without a ``tick``). How a list of these message types is grouped is worked out once
+        per list of types (:func:`_plan`) and kept."""
+        key = tuple(map(type, messages))
+        plan = self._plans.get(key)
+        if plan is None:
+            plan = _plan(key)  # raises for what cannot be encoded
+            if len(self._plans) < _PLANS_KEPT:
+                self._plans[key] = plan
+        datagrams, tick_at = plan
+        if tick_at is not None:
+            tick = messages[tick_at]  # the messages' own tick names the tick
         mav = self.encoder._mav
         seq = mav.seq
         try:
-            out = [self._datagram(group, names, by_name, tick, lockstep)
-                   for group, names in DATAGRAMS if by_name.keys() & set(names)]
+            out = [build(self, messages, at, tick, lockstep) for build, at in datagrams]
         except Exception:
             mav.seq = seq  # all or none: no sequence number spent
             raise
-        return [Packet(Link.MAVLINK, message_id(d), d) for d in out]
+        return [_new(Packet, (_MAV, message_id(d), d)) for d in out]
 
-    def _datagram(self, group: str, names: tuple[str, ...], m: dict[str, object],
-                  tick: Tick | None, lockstep: bool) -> bytes:
-        missing = [n for n in names if n not in m]
-        if missing:
-            raise ProtocolError(f"MAVLink {group} datagram: missing {missing}")
-        t = m.get("tick", tick)
-        if group == "sample":
-            s = PlantSample(*(m[n] for n in ("tick", *SENSOR_NAMES)))
-            data = self.encoder.sample(s)
-            published = self._published
-            published[round_half_away(s.tick.sim_time_s * 1e6)] = s.tick.tick
-            if len(published) > _REMEMBERED_TICKS:
-                del published[next(iter(published))]
-            return data
-        if group == "status":
-            return self.encoder.ap_status(m["ap_status"])
-        if not isinstance(t, Tick):
-            raise ProtocolError(f"MAVLink {group} datagram: needs the tick it belongs to")
-        if group == "feedback":
-            return self.encoder.actuator_feedback(HilActuatorFeedback(
-                t.tick, t.sim_time_s, m["fin_feedback"], m["thruster_feedback"]))
-        d, thr = unmix(m["fin_command"]), m["thruster_command"]
-        return self.encoder.command(HilCommand(t.sim_time_s, thr.x_prop_n, thr.k_prop_nm,
-                                               d.delta_s_rad, d.delta_r_rad, lockstep))
+    def _sample(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
+        t = m[at[0]]
+        data = self.encoder.sample(PlantSample(t, m[at[1]], m[at[2]], m[at[3]], m[at[4]],
+                                               m[at[5]]))
+        published = self._published
+        published[round_half_away(t.sim_time_s * 1e6)] = t.tick
+        if len(published) > _REMEMBERED_TICKS:
+            del published[next(iter(published))]
+        return data
+
+    def _status(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
+        return self.encoder.ap_status(m[at[0]])
+
+    def _feedback(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
+        if not isinstance(tick, Tick):
+            raise ProtocolError("MAVLink feedback datagram: needs the tick it belongs to")
+        return self.encoder.actuator_feedback(HilActuatorFeedback(
+            tick.tick, tick.sim_time_s, m[at[0]], m[at[1]]))
+
+    def _command(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
+        if not isinstance(tick, Tick):
+            raise ProtocolError("MAVLink command datagram: needs the tick it belongs to")
+        f, thr = m[at[0]], m[at[1]]
+        # the encoder refuses what is not finite: the mixer's arithmetic needs no check here
+        dr, ds = unmix_angles(f.upper_rudder_rad, f.lower_rudder_rad, f.port_stern_rad,
+                              f.stbd_stern_rad)
+        return self.encoder.command(HilCommand(tick.sim_time_s, thr.x_prop_n, thr.k_prop_nm,
+                                               ds, dr, lockstep))
 
     def decode(self, packet: Packet) -> list[Decoded]:
         """The datagram's messages in the CAN vocabulary: a complete sample as the five sensor
@@ -132,36 +164,70 @@ class MavlinkLink:
         in ``assembler.mismatches``); feedback as FinFeedback and ThrusterFeedback; a command
         as FinCommand and ThrusterCommand; packets without a message as they are."""
         out: list[Decoded] = []
-        for d in self.decoder.feed(packet.data):
-            m = d.message
-            if m is None or isinstance(m, ApStatus):
-                out.append(d)
-            elif isinstance(m, (HilState, HilNav)):
-                self.assembler.push(d)
-            elif isinstance(m, Tick):
-                s = self.assembler.push(d)
+        push = self.assembler.push
+        for d in self.decoder.feed(packet[2]):
+            t = type(d.message)
+            if t is HilState or t is HilNav:
+                push(d)
+            elif t is Tick:
+                s = push(d)
                 if s is not None:
-                    out += [Decoded(d.status, x, d.counter) for x in
-                            (s.attitude, s.rates, s.velocity, s.depth, s.position, s.tick)]
+                    st, c = d.status, d.counter
+                    out += [Decoded(st, s.attitude, c), Decoded(st, s.rates, c),
+                            Decoded(st, s.velocity, c), Decoded(st, s.depth, c),
+                            Decoded(st, s.position, c), Decoded(st, s.tick, c)]
                 elif d.status is DecodeStatus.REPEATED_COUNTER:
                     out.append(d)
-            elif isinstance(m, HilActuatorFeedback):
+            elif t is HilActuatorFeedback:
+                m = d.message
                 out += [Decoded(d.status, m.fins, d.counter),
                         Decoded(d.status, m.thruster, d.counter)]
-            elif isinstance(m, HilCommand):
-                out += self._command(d, m)
+            elif t is HilCommand:
+                out += self._decoded_command(d, d.message)
+            elif t is ApStatus or d.message is None:  # the status; a packet without a message
+                out.append(d)
         return out
 
-    def _command(self, d: Decoded, m: HilCommand) -> list[Decoded]:
+    def _decoded_command(self, d: Decoded, m: HilCommand) -> list[Decoded]:
         echo = 0
         if m.lockstep:
             k = self._published.get(round_half_away(m.sim_time_s * 1e6))
             if k is None:
                 return [Decoded(DecodeStatus.OUT_OF_RANGE, None, d.counter)]
             echo = tick_echo_of(k)
-        return [Decoded(d.status, mix(m.delta_r_rad, m.delta_s_rad), d.counter),
+        fins = FinCommand(*mix_angles(m.delta_r_rad, m.delta_s_rad))
+        return [Decoded(d.status, fins, d.counter),
                 Decoded(d.status, ThrusterCommand(m.x_prop_n, m.k_prop_nm, echo), d.counter)]
 
     def components(self, packet: Packet) -> tuple[str, ...]:
         """The fault components the datagram's messages carry (kind table)."""
         return components_of_mavlink(message_ids(packet.data))
+
+
+_BUILD = {"feedback": MavlinkLink._feedback, "sample": MavlinkLink._sample,
+          "command": MavlinkLink._command, "status": MavlinkLink._status}
+_PLANS_KEPT = 64
+
+
+def _plan(types: tuple[type, ...]) -> tuple[tuple, int | None]:
+    """How :meth:`MavlinkLink.encode` turns messages of ``types`` into datagrams: per group
+    present, in :data:`DATAGRAMS` order, its builder and the positions of its messages; and the
+    position of the Tick (None: none). ProtocolError for what cannot be encoded."""
+    at: dict[str, int] = {}
+    for i, t in enumerate(types):
+        name = _NAME_OF.get(t)
+        if name is None:
+            raise ProtocolError(f"not carried by the MAVLink link: a {t.__name__}")
+        if name in at:
+            raise ProtocolError(f"two {name} messages in one encode")
+        at[name] = i
+    plan = []
+    for group, names in DATAGRAMS:
+        if not at.keys() & set(names):
+            continue
+        missing = [n for n in names if n not in at]
+        if missing:
+            raise ProtocolError(f"MAVLink {group} datagram: missing {missing}")
+        order = ("tick", *SENSOR_NAMES) if group == "sample" else names
+        plan.append((_BUILD[group], tuple(at[n] for n in order)))
+    return tuple(plan), at.get("tick")

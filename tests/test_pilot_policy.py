@@ -1,0 +1,182 @@
+"""The autopilot's lockstep and failsafe policy (autopilot/pilot.py) without sockets: real
+packets from the plant node (some dropped or corrupted on the way), times passed in, and a
+stand-in autopilot that counts its steps: answer cache, decline once, staleness -> failsafe
+cause, restart, end marker, status period."""
+
+from __future__ import annotations
+
+import pytest
+
+from autopilot.node import AutopilotNode
+from autopilot.pilot import Action, Pilot
+from hil.links import link_adapters
+from plant_server.actuators import ActuatorState
+from plant_server.node import PlantNode
+from plant_server.params import default_params
+from protocol import kinds
+from protocol.messages import ApMode, FailsafeCause
+
+SENSED = [0.0, 0.0, 1.0, 0.0, 0.0, 0.1, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]
+DT = 0.01
+
+
+class CountingAutopilot:
+    """The autopilot interface the pilot uses; gamma = (t, steps so far, 0, 0)."""
+
+    def __init__(self) -> None:
+        self.mode, self.failsafe_cause = ApMode.INIT, FailsafeCause.NONE
+        self.steps = self.resets = 0
+
+    def step_values(self, t_s, state):
+        self.steps += 1
+        self.mode = ApMode.RUNNING if self.mode != ApMode.FAILSAFE else self.mode
+        return (t_s, float(self.steps), 0.0, 0.0)
+
+    def reset(self) -> None:
+        self.resets += 1
+        self.mode = ApMode.INIT
+
+    def enter_failsafe(self, cause) -> None:
+        self.mode, self.failsafe_cause = ApMode.FAILSAFE, FailsafeCause(cause)
+
+    def clear_failsafe(self) -> None:
+        if self.mode == ApMode.FAILSAFE:
+            self.reset()
+            self.failsafe_cause = FailsafeCause.NONE
+
+
+class Bench:
+    """A plant node feeding the pilot's node, with per-frame drop or corrupt."""
+
+    def __init__(self, link: str = "can", n_ticks: int = 1000) -> None:
+        plant_link, ap_link = link_adapters(link)
+        self.plant = PlantNode(plant_link, default_params(), 1 / DT)
+        self.ap = CountingAutopilot()
+        self.pilot = Pilot(self.ap, AutopilotNode(ap_link, 1 / DT), n_ticks)
+
+    def tick(self, k: int, t_s: float | None = None, drop=(), corrupt=()):
+        """Publish tick k; the frames of the components in ``drop`` are lost, those in
+        ``corrupt`` arrive with a bit flipped. Returns the tick event."""
+        ev = None
+        t = k * DT if t_s is None else t_s
+        for p in self.plant.publish(k, t, SENSED, ActuatorState()):
+            comps = set(self.plant.link.components(p))
+            if comps & set(drop):
+                continue
+            if comps & set(corrupt):
+                b = bytearray(p.data)
+                b[-1] ^= 0x80
+                p = p._replace(data=bytes(b))
+            ev = self.pilot.node.receive(p) or ev
+        return ev
+
+    def step(self, k: int, **kw) -> Action:
+        ev = self.tick(k, **kw)
+        act = self.pilot.on_tick(ev)
+        if act is Action.STEP:
+            _, gamma = self.pilot.compute(ev.sim_time_s)
+            self.pilot.answer(ev.tick, ev.sim_time_s, gamma)
+        return act
+
+
+def test_a_new_tick_is_stepped_and_answered_and_a_repeat_comes_from_the_cache():
+    b = Bench()
+    assert b.step(0) is Action.STEP and b.ap.steps == 1
+    assert b.pilot.cached.tick == 0 and b.pilot.cached.gamma == (0.0, 1.0, 0.0, 0.0)
+    assert b.step(0) is Action.REPEAT and b.ap.steps == 1 and b.pilot.repeats == 1
+    fins, thr = b.pilot.repeat()
+    for p in (fins, thr):
+        b.plant.receive(p)
+    assert b.plant.command_ready(0) and b.plant.command_now().k_prop_nm == pytest.approx(1.0)
+    assert b.step(1) is Action.STEP and b.ap.steps == 2
+
+
+@pytest.mark.parametrize("link", ["can", "mavlink"])
+def test_a_tick_with_a_lost_sensor_frame_is_declined_once_then_flown_stale(link):
+    b = Bench(link)
+    assert b.step(0) is Action.STEP
+    lost = "nav_depth" if link == "can" else "sim_tick"  # MAVLink: the sample is one datagram
+    if link == "mavlink":
+        assert b.tick(1, drop=[lost]) is None  # no tick event: the plant asks again by itself
+        return
+    assert b.step(1, drop=[lost]) is Action.DECLINE and b.pilot.declined == 1
+    assert b.step(1, drop=[lost]) is Action.STEP  # still missing: flown on the held value
+    assert b.step(2, drop=[lost]) is Action.STEP  # the same kind, still away: no new wait
+    assert b.step(3) is Action.STEP  # it came back...
+    assert b.step(4, drop=[lost]) is Action.DECLINE  # ...so it is waited for again
+    assert b.pilot.declined == 2 and b.ap.steps == 4  # ticks 0, 1 (once), 2 and 3
+
+
+def test_position_is_not_missing_between_its_frames():
+    b = Bench()
+    for k in range(12):  # NAV_Position every 10 ticks: ticks 1..9 do not expect it
+        assert b.step(k) is Action.STEP
+    assert b.pilot.declined == 0
+
+
+def test_a_silent_sensor_fails_safe_with_sensor_timeout_and_latches():
+    b = Bench()
+    for k in range(40):
+        b.step(k, drop=["nav_depth"] if k >= 10 else ())
+    ev = [e for e in b.pilot.events if e["event"] == "failsafe"]
+    assert len(ev) == 1 and ev[0]["cause"] == "SENSOR_TIMEOUT" and ev[0]["kinds"] == ["depth"]
+    # depth last came with tick 9 (t = 0.09): stale after 0.25 s plus its 0.01 s period
+    assert ev[0]["tick"] == 36 and b.ap.mode == ApMode.FAILSAFE
+
+
+def test_frames_that_fail_their_checks_fail_safe_with_sensor_invalid():
+    b = Bench()
+    for k in range(40):
+        b.step(k, corrupt=["nav_attitude"] if k >= 10 else ())
+    (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
+    assert ev["cause"] == "SENSOR_INVALID" and ev["kinds"] == ["attitude"]
+    assert b.ap.failsafe_cause == FailsafeCause.SENSOR_INVALID
+
+
+def test_staleness_on_the_callers_clock_in_real_time():
+    b = Bench()
+    for k in (0, 1):
+        for p in b.plant.publish(k, k * DT, SENSED, ActuatorState()):
+            b.pilot.node.receive(p, now_s=50.0)  # every kind heard at wall time 50 s
+    assert b.pilot.check_sensors(1, 0.01, now_s=50.2) is None
+    ev = b.pilot.check_sensors(2, 0.02, now_s=50.3)
+    assert ev["cause"] == "SENSOR_TIMEOUT" and ev["kinds"] == ["attitude", "rates", "velocity",
+                                                              "depth"]
+    # position's period is 0.1 s: it has 0.1 s more
+
+
+def test_time_going_back_restarts_forgets_the_cache_and_clears_the_failsafe():
+    b = Bench()
+    for k in range(40):
+        b.step(k, drop=["nav_depth"] if k >= 10 else ())
+    assert b.ap.mode == ApMode.FAILSAFE
+    resets = b.ap.resets
+    assert b.step(0) is Action.STEP  # tick 0 again, time 0 < 0.39: the plant restarted
+    assert b.pilot.restarts == 1 and b.ap.resets > resets
+    assert b.ap.mode == ApMode.RUNNING and b.ap.failsafe_cause == FailsafeCause.NONE
+    assert [e["event"] for e in b.pilot.events][-1] == "plant restarted"
+    assert b.pilot.cached.tick == 0  # answered anew, not from the old run's cache
+
+
+def test_the_end_marker_ends_the_run_and_a_restart_does_not():
+    b = Bench(n_ticks=5)
+    for k in range(5):
+        assert b.step(k) is Action.STEP
+    assert b.step(5) is Action.END
+    b2 = Bench(n_ticks=5)
+    for k in range(3):
+        b2.step(k)
+    assert b2.step(5, t_s=0.0) is Action.STEP  # tick 5 back in time: a restart, not the end
+
+
+def test_the_status_goes_with_the_answer_every_100_ms_of_sim_time():
+    b = Bench()
+    sent = []
+    for k in range(25):
+        ev = b.tick(k)
+        assert b.pilot.on_tick(ev) is Action.STEP
+        pkts, status = b.pilot.answer(k, ev.sim_time_s, (0.0, 0.0, 0.0, 0.0))
+        ids = [p.id for p in pkts]
+        assert (kinds.kind("ap_status").frame_id in ids) == status
+        sent.append(status)
+    assert [k for k, s in enumerate(sent) if s] == [0, 10, 20]
