@@ -1,0 +1,172 @@
+"""Supervision of a run's child processes: spawning, watching, stopping.
+
+Owns :class:`ChildGroup` (every child in a session and process group of its own, its stderr and
+stdout in the run folder, SCHED_FIFO and PR_SET_PDEATHSIG set before it runs), stopping a whole
+group (SIGTERM, then SIGKILL after the grace time, also when the leader has already exited),
+:func:`watch` (waits for the children, shows the plant's progress, decides "crashed") and the
+signal plumbing that turns Ctrl-C or SIGTERM into :class:`Interrupted`. What the children are
+and what their command lines hold is :mod:`hil.orchestrate`'s and
+:mod:`hil.orchestration.transport_args`'s business; reading what they wrote is
+:mod:`hil.orchestration.collection`'s.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import selectors
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from hil.scenario import Scenario
+from hil.transports.netns import pdeathsig
+
+
+def _killpg(pgid: int, sig: int) -> None:
+    """Signal a whole process group; one that is gone (or not ours) is left alone."""
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(pgid, sig)
+
+
+def _group_running(pgid: int) -> bool:
+    """True while a process of group ``pgid`` runs (zombies do not count: an orphan's zombie
+    stays until its new parent reaps it, which a container's init may never do)."""
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return False  # only processes we may not signal: not ours
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return True
+    for e in entries:
+        if not e.isdigit():
+            continue
+        try:
+            with open(f"/proc/{e}/stat", "rb") as fh:
+                stat = fh.read()
+        except OSError:
+            continue
+        fields = stat[stat.rfind(b")") + 2:].split()  # after "pid (comm) "
+        if len(fields) > 2 and int(fields[2]) == pgid and fields[0] not in (b"Z", b"X"):
+            return True
+    return False
+
+
+class ChildGroup:
+    """Children in their own sessions (process groups), stopped together."""
+
+    def __init__(self, log_dir: Path, rt_priority: int = 0) -> None:
+        """``rt_priority``: start the children in SCHED_FIFO at this priority where the
+        machine allows it (0: the ordinary class; see :mod:`hil.realtime`)."""
+        self.log_dir = log_dir
+        self.rt_priority = rt_priority
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self, name: str, cmd: list[str], stdout_pipe: bool = False) -> subprocess.Popen:
+        # the child gets its own copies of the log files: the parent closes its own
+        with contextlib.ExitStack() as files:
+            err = files.enter_context(open(self.log_dir / f"{name}.stderr.log", "wb"))
+            out = subprocess.PIPE if stdout_pipe else files.enter_context(
+                open(self.log_dir / f"{name}.stdout.log", "wb"))
+            p = subprocess.Popen(cmd, stdout=out, stderr=err, start_new_session=True,
+                                 preexec_fn=_preexec(self.rt_priority))
+        self.procs[name] = p
+        return p
+
+    def stop_all(self, grace_s: float = 5.0) -> None:
+        """SIGTERM to every child's process group, SIGKILL to what still runs after
+        ``grace_s``; the leader's exit does not end its group (the netns supervisor's
+        commands live on in it), so every group is signalled and waited for."""
+        for p in self.procs.values():
+            _killpg(p.pid, signal.SIGTERM)  # the pid of a session leader is its group's id
+        deadline = time.monotonic() + grace_s
+        for p in self.procs.values():
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(max(0.0, deadline - time.monotonic()))
+        while time.monotonic() < deadline and any(
+                p.poll() is None or _group_running(p.pid) for p in self.procs.values()):
+            time.sleep(0.01)
+        for p in self.procs.values():
+            if p.poll() is None or _group_running(p.pid):
+                _killpg(p.pid, signal.SIGKILL)
+            p.wait()
+            if p.stdout is not None:
+                p.stdout.close()
+
+
+def _preexec(rt_priority: int):
+    """The children's ``preexec_fn``: PR_SET_PDEATHSIG, and SCHED_FIFO at ``rt_priority`` (from
+    the interpreter's start on: a lockstep run's start-up on a busy machine is seconds in the
+    ordinary class) where allowed."""
+    death = pdeathsig()
+
+    def run() -> None:
+        death()
+        if rt_priority > 0:
+            with contextlib.suppress(AttributeError, OSError):
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+
+    return run
+
+
+class Interrupted(Exception):
+    """Ctrl-C or SIGTERM arrived during a run (see :func:`raise_interrupt`)."""
+
+
+def raise_interrupt(signum, frame):
+    """Signal handler: turn SIGINT / SIGTERM into :class:`Interrupted`."""
+    raise Interrupted(f"signal {signum}")
+
+
+def compile_packages() -> None:
+    """Byte-compile the project's packages (a no-op when up to date): with
+    PYTHONDONTWRITEBYTECODE set, every child would otherwise compile them from source at
+    start-up (0.3 s for the generated MAVLink dialect alone)."""
+    import compileall
+
+    root = Path(__file__).resolve().parents[2]
+    with contextlib.suppress(OSError):
+        for pkg in ("autopilot", "plant_server", "protocol", "hil"):
+            compileall.compile_dir(str(root / pkg), quiet=1)
+
+
+def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: str,
+           progress: bool | None, timeout_s: float | None) -> bool:
+    """Wait for the children, show progress; True when one of them failed."""
+    from hil.inproc import Progress
+
+    bar = Progress(scenario.duration_s, f"{scenario.name} {mode}", progress)
+    sel = selectors.DefaultSelector()
+    sel.register(stdout, selectors.EVENT_READ)
+    os.set_blocking(stdout.fileno(), False)
+    buf = b""
+    limit = timeout_s or (60.0 + scenario.duration_s * (2.0 if mode == "realtime" else 1.0))
+    start = time.monotonic()
+    crashed = False
+    while True:
+        for _key, _ in sel.select(timeout=0.02):
+            chunk = stdout.read() or b""
+            buf += chunk
+            *lines, buf = buf.split(b"\n")
+            for ln in lines:
+                parts = ln.decode(errors="replace").split()
+                if len(parts) == 2 and parts[0] in ("progress", "done"):
+                    with contextlib.suppress(ValueError):
+                        bar(float(parts[1]))
+        codes = {n: p.poll() for n, p in procs.items()}
+        if any(c not in (None, 0) for c in codes.values()):
+            crashed = True
+            break
+        if all(c == 0 for c in codes.values()):
+            break
+        if time.monotonic() - start > limit:
+            crashed = True
+            break
+    bar.done()
+    sel.close()
+    return crashed
