@@ -48,14 +48,19 @@ class PlantOptions:
     rudder_disturbance_freq_hz: float = 0.1  # 0.2 sin(0.2 pi t): 0.1 Hz
     noise: SensorNoise = field(default_factory=SensorNoise)
     actuator_dynamics: bool = True
+    # vehicle parameters changed from the plant's table (name, value), SI (a campaign's draw)
+    vehicle: tuple[tuple[str, float], ...] = ()
+    fin_bias_rad: tuple[float, float] = (0.0, 0.0)  # (delta_s, delta_r) added at the hull
 
 
 class Plant:
     def __init__(self, initial_state: np.ndarray | None = None,
                  params: VehicleParams | None = None,
                  options: PlantOptions | None = None) -> None:
-        self.params = params or default_params()
         self.options = options or PlantOptions()
+        self.params = params or default_params()
+        if self.options.vehicle:
+            self.params = self.params.replace(**dict(self.options.vehicle))
         self._rhs = rhs_for(self.params)
         self.state = [0.0] * 12 if initial_state is None else [float(x) for x in initial_state]
         if len(self.state) != 12 or not all(map(math.isfinite, self.state)):
@@ -77,6 +82,8 @@ class Plant:
         disturbance added): :meth:`gamma` of an earlier moment, from what it was then."""
         x_prop, k_prop, ds, dr = actuators.gamma()
         o = self.options
+        if o.fin_bias_rad != (0.0, 0.0):
+            ds, dr = ds + o.fin_bias_rad[0], dr + o.fin_bias_rad[1]
         if o.rudder_disturbance_amp_rad:
             dr += o.rudder_disturbance_amp_rad * math.sin(
                 2.0 * math.pi * o.rudder_disturbance_freq_hz * t_s)

@@ -23,7 +23,8 @@ STATE_KEYS = ("x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "u_m_s", "
               "p_deg_s", "q_deg_s", "r_deg_s")
 DEG_KEYS = frozenset({"phi_deg", "theta_deg", "psi_deg", "p_deg_s", "q_deg_s", "r_deg_s"})
 PLANT_KEYS = ("substeps", "rudder_disturbance_amp_rad", "rudder_disturbance_freq_hz",
-              "noise_std", "noise_bias", "noise_seed", "actuator_dynamics")
+              "noise_std", "noise_bias", "noise_seed", "actuator_dynamics", "fin_bias_deg",
+              "vehicle")
 
 
 class ScenarioError(ValueError):
@@ -119,14 +120,35 @@ def parse_plant_sections(doc: dict, where: str = "<scenario>") -> PlantScenario:
     actuator_dynamics = pl.get("actuator_dynamics", True)
     if not isinstance(actuator_dynamics, bool):
         raise ScenarioError(f"{where}: plant.actuator_dynamics must be true or false")
+    bias = pl.get("fin_bias_deg", [0.0, 0.0])
+    if not isinstance(bias, list) or len(bias) != 2:
+        raise ScenarioError(f"{where}: plant.fin_bias_deg must list 2 numbers (delta_s, "
+                            "delta_r, degrees)")
+    fin_bias = tuple(math.radians(_num(x, "plant.fin_bias_deg", where)) for x in bias)
     options = PlantOptions(
-        substeps=substeps,
+        substeps=substeps, vehicle=_vehicle(pl.get("vehicle", {}), where),
+        fin_bias_rad=fin_bias,
         rudder_disturbance_amp_rad=_num(pl.get("rudder_disturbance_amp_rad", 0.0),
                                         "plant.rudder_disturbance_amp_rad", where),
         rudder_disturbance_freq_hz=_num(pl.get("rudder_disturbance_freq_hz", 0.1),
                                         "plant.rudder_disturbance_freq_hz", where),
         noise=noise, actuator_dynamics=actuator_dynamics)
     return PlantScenario(duration, rate, tuple(state), options)
+
+
+def _vehicle(table: object, where: str) -> tuple[tuple[str, float], ...]:
+    """``[plant.vehicle]``: parameters of plant_server/params.py changed for this scenario
+    (SNAME name = value, SI units), checked against the parameter table's ranges."""
+    from plant_server.params import ParamsError, default_params
+
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where}: [plant.vehicle] must be a table, got {table!r}")
+    out = tuple((str(k), _num(v, f"plant.vehicle.{k}", where)) for k, v in table.items())
+    try:
+        default_params().replace(**dict(out))
+    except ParamsError as exc:
+        raise ScenarioError(f"{where}: [plant.vehicle] {exc}") from None
+    return out
 
 
 def load_plant_scenario(path: str | Path) -> PlantScenario:
@@ -162,4 +184,8 @@ def plant_sections_toml(initial_state: tuple[float, ...], p: PlantOptions) -> li
             f"noise_bias = {_toml(list(p.noise.bias))}",
             f"noise_seed = {p.noise.seed}",
             f"actuator_dynamics = {_toml(p.actuator_dynamics)}"]
+    if p.fin_bias_rad != (0.0, 0.0):
+        out.append(f"fin_bias_deg = {_toml([math.degrees(x) for x in p.fin_bias_rad])}")
+    if p.vehicle:
+        out += ["", "[plant.vehicle]"] + [f"{k} = {_toml(v)}" for k, v in p.vehicle]
     return out
