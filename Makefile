@@ -29,10 +29,11 @@ TOOLS := \
 .PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench \
         summary clean
 
-$(STAMP): pyproject.toml constraints.txt
+$(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -c constraints.txt -e '.[dev]'
+	$(PY) -m hil.dialect  # the tork dialect where pymavlink's tools find it (--dialect tork)
 	@touch $(STAMP)
 
 setup: $(STAMP) tools

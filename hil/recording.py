@@ -10,8 +10,11 @@ feedback; the vehicle pose and path in 3D; bus statistics; failsafe events. Angl
 in degrees (the viewer is an edge).
 
 Captures: the CAN bus in candump -L format through python-can's writer (``cantools decode``
-reads it with the DBC), MAVLink as a ``.tlog`` (8-byte big-endian microsecond timestamp, then
-the packet bytes; ``mavlogdump.py`` reads it).
+reads it with the DBC, can-utils ``log2asc`` converts it), MAVLink as a ``.tlog`` (8-byte
+big-endian microsecond timestamp, then the packet bytes; ``mavlogdump.py --dialect tork`` reads
+it, see :mod:`hil.dialect`). Their timestamps are the wall-clock epoch of the run start plus the
+sim time (:mod:`hil.capture_time`): tools show real dates, and ``timestamp - epoch`` is the
+sim time.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import threading
 from pathlib import Path
 
 import numpy as np
+
+from hil.capture_time import run_epoch
 
 APP_ID = "tork_auv_hil"
 
@@ -184,11 +189,15 @@ class TlogWriter:
     """MAVLink telemetry log: [uint64 big-endian microseconds][one packet]..., one entry per
     packet (a datagram of several packets is split), as mavlogdump.py reads it."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, epoch_s: float | None = None) -> None:
+        """``epoch_s``: added to the sim time of every entry (default
+        :func:`hil.capture_time.run_epoch`)."""
         self.fh = open(path, "wb")
+        self.epoch_us = int(round((run_epoch() if epoch_s is None else epoch_s) * 1e6))
 
     def write(self, t_us: int, data: bytes) -> None:
-        stamp = struct.pack(">Q", max(0, int(t_us)))
+        """Log a datagram at sim time ``t_us`` (microseconds)."""
+        stamp = struct.pack(">Q", max(0, int(t_us) + self.epoch_us))
         for pkt in split_mavlink(data):
             self.fh.write(stamp + pkt)
 
@@ -204,11 +213,13 @@ class TlogWriter:
 
 class CandumpWriter:
     """candump -L log, line for line as python-can's CanutilsLogWriter writes it (timestamps =
-    sim time). Frames are kept in memory during the run and written at ``close`` (no file I/O
-    per tick), formatted in bulk by :class:`hil.transports.canhub.CandumpLog`."""
+    ``epoch_s`` + sim time; ``epoch_s`` defaults to :func:`hil.capture_time.run_epoch`).
+    Frames are kept in memory during the run and written at ``close`` (no file I/O per tick),
+    formatted in bulk by :class:`hil.transports.canhub.CandumpLog`."""
 
-    def __init__(self, path: Path, channel: str = "can0") -> None:
+    def __init__(self, path: Path, channel: str = "can0", epoch_s: float | None = None) -> None:
         self.path, self.channel = path, channel
+        self.epoch_s = float(run_epoch() if epoch_s is None else epoch_s)
         self.frames: list[tuple[float, int, bytes]] = []
 
     def write(self, t_s: float, frame_id: int, data: bytes) -> None:
@@ -221,7 +232,7 @@ class CandumpWriter:
     def close(self) -> None:
         from hil.transports.canhub import RECORD, CandumpLog
 
-        log = CandumpLog(str(self.path), channel=self.channel)
+        log = CandumpLog(str(self.path), channel=self.channel, epoch_s=self.epoch_s)
         try:
             rec = RECORD.pack
             log.write(b"".join(rec(t_s, fid, len(data), data) for t_s, fid, data in self.frames))

@@ -350,7 +350,7 @@ def test_plant_capture_is_what_python_cans_writer_writes(tmp_path):
     from hil.recording import CandumpWriter
 
     frames = [(0.01 * i, 0x100 + i % 3, bytes([i % 256]) * (i % 9)) for i in range(50)]
-    ours = CandumpWriter(tmp_path / "ours.log")
+    ours = CandumpWriter(tmp_path / "ours.log", epoch_s=0.0)  # sim time only, as ref
     for f in frames:
         ours.write(*f)
     ours.close()

@@ -89,13 +89,16 @@ class CandumpLog:
     writes for them (channel ``can0``, received ``R``; a timestamp below the first one is
     written as the first), but formatted in bulk from the records: ~1 us a frame."""
 
-    def __init__(self, path: str, channel: str = "can0", hold_bytes: int = 0) -> None:
-        """``hold_bytes``: keep up to this many bytes of records in memory and format them
-        in one go (at ``close`` or when the limit is passed): lockstep, where every
-        microsecond after a forward is on the next hop's path; 0 formats each write at once
-        (real time, where the hub has milliseconds to spare)."""
+    def __init__(self, path: str, channel: str = "can0", hold_bytes: int = 0,
+                 epoch_s: float = 0.0) -> None:
+        """``epoch_s``: added to every timestamp written (the records keep theirs: sim time;
+        see :mod:`hil.capture_time`). ``hold_bytes``: keep up to this many bytes of records
+        in memory and format them in one go (at ``close`` or when the limit is passed):
+        lockstep, where every microsecond after a forward is on the next hop's path; 0 formats
+        each write at once (real time, where the hub has milliseconds to spare)."""
         self.fh = open(path, "w", buffering=1 << 16)
         self.channel = channel
+        self.epoch_s = float(epoch_s)
         self.first: float | None = None
         self.hold_bytes = int(hold_bytes)
         self._held: list[bytes] = []
@@ -120,17 +123,18 @@ class CandumpLog:
     def _format(self, records: bytes) -> None:
         if self.first is None and records:
             self.first = RECORD.unpack_from(records)[0] or 0.0
-        first, ch = self.first, self.channel
+        first, ch, epoch = self.first, self.channel, self.epoch_s
         special = EXT_FLAG | RTR_FLAG
         lines = []
         add = lines.append
         for ts, aid, dlc, data in RECORD.iter_unpack(records):
             if not aid & special and dlc == 8 and ts >= first:  # the TORK bus's frames
-                add(f"({ts:f}) {ch} {aid:03X}#{data.hex().upper()} R\n")
+                add(f"({ts + epoch:f}) {ch} {aid:03X}#{data.hex().upper()} R\n")
                 continue
             if ts < first:
                 ts = first
             fid = aid & ID_MASK
+            ts += epoch
             head = f"({ts:f}) {ch} {fid:08X}#" if aid & EXT_FLAG else f"({ts:f}) {ch} {fid:03X}#"
             if aid & RTR_FLAG:
                 add(head + "R R\n")
@@ -194,7 +198,12 @@ class HubServer:
         self.max_client_buffer = int(max_client_buffer)
         self.frames = 0
         self.dropped_clients = 0  # dropped because they stopped reading
-        self.writer = CandumpLog(capture, hold_bytes=capture_hold_bytes) if capture else None
+        if capture:
+            from hil.capture_time import run_epoch
+
+            self.writer = CandumpLog(capture, hold_bytes=capture_hold_bytes, epoch_s=run_epoch())
+        else:
+            self.writer = None
 
     def _accept(self) -> None:
         """Accept every connection that is waiting (before any frame of this round is
