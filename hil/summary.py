@@ -8,6 +8,7 @@ and ``depth_overshoot_m``: after a depth step, how far the vehicle went past the
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,10 @@ import numpy as np
 from hil.scenario import Scenario
 from hil.trajectory import Trajectory
 from plant_server.params import default_params
+
+#: functions (summary, trajectory) -> None run last by :func:`build_summary`, each adding its
+#: block (hil.pil adds ``target`` to a processor-in-the-loop run)
+SUMMARY_HOOKS: list[Callable[[dict[str, Any], Trajectory], None]] = []
 
 
 def _wrap_deg(a: float) -> float:
@@ -110,6 +115,8 @@ def build_summary(tr: Trajectory, scenario: Scenario, transport: str,
         out["error"] = tr.meta["error"]
     if extra:
         out.update(extra)
+    for hook in SUMMARY_HOOKS:
+        hook(out, tr)
     return out
 
 
