@@ -71,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-doc", action="store_true", help="do not rewrite docs/reproduction.md")
     rp.set_defaults(fn=_cmd_reproduce)
 
+    import hil.pil  # noqa: F401  (registers --controllers pil-float, pil-fixed)
     from hil.run import CONTROLLERS, MODES, TRANSPORTS
 
     rn = sub.add_parser("run", help="fly a scenario and write the run folder")
@@ -79,7 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--mode", choices=MODES, default="lockstep")
     rn.add_argument("--out", metavar="DIR", help="run folder (default runs/NAME-TRANSPORT)")
     rn.add_argument("--controllers", choices=CONTROLLERS, default="py",
-                    help="controller implementation: the Python mirror or a C build")
+                    help="controller implementation: the Python mirror, a C build, or "
+                    "the target binary on QEMU (pil-float, pil-fixed)")
     rn.add_argument("--quantize", choices=("none", "can", "mavlink"), default=None,
                     help="in-process only: pass every value through that link's codecs")
     from autopilot import registry
