@@ -9,7 +9,9 @@
 # Cortex-M4: -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake (build/firmware/arm)
 #   ap_float (-mfloat-abi=hard -mfpu=fpv4-sp-d16) and ap_fixed (-mfloat-abi=soft) static
 #   libraries, ap_image_<v>.elf linked images, -fstack-usage / -fcallgraph-info for
-#   tools/target_report.py (size and worst-case stack of ap_step).
+#   tools/target_report.py (size and worst-case stack of ap_step); ap_pil_<v>.elf, the
+#   processor-in-the-loop images (pil/: the same library on QEMU's netduinoplus2, stepped
+#   over semihosting pipes by hil/pil/target.py).
 cmake_minimum_required(VERSION 3.20)
 project(tork_autopilot_firmware C)
 
@@ -76,12 +78,25 @@ if(CMAKE_CROSSCOMPILING)
     target_link_options(ap_image_${v} PRIVATE ${AP_ARM_${v}} -nostartfiles -T${AP_ARM_LD}
       -Wl,--gc-sections -Wl,-Map=ap_image_${v}.map)
     set_target_properties(ap_image_${v} PROPERTIES LINK_DEPENDS ${AP_ARM_LD})
+    # the processor-in-the-loop image (firmware_c/pil/): the same library and start-up, a
+    # main loop on semihosting pipes instead of the drivers; run by QEMU (hil/pil/target.py)
+    add_executable(ap_pil_${v} target/startup.c pil/pil_main.c pil/pil_semihost.c)
+    set_target_properties(ap_pil_${v} PROPERTIES SUFFIX ".elf")
+    target_include_directories(ap_pil_${v} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pil)
+    target_compile_options(ap_pil_${v} PRIVATE -fno-tree-loop-distribute-patterns)
+    target_link_libraries(ap_pil_${v} PRIVATE ap_${v})
+    target_link_options(ap_pil_${v} PRIVATE ${AP_ARM_${v}} -nostartfiles -T${AP_ARM_LD}
+      -Wl,--gc-sections -Wl,-Map=ap_pil_${v}.map)
+    set_target_properties(ap_pil_${v} PROPERTIES LINK_DEPENDS ${AP_ARM_LD})
   endforeach()
   # the fixed image links without any C library or libm: only libgcc's integer helpers
-  target_link_options(ap_image_fixed PRIVATE -nostdlib)
-  target_link_libraries(ap_image_fixed PRIVATE gcc)
-  # the float image: nano libc, no libm (sin, cos, tanh and fmod are src/ap_math.c)
-  target_link_options(ap_image_float PRIVATE --specs=nano.specs --specs=nosys.specs)
+  # the float image: nano libc, no libm (sin, cos, tanh and fmod are src/ap_math.c); the PIL
+  # images link as their flight image
+  foreach(image ap_image ap_pil)
+    target_link_options(${image}_fixed PRIVATE -nostdlib)
+    target_link_libraries(${image}_fixed PRIVATE gcc)
+    target_link_options(${image}_float PRIVATE --specs=nano.specs --specs=nosys.specs)
+  endforeach()
   return()
 endif()
 
