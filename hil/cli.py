@@ -1,4 +1,4 @@
-"""`hil`: the command line of the project (reproduce, run, compare, view, bench,
+"""`hil`: the command line of the project (reproduce, run, compare, view, export, bench,
 vcan-shell)."""
 
 from __future__ import annotations
@@ -40,6 +40,16 @@ def _cmd_view(args: argparse.Namespace) -> int:
     import subprocess
 
     return subprocess.call(cmd)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from hil.export import export_run
+
+    for p in export_run(Path(args.dir), args.format, Path(args.out) if args.out else None):
+        print(p)
+    return 0
 
 
 def _cmd_design_model(args: argparse.Namespace) -> int:
@@ -106,6 +116,17 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("dir", help="run folder (holds plant.rrd, autopilot.rrd)")
     vw.add_argument("--dry-run", action="store_true", help="print the viewer command only")
     vw.set_defaults(fn=_cmd_view)
+
+    ex = sub.add_parser("export", help="a run folder's records as MATLAB .mat, CSV or MCAP",
+                        description="Writes trajectory.npz's channels (SI units and radians, "
+                        "each column named with its unit) as run.mat (scipy.io.savemat), "
+                        "csv/CHANNEL.csv or run.mcap (JSON messages, a JSON schema per "
+                        "channel: Foxglove).")
+    ex.add_argument("dir", help="run folder (holds trajectory.npz)")
+    ex.add_argument("--format", choices=("mat", "csv", "mcap"), required=True,
+                    help="mat: MATLAB 5 structs; csv: one file per channel; mcap: Foxglove")
+    ex.add_argument("--out", metavar="DIR", help="output folder (default: the run folder)")
+    ex.set_defaults(fn=_cmd_export)
 
     dm = sub.add_parser("design-model", help="write autopilot/data/remus100_design.toml")
     dm.set_defaults(fn=_cmd_design_model)

@@ -134,3 +134,29 @@ def test_dialect_installed_and_current():
     from pymavlink.dialects.v20 import tork
 
     assert tork.MAVLINK_MSG_ID_TORK_HIL_TICK >= 47800
+
+
+def test_export_of_the_lockstep_run_reads_back(runs, tmp_path):
+    """`hil export` on the run folder: MATLAB and MCAP read back equal to trajectory.npz."""
+    import json
+
+    import numpy as np
+    from mcap.reader import make_reader
+    from scipy.io import loadmat
+
+    from hil.export import export_run
+
+    base, epoch = runs
+    run = base / "mav"
+    d = np.load(run / "trajectory.npz")
+    (mat,) = export_run(run, "mat", tmp_path)
+    m = loadmat(mat, simplify_cells=True)
+    np.testing.assert_array_equal(m["plant_state"]["z_m"], d["state"][:, 2])
+    np.testing.assert_array_equal(m["autopilot_cmd"]["delta_s_rad"], d["cmd"][:, 2])
+    (mc,) = export_run(run, "mcap", tmp_path)
+    with open(mc, "rb") as fh:
+        msgs = list(make_reader(fh).iter_messages(topics=["/autopilot/cmd"]))
+    assert len(msgs) == len(d["cmd"])
+    assert msgs[0][2].log_time == epoch * 10**9  # the capture's epoch
+    np.testing.assert_array_equal([json.loads(x[2].data)["X_prop_N"] for x in msgs],
+                                  d["cmd"][:, 0])
