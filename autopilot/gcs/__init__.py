@@ -1,0 +1,23 @@
+"""The ground-station protocol of the autopilot, as pure code with time passed in (issue 9).
+
+No socket here: :mod:`hil.gcs` owns the UDP endpoint and hands each received MAVLink message
+to :class:`GcsSession`, which answers with messages and drives a :class:`Vehicle` (the
+autopilot as a ground station commands it: arming, flight modes, manual control, parameter
+sets at a tick boundary). Modules:
+
+* :mod:`autopilot.gcs.modes`: the ArduSub mode numbering and the HEARTBEAT;
+* :mod:`autopilot.gcs.settings`: the GCS's own parameters (``[gcs]`` scenario table);
+* :mod:`autopilot.gcs.paramproto`: the parameter protocol over the parameter table;
+* :mod:`autopilot.gcs.vehicle`: the commanded vehicle (modes, arming, pre-arm checks);
+* :mod:`autopilot.gcs.telemetry`: the telemetry messages of one vehicle view;
+* :mod:`autopilot.gcs.session`: message dispatch, commands, streams, failsafes.
+"""
+
+from autopilot.gcs.modes import FlightMode, heartbeat
+from autopilot.gcs.paramproto import ParamServer
+from autopilot.gcs.session import GcsSession
+from autopilot.gcs.settings import GcsConfig, parse_gcs
+from autopilot.gcs.vehicle import Vehicle
+
+__all__ = ["FlightMode", "GcsConfig", "GcsSession", "ParamServer", "Vehicle", "heartbeat",
+           "parse_gcs"]

@@ -1,0 +1,216 @@
+"""The MAVLink parameter protocol over the parameter table (PARAM_REQUEST_LIST / READ / SET,
+PARAM_VALUE), and the TOML a set is saved to.
+
+Parameters: the controllers' table (:func:`autopilot.config.parameters`) in its order, then
+the ground station's (:func:`autopilot.gcs.settings.gcs_parameters`); the index is the
+position. A value is the scenario key's, in its unit (degrees where the key says ``_deg``).
+Types: a number is MAV_PARAM_TYPE_REAL32; a flag or a choice is MAV_PARAM_TYPE_INT32 (the
+choice's code, as in ``parameters.json``), carried C-cast in the float field as ArduPilot does
+(AUTOPILOT_VERSION says MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST).
+
+A number arrives as a float32; it is taken as the shortest decimal that float32 rounds to
+(1.2, not 1.2000000476837158), so a value typed into a GCS is the value flown and saved.
+A set is checked by the table (range, type, the cross-parameter constraints of the design) on
+the whole configuration it makes; a refused set (unknown name, out of range, not a code,
+refused while armed) is answered with a STATUSTEXT saying why and, for a known name, the
+PARAM_VALUE of the value still in force. An accepted set is answered with its PARAM_VALUE at
+once, saved, and handed to the vehicle, which applies it at the next tick boundary
+(re-designing the derived gains). Refused while armed: every parameter whose ``in_flight`` is
+false in the table (the controller choices, the design model and speed, the control rate,
+DEPTH_SCHED, DEPTH_FQ_W, GCS_ARM_START, the home position): they change what the controllers
+are, not a gain. AP_RATE_HZ is never applied live (the process's tick count follows it): it is
+saved and flies at the next start.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.config import AutopilotConfig, parameters, parse_autopilot
+from autopilot.gcs.settings import GcsConfig, gcs_parameters, parse_gcs
+from autopilot.params import ConfigError, Param, values
+from protocol.generated import mavlink_tork as mavlink
+
+__all__ = ["RESTART_KEYS", "ParamServer", "SetResult", "decimal32", "load_saved", "save"]
+
+RESTART_KEYS = frozenset({"rate_hz"})  # saved only: they apply at the next start
+
+_TYPE = {"float": mavlink.MAV_PARAM_TYPE_REAL32, "bool": mavlink.MAV_PARAM_TYPE_INT32,
+         "choice": mavlink.MAV_PARAM_TYPE_INT32}
+
+
+@dataclass(frozen=True)
+class SetResult:
+    """What a PARAM_SET did: replies, and the new configurations (None: refused)."""
+    replies: list
+    config: AutopilotConfig | None = None
+    gcs: GcsConfig | None = None
+    text: str = ""
+
+
+def decimal32(value: float) -> float:
+    """The shortest decimal that float32 rounds to ``value`` (a GCS's float field)."""
+    return float(str(np.float32(value)))
+
+
+def _nest(flat: dict[str, Any]) -> tuple[dict, dict]:
+    """{key: value} (``table.field`` for a subtable, ``gcs.`` for the GCS) into the
+    ``[autopilot]`` table and the ``[gcs]`` table."""
+    ap: dict[str, Any] = {}
+    gcs: dict[str, Any] = {}
+    for key, v in flat.items():
+        head, _, tail = key.partition(".")
+        if head == "gcs":
+            gcs[tail] = v
+        elif tail:
+            ap.setdefault(head, {})[tail] = v
+        else:
+            ap[key] = v
+    return ap, gcs
+
+
+def _flat(cfg: AutopilotConfig, gcs: GcsConfig) -> dict[str, Any]:
+    out = values(cfg)
+    out.update({f"gcs.{k}": v for k, v in values(gcs).items()})
+    return out
+
+
+class ParamServer:
+    """The parameter protocol of one vehicle (module docstring); ``save_path``: the TOML every
+    accepted set is written to (None: not saved)."""
+
+    def __init__(self, cfg: AutopilotConfig, gcs: GcsConfig, save_path: str | Path | None = None
+                 ) -> None:
+        self.params: tuple[Param, ...] = parameters() + gcs_parameters()
+        self.by_name = {p.name: i for i, p in enumerate(self.params)}
+        self.cfg, self.gcs = cfg, gcs
+        self.save_path = Path(save_path) if save_path else None
+        self.accepted = 0
+        self.refused = 0
+
+    def __len__(self) -> int:
+        return len(self.params)
+
+    def value(self, i: int) -> float:
+        """The number a ground station holds for parameter ``i`` (a choice's code)."""
+        p = self.params[i]
+        return float(p.code(_flat(self.cfg, self.gcs)[p.key]))
+
+    def message(self, i: int) -> mavlink.MAVLink_param_value_message:
+        p = self.params[i]
+        return mavlink.MAVLink_param_value_message(p.name.encode("ascii"), self.value(i),
+                                                   _TYPE[p.type], len(self.params), i)
+
+    def all(self) -> list:
+        return [self.message(i) for i in range(len(self.params))]
+
+    def read(self, param_id: str, index: int) -> list:
+        """PARAM_REQUEST_READ: by index (>= 0) or, with index -1, by name; unknown: nothing."""
+        if 0 <= index < len(self.params):
+            return [self.message(index)]
+        i = self.by_name.get(param_id)
+        return [] if i is None or index != -1 else [self.message(i)]
+
+    def _decode(self, p: Param, value: float) -> Any:
+        if not math.isfinite(value):
+            raise ConfigError(f"{p.name}: not finite")
+        if p.type == "float":  # the shortest decimal of the wire's float32 (as a GCS shows it)
+            return decimal32(value)
+        code = int(round(value))
+        if abs(value - code) > 1e-6:
+            raise ConfigError(f"{p.name}: an integer, got {value:g}")
+        if p.type == "bool":
+            if code not in (0, 1):
+                raise ConfigError(f"{p.name}: 0 or 1, got {code}")
+            return bool(code)
+        codes = p.codes or tuple(range(len(p.choices)))
+        if code not in codes:
+            raise ConfigError(f"{p.name}: one of {list(codes)}, got {code}")
+        return p.choices[codes.index(code)]
+
+    def set(self, param_id: str, value: float, armed: bool) -> SetResult:
+        """PARAM_SET of ``param_id`` to ``value`` (module docstring)."""
+        i = self.by_name.get(param_id)
+        if i is None:
+            self.refused += 1
+            return SetResult([], text=f"PARAM_SET: unknown {param_id[:30]}")
+        p = self.params[i]
+        try:
+            if armed and not p.in_flight:
+                raise ConfigError(f"{p.name}: only disarmed")
+            new = self._decode(p, float(value))
+            flat = _flat(self.cfg, self.gcs)
+            flat[p.key] = new
+            ap_table, gcs_table = _nest(flat)
+            cfg = parse_autopilot(ap_table, p.name)
+            gcs = parse_gcs(gcs_table, p.name)
+        except (ConfigError, TypeError, ValueError) as exc:
+            self.refused += 1
+            return SetResult([self.message(i)], text=f"refused {exc}"[:50])
+        self.accepted += 1
+        self.cfg, self.gcs = cfg, gcs
+        if self.save_path is not None:
+            save(self.save_path, cfg, gcs)
+        text = f"{p.name} saved: applies at next start" if p.key in RESTART_KEYS else ""
+        return SetResult([self.message(i)], cfg, gcs, text)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return json.dumps(v)
+
+
+def save(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig) -> None:
+    """Write ``[autopilot]`` (with its subtables) and ``[gcs]`` as TOML (floats by repr: read
+    back bit for bit), atomically."""
+    ap_table, gcs_table = _nest(_flat(cfg, gcs))
+    lines = ["# parameters set by a ground station (autopilot --gcs-params loads them)",
+             "[autopilot]"]
+    subs = []
+    for k, v in ap_table.items():
+        if isinstance(v, dict):
+            subs.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for name, table in subs + [("gcs", gcs_table)]:
+        lines.append("")
+        lines.append(f"[{'autopilot.' if name != 'gcs' else ''}{name}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def load_saved(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig
+               ) -> tuple[AutopilotConfig, GcsConfig]:
+    """``cfg`` and ``gcs`` with the values of a saved TOML over them (a missing file: as
+    they are); every value checked again by the table."""
+    path = Path(path)
+    if not path.exists():
+        return cfg, gcs
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read saved parameters: {exc}") from None
+    flat = _flat(cfg, gcs)
+    saved_ap = doc.get("autopilot", {})
+    for k, v in saved_ap.items():
+        if isinstance(v, dict):
+            flat.update({f"{k}.{kk}": vv for kk, vv in v.items()})
+        else:
+            flat[k] = v
+    flat.update({f"gcs.{k}": v for k, v in doc.get("gcs", {}).items()})
+    ap_table, gcs_table = _nest(flat)
+    return parse_autopilot(ap_table, str(path)), parse_gcs(gcs_table, str(path))

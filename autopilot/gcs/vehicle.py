@@ -1,0 +1,217 @@
+"""The autopilot as a ground station commands it: armed or not, its flight mode, the mission
+clock, manual input, the surfacing action, and parameter sets applied at a tick boundary.
+
+:class:`Vehicle` wraps an autopilot (:class:`autopilot.Autopilot` or a C build) with the same
+surface (``step_values``, ``mode``, ``failsafe_cause``, ``enter_failsafe``, ``reset``, ...), so
+the process shell and :class:`autopilot.pilot.Pilot` drive it unchanged. What it flies:
+
+* disarmed: the safe setting (thrust and roll moment zero, fins neutral); the autopilot is not
+  stepped;
+* AUTO: the autopilot on its schedule at mission time ``t - t_start`` (``t_start`` = 0 when
+  armed at the first tick, as every run without a ground station: bit for bit the same);
+  MISSION_START, or arming in AUTO before the mission ran, starts the mission clock at the
+  next tick;
+* ALT_HOLD: the autopilot on a one-segment schedule holding the depth and heading of mode
+  entry at the current speed reference (Python controllers only);
+* MANUAL: x (-1000..1000) * MAN_THR_MAX thrust, r * MAN_FIN_MAX rudder, z (0..1000, 500
+  neutral) stern plane, roll moment zero;
+* SURFACE (abort, GCS or pilot-input loss): FS_SURF_THR thrust, FS_SURF_PITCH stern plane;
+  the autopilot's own failsafe (stale or invalid sensors) shows as SURFACE and flies what the
+  autopilot gives (its safe setting).
+
+A parameter set is applied at the start of the next step: with the same controllers, their
+gains are re-designed from the new specs and their states kept (the Python controllers); a
+structural change (controller choice, design model; only disarmed) builds the autopilot anew.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+
+from autopilot import registry
+from autopilot.config import AutopilotConfig
+from autopilot.core import SAFE_INPUTS, Autopilot, Mode
+from autopilot.gcs.modes import FlightMode
+from autopilot.gcs.settings import GcsConfig
+from autopilot.reference import Schedule, Segment
+
+__all__ = ["Vehicle", "redesign"]
+
+_STATE_KEPT = ("mode", "failsafe_cause", "ticks", "restarts", "telemetry", "_t_prev", "_u_ref",
+               "_last_command")
+
+
+def redesign(ap: Autopilot, cfg: AutopilotConfig) -> Autopilot:
+    """A Python autopilot flying ``cfg`` that continues ``ap``: the gains re-designed, each
+    unit's state kept where the unit is the same, the reference ramp and mode carried over."""
+    new = Autopilot(cfg, ap.schedule)
+    for axis, u in new.units.items():
+        old = ap.units[axis]
+        if old.name == u.name:
+            new.units[axis] = replace(u, state=old.state)
+    new._calls = tuple((u.step, u.params, u.state) for u in
+                       (new.units[a] for a in registry.AXES))
+    for name in _STATE_KEPT:
+        setattr(new, name, getattr(ap, name))
+    return new
+
+
+class Vehicle:
+    """The commanded vehicle (module docstring). ``rebuild(cfg, schedule)``: a new autopilot of the
+    same implementation (structural sets, and every set of a C build, disarmed)."""
+
+    def __init__(self, ap, gcs: GcsConfig | None = None,
+                 rebuild: Callable[[AutopilotConfig, Schedule], object] | None = None,
+                 events: list | None = None) -> None:
+        self.ap = ap
+        self.gcs = gcs or GcsConfig()
+        self.rebuild = rebuild
+        self.events = events if events is not None else []
+        self.armed = self.gcs.arm_at_start
+        self.flight_mode = FlightMode.AUTO
+        self.mission_t0 = 0.0
+        self.mission_started = self.armed
+        self._start_pending = False
+        self.surface_reason = ""
+        self.manual = (0.0, 0.0, 0.0)  # x, r, z of the last MANUAL_CONTROL, scaled -1..1
+        self.pending: AutopilotConfig | None = None
+        self.last_t: float | None = None
+        self.last_state: list[float] | None = None
+        self.last_gamma = SAFE_INPUTS
+        self.steps = 0
+        self._mission = ap.schedule  # the mission while ALT_HOLD flies its own schedule
+
+    # --- the autopilot's surface -----------------------------------------------------------
+    def __getattr__(self, name: str):  # telemetry, config, schedule, nan_count, rate_hz, ...
+        return getattr(self.__dict__["ap"], name)
+
+    @property
+    def mode(self) -> Mode:
+        return self.ap.mode
+
+    @property
+    def failsafe_cause(self):
+        return self.ap.failsafe_cause
+
+    def enter_failsafe(self, cause) -> None:
+        self.ap.enter_failsafe(cause)
+
+    def clear_failsafe(self) -> None:
+        self.ap.clear_failsafe()
+
+    def reset(self) -> None:
+        self.ap.reset()
+
+    @property
+    def python(self) -> bool:
+        return isinstance(self.ap, Autopilot)
+
+    @property
+    def shown_mode(self) -> FlightMode:
+        """The mode a ground station is shown: SURFACE in the autopilot's failsafe."""
+        return FlightMode.SURFACE if self.ap.mode == Mode.FAILSAFE else self.flight_mode
+
+    def mission_time(self, t_s: float | None = None) -> float:
+        t = self.last_t if t_s is None else t_s
+        return 0.0 if t is None else t - self.mission_t0
+
+    # --- commands (the session checks and answers them) ------------------------------------
+    def _event(self, event: str, **kw) -> None:
+        self.events.append({"t_s": self.last_t or 0.0, "event": event, **kw})
+
+    def arm(self, armed: bool) -> None:
+        if armed and not self.armed and self.flight_mode is FlightMode.AUTO \
+                and not self.mission_started:
+            self._start_pending = True
+        self.armed = armed
+        self._event("armed" if armed else "disarmed")
+
+    def start_mission(self) -> None:
+        self.flight_mode = FlightMode.AUTO
+        self._start_pending = True
+        self._event("mission start")
+
+    def set_mode(self, mode: FlightMode, reason: str = "") -> None:
+        if mode is FlightMode.ALT_HOLD and self.python:
+            self._hold_here()
+        elif self.flight_mode is FlightMode.ALT_HOLD and self.python:
+            self.ap.schedule = self._mission
+        if mode is FlightMode.SURFACE:
+            self.surface_reason = reason
+        if mode is FlightMode.MANUAL:
+            self.manual = (0.0, 0.0, 0.0)
+        self.flight_mode = mode
+        self._event("mode", mode=mode.name, reason=reason)
+
+    def _hold_here(self) -> None:
+        st = self.last_state
+        tm = self.ap.telemetry
+        depth = st[2] if st and math.isfinite(st[2]) else tm.depth_ref
+        psi = st[5] if st and math.isfinite(st[5]) else tm.psi_ref
+        u = min(max(self._mission.at(self.mission_time()).u_d, 0.0), 3.0)
+        depth = min(max(depth, -1.0), 100.0)
+        self.ap.schedule = Schedule((Segment(-1e9, 1e9, u, depth, psi),))
+
+    def change_speed(self, u_m_s: float) -> None:
+        """DO_CHANGE_SPEED: every segment of the mission at ``u_m_s`` (Python controllers)."""
+        self._mission = Schedule(tuple(replace(s, u_m_s=u_m_s) for s in self._mission.segments))
+        if self.flight_mode is FlightMode.ALT_HOLD:
+            self._hold_here()
+        else:
+            self.ap.schedule = self._mission
+        self._event("speed", u_m_s=u_m_s)
+
+    def set_manual(self, x: float, r: float, z: float) -> None:
+        self.manual = (x, r, z)
+
+    def configure(self, cfg: AutopilotConfig, gcs: GcsConfig | None = None) -> None:
+        """Apply ``cfg`` at the next tick boundary (``gcs`` at once: no controller state)."""
+        self.pending = cfg
+        if gcs is not None:
+            self.gcs = gcs
+
+    # --- one tick ----------------------------------------------------------------------------
+    def _apply_pending(self) -> None:
+        cfg, self.pending = self.pending, None
+        old = self.ap.config
+        same = {f: getattr(cfg, f) == getattr(old, f) for f in
+                ("rate_hz", "design_model", "design_speed_m_s", "surge", "roll", "depth",
+                 "heading")}
+        cfg = replace(cfg, rate_hz=old.rate_hz)  # AP_RATE_HZ applies at the next start
+        if self.python and all(v for k, v in same.items() if k != "rate_hz"):
+            self.ap = redesign(self.ap, cfg)
+        elif self.rebuild is not None:
+            hold = self.ap.schedule
+            self.ap = self.rebuild(cfg, self._mission)
+            if self.python:
+                self.ap.schedule = hold
+        self._event("parameters applied")
+
+    def step_values(self, t_s: float, st: list[float], measured=None):
+        if self.pending is not None:
+            self._apply_pending()
+        if self._start_pending:
+            self._start_pending = False
+            self.mission_t0 = t_s
+            self.mission_started = True
+        self.last_t, self.last_state = t_s, st
+        self.steps += 1
+        ap, fm = self.ap, self.flight_mode
+        if ap.mode == Mode.FAILSAFE:
+            out = ap.step_values(t_s - self.mission_t0, st, measured)
+        elif not self.armed:
+            out = SAFE_INPUTS
+        elif fm is FlightMode.AUTO or fm is FlightMode.ALT_HOLD:
+            out = ap.step_values(t_s - self.mission_t0, st, measured)
+        elif fm is FlightMode.MANUAL:
+            g = self.gcs
+            x, r, z = self.manual
+            fin = math.radians(g.manual_fin_max_deg)
+            out = (x * g.manual_thrust_max_n, 0.0, z * fin, r * fin)
+        else:  # SURFACE
+            g = self.gcs
+            out = (g.surface_thrust_n, 0.0, math.radians(g.surface_pitch_deg), 0.0)
+        self.last_gamma = out
+        return out
