@@ -13,6 +13,7 @@ propeller actually deliver, never the raw command. A disturbance added at the ru
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -50,7 +51,7 @@ class PlantOptions:
     actuator_dynamics: bool = True
     # vehicle parameters changed from the plant's table (name, value), SI (a campaign's draw)
     vehicle: tuple[tuple[str, float], ...] = ()
-    fin_bias_rad: tuple[float, float] = (0.0, 0.0)  # (delta_s, delta_r) added at the hull
+    fin_bias_rad: tuple[float, float] = (0.0, 0.0)  # (delta_s, delta_r) servo zero offsets
 
 
 class Plant:
@@ -71,6 +72,12 @@ class Plant:
         self._rng = np.random.default_rng(self.options.noise.seed)
 
     def command(self, cmd: ActuatorCommand) -> None:
+        bs, br = self.options.fin_bias_rad
+        if bs or br:  # servo zero offsets: the servo aims at command + bias, within its limit
+            cmd = dataclasses.replace(
+                cmd, upper_rudder_rad=cmd.upper_rudder_rad + br,
+                lower_rudder_rad=cmd.lower_rudder_rad + br,
+                port_stern_rad=cmd.port_stern_rad + bs, stbd_stern_rad=cmd.stbd_stern_rad + bs)
         self.cmd = cmd
 
     def gamma(self) -> tuple[float, float, float, float]:
@@ -82,8 +89,6 @@ class Plant:
         disturbance added): :meth:`gamma` of an earlier moment, from what it was then."""
         x_prop, k_prop, ds, dr = actuators.gamma()
         o = self.options
-        if o.fin_bias_rad != (0.0, 0.0):
-            ds, dr = ds + o.fin_bias_rad[0], dr + o.fin_bias_rad[1]
         if o.rudder_disturbance_amp_rad:
             dr += o.rudder_disturbance_amp_rad * math.sin(
                 2.0 * math.pi * o.rudder_disturbance_freq_hz * t_s)
