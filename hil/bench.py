@@ -292,12 +292,34 @@ def bench_firmware(quick: bool = False) -> list[Row]:
     return rows
 
 
+def bench_hostile(quick: bool = False) -> list[Row]:
+    """What one hostile MAVLink datagram costs the decoder (issue 14): 65,507 bytes of 0xFD
+    (refused at its first header), 64 KB of random bytes, and a genuine sample beside them."""
+    import random
+
+    from protocol import mavlink_codec as mc
+    from protocol.messages import Attitude, BodyVelocity, Depth, PlantSample, Position, Rates, Tick
+
+    dec = mc.MavlinkDecoder()
+    markers = b"\xfd" * 65507
+    noise = random.Random(14).randbytes(65507)
+    sample = mc.MavlinkEncoder(*mc.PLANT_ID).sample(PlantSample(
+        Tick(1, 0.01, 0), Attitude(0.0, 0.1, 0.2), Rates(0.0, 0.0, 0.0),
+        BodyVelocity(1.5, 0.0, 0.0), Depth(5.0), Position(0.0, 0.0)))
+    number = 200 if quick else 2000
+    return [(f"MAVLink decode: {name}", 1e6 * _median_time(lambda d=d: dec.feed(d), 5, number),
+             "us", "< 1000 us (issue 14)")
+            for name, d in (("65,507 bytes of 0xFD", markers), ("65,507 random bytes", noise),
+                            ("one sample datagram (3 packets)", sample))]
+
+
 SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
     "transports": bench_transports,
     "vcan guest": bench_vcan_guest,
     "firmware": bench_firmware,
+    "hostile": bench_hostile,
 }
 
 

@@ -547,8 +547,8 @@ def _link_packets(rng: random.Random) -> list[bytes]:
     return out
 
 
-def _hostile_stream(rng: random.Random, packets: list[bytes]) -> bytes:
-    parts = []
+def _hostile_datagrams(rng: random.Random, packets: list[bytes]) -> list[bytes]:
+    out = []
     for p in packets:
         r = rng.random()
         if r < 0.1:
@@ -557,11 +557,13 @@ def _hostile_stream(rng: random.Random, packets: list[bytes]) -> bytes:
         elif r < 0.15:
             p = p[:rng.randrange(len(p))]
         elif r < 0.2:
-            p = p + p  # repeated sequence number
+            out.append(p)  # repeated sequence number
+        elif r < 0.25:
+            p = p + p  # repeated in one datagram
         if rng.random() < 0.2:
-            parts.append(bytes([0xFD]) + rng.randbytes(rng.randrange(30)))
-        parts.append(p)
-    return b"".join(parts)
+            out.append(bytes([0xFD]) + rng.randbytes(rng.randrange(30)))
+        out.append(p)
+    return out
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -569,17 +571,13 @@ def test_fast_decoder_equals_pymavlink_on_hostile_streams(seed):
     rng = random.Random(100 + seed)
     packets = _link_packets(rng)
     rng.shuffle(packets)
-    stream = _hostile_stream(rng, packets) if seed else b"".join(packets)
+    datagrams = _hostile_datagrams(rng, packets) if seed else packets
     fast, ref = mc.MavlinkDecoder(), mc.MavlinkDecoder(fast=False)
     assert fast.fast and not ref.fast
-    i = 0
     got_fast, got_ref = [], []
-    while i < len(stream):
-        n = rng.choice([1, 7, 64, 300, 5000])
-        chunk = stream[i:i + n]
-        i += n
-        got_fast += fast.feed(chunk)
-        got_ref += ref.feed(bytearray(chunk))
+    for datagram in datagrams:
+        got_fast += fast.feed(datagram)
+        got_ref += ref.feed(bytearray(datagram))
     assert [repr(d) for d in got_fast] == [repr(d) for d in got_ref]
     assert fast.counts == ref.counts and fast.garbage_bytes == ref.garbage_bytes
     assert fast._last_seq == ref._last_seq
@@ -592,6 +590,6 @@ def test_fast_decoder_handles_the_link_itself():
     enc = mc.MavlinkEncoder(*mc.PLANT_ID)
     pkt = bytearray(enc.sample(_random_sample(random.Random(9), False, w_max=20.0)))
     total = 12 + pkt[1]
-    decoded, verified = mc.MavlinkDecoder()._decode_fast(pkt, total)
+    decoded, verified = mc.MavlinkDecoder()._decode_fast(bytes(pkt), total)
     assert verified and decoded.ok and isinstance(decoded.message, mc.HilState)
     assert mc.MavlinkDecoder()._decode_fast(bytearray(_forged(0, bytes(9), 50)), 21) is None

@@ -373,15 +373,24 @@ PACKETS = _packets()
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.binary(max_size=40), min_size=len(PACKETS) + 1, max_size=len(PACKETS) + 1),
-       st.integers(1, 97), st.booleans())
-def test_garbage_between_packets_still_yields_every_packet(garbage, chunk, markers):
+       st.booleans())
+def test_garbage_datagrams_between_packets_cost_no_packet(garbage, markers):
     if markers:  # make the garbage hostile: start markers with random lengths
         garbage = [bytes([mavlink.PROTOCOL_MARKER_V2]) + g for g in garbage]
-    stream = b"".join(g + p for g, p in zip(garbage, PACKETS + [b""], strict=True))
     dec = mc.MavlinkDecoder()
     decoded = []
-    for i in range(0, len(stream), chunk):
-        decoded += dec.feed(stream[i:i + chunk])
+    for g, p in zip(garbage, PACKETS + [b""], strict=True):
+        decoded += dec.feed(g) + (dec.feed(p) if p else [])
     good = [d.message for d in decoded if d.message is not None]
     expected = [d.message for p in PACKETS for d in mc.MavlinkDecoder().feed(p)]
     assert good == expected
+
+
+def test_a_datagram_with_garbage_in_it_is_refused_whole():
+    dec = mc.MavlinkDecoder()
+    bads = (b"\x00" + PACKETS[0], PACKETS[0] + b"\x00", PACKETS[0][:-1],
+            PACKETS[0][:20] + PACKETS[1], PACKETS[1] + bytes([0xFD, 0, 0]), b"")
+    for bad in bads:
+        assert dec.feed(bad) == [(DecodeStatus.WRONG_LENGTH, None, None)]
+    assert dec.garbage_bytes == sum(map(len, bads))
+    assert [d.status for d in dec.feed(PACKETS[0])] == [DecodeStatus.OK] * 3

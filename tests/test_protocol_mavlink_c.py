@@ -160,7 +160,9 @@ def test_both_parsers_agree_on_a_stream_with_garbage(c):
     stream = b"".join(j + bytes(p) for j, p in zip(junk, packets, strict=True))
     got, _bad = _c_parse(c, stream)
     assert [g[1] for g in got] == [p[4] for p in packets]  # same sequence numbers
-    typed = [d for d in mc.MavlinkDecoder().feed(stream) if d.message is not None]
+    dec = mc.MavlinkDecoder()  # datagrams: the junk ones refused, the packets whole
+    typed = [d for j, p in zip(junk, packets, strict=True)
+             for d in (dec.feed(j) if j else []) + dec.feed(p) if d.message is not None]
     assert len(typed) == len(packets)
 
 

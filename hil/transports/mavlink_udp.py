@@ -1,7 +1,8 @@
 """MAVLink over UDP on 127.0.0.1: each end binds its own port and sends to the other's.
 
 One datagram may carry several MAVLink packets (a tick's messages go out together); the
-receiving decoder is a stream parser, so datagram boundaries carry no meaning. A tick's
+receiving decoder frames each datagram on its own and refuses one that is not whole packets
+(:func:`protocol.mavlink.framing.tile`), so nothing is carried to the next. A tick's
 datagrams go out in one ``sendmmsg`` and :meth:`UdpTransport.recv_batch` takes everything
 queued in one ``recvmmsg`` (:mod:`hil.transports.mmsg`), waiting in one ``ppoll`` when nothing
 is: a few system calls per tick, whatever the tick carries.

@@ -1,8 +1,8 @@
-"""The MAVLink stream decoder of one receiving endpoint: frames the byte stream with the packet
-walker of :mod:`protocol.mavlink.framing` (resynchronising one byte after a false start
-marker), checks and unpacks the HIL link's messages from the layout table, hands every other
-id to pymavlink (the reference path), and tracks sequence numbers per sender. Never raises
-for wire content."""
+"""The MAVLink datagram decoder of one receiving endpoint: frames each datagram on its own with
+:func:`protocol.mavlink.framing.tile` (no byte stream is kept from one datagram to the next),
+checks and unpacks the HIL link's messages from the layout table, hands every other id to
+pymavlink (the reference path), and tracks sequence numbers per sender. Never raises for wire
+content; the work one datagram costs is bounded (``steps``)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from collections import Counter
 
 from protocol.errors import ProtocolError
 from protocol.generated import mavlink_tork as mavlink
-from protocol.mavlink.framing import HEADER_LEN, MAGIC_V2, claimed_length, message_id, x25
+from protocol.mavlink.framing import HEADER_LEN, message_id, tile, x25
 from protocol.mavlink.layout import DECODERS, from_mavlink
 from protocol.messages import Decoded, DecodeStatus
 
@@ -20,87 +20,74 @@ _BAD_CRC_UNVERIFIED = (Decoded(DecodeStatus.BAD_CRC, None, None), False)
 
 
 class MavlinkDecoder:
-    """Stream decoder of one receiving endpoint. ``feed(bytes) -> list[Decoded]``; never raises.
+    """Datagram decoder of one receiving endpoint. ``feed(datagram) -> list[Decoded]``; never
+    raises for wire content.
 
-    Statuses: OK; UNKNOWN_ID (a valid packet that is not part of the HIL link, e.g. a GCS
-    HEARTBEAT; or a candidate with an id the dialect lacks, whose CRC cannot be checked
-    without its CRC_EXTRA, so the decoder resynchronises inside it); BAD_CRC (a candidate
-    packet that failed pymavlink's CRC/length checks, or carries incompat flags, e.g.
-    signing, which this link never sends);
-    OUT_OF_RANGE (non-finite floats, a non-unit quaternion, unused controls set);
-    REPEATED_COUNTER / COUNTER_JUMP (sequence number per sender: same as last / not last+1;
-    the message is still given). ``counts`` counts statuses; ``garbage_bytes`` counts bytes
-    skipped while hunting for a start marker.
+    One call is one datagram, decoded whole or refused whole: a datagram that is not a whole
+    number of unsigned MAVLink 2 packets back to back (:func:`~protocol.mavlink.framing.tile`)
+    gives one WRONG_LENGTH; one holding a packet that fails its CRC (or pymavlink's checks)
+    gives one BAD_CRC; one holding a packet whose id the dialect lacks (its CRC cannot be
+    checked without its CRC_EXTRA) gives one UNKNOWN_ID. A refused datagram's bytes count in
+    ``garbage_bytes`` and nothing of it is used or kept, so a re-framing bit flip (a length
+    byte) cannot make a packet out of the bytes of others, and a truncated datagram cannot
+    swallow the next one.
+
+    Statuses of the packets of an accepted datagram: OK; UNKNOWN_ID (a valid packet that is
+    not part of the HIL link, e.g. a GCS HEARTBEAT); OUT_OF_RANGE (non-finite floats, a
+    non-unit quaternion, unused controls set); REPEATED_COUNTER (the same packet again: the
+    sender's sequence number and CRC both equal the last ones; the message is still given);
+    COUNTER_JUMP (sequence number not last+1, or last+0 on a different packet: a second talker
+    with the sender's ids, counted in ``seq_clashes``; usable). ``counts`` counts statuses;
+    ``steps`` counts the framer's header reads and the packets checked (bounded per datagram).
 
     The HIL link's six messages are checked and unpacked by the fast path, exactly as
     pymavlink's ``decode`` checks and unpacks them (CRC with CRC_EXTRA, zero-padded
     truncated payloads); other ids go to pymavlink. ``fast=False``: pymavlink decodes every
-    candidate (the reference the fast path is tested against)."""
+    packet (the reference the fast path is tested against)."""
 
     def __init__(self, *, fast: bool = True) -> None:
         self.fast = bool(fast)
         self._mav = mavlink.MAVLink(None)
-        self._buf = bytearray()
-        self._last_seq: dict[tuple[int, int], int] = {}
+        self._last_seq: dict[tuple[int, int], tuple[int, int]] = {}  # sender -> (seq, crc)
         self.counts: Counter[DecodeStatus] = Counter()
         self.garbage_bytes = 0
+        self.seq_clashes = 0
+        self.steps = 0
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
+        """The packets of one datagram (see the class)."""
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise ProtocolError(f"feed() takes bytes, got {type(data).__name__}")
-        self._buf += data
-        out: list[Decoded] = []
-        buf = self._buf
-        while True:
-            start = buf.find(MAGIC_V2)
-            if start < 0:
-                self.garbage_bytes += len(buf)
-                buf.clear()
-                break
-            if start:
-                self.garbage_bytes += start
-                del buf[:start]
-            if len(buf) < 3:
-                break
-            total = claimed_length(buf, 0)
-            if len(buf) < total:
-                # A false start marker can claim up to 280 bytes and hold back the packets
-                # behind it (in lockstep, forever). If a complete packet with a valid CRC
-                # starts at a later marker, the candidate was garbage: skip to that one.
-                later = self._later_valid_packet(buf)
-                if later is None:
-                    break
-                self.counts[DecodeStatus.BAD_CRC] += 1
-                out.append(Decoded(DecodeStatus.BAD_CRC, None, None))
-                self.garbage_bytes += later
-                del buf[:later]
-                continue
-            fast = self._decode_fast(buf, total) if self.fast else None
-            decoded, verified = (fast if fast is not None
-                                 else self._decode_packet(bytearray(buf[:total])))
-            # a candidate that is not a packet (CRC, length, flags), or whose CRC cannot be
-            # checked (an id the dialect lacks): resynchronise one byte after its marker
-            del buf[:total if verified else 1]
+        buf = data if isinstance(data, bytes) else bytes(data)
+        spans = tile(buf)
+        if spans is None:
+            self.steps += 1
+            return self._refuse(DecodeStatus.WRONG_LENGTH, len(buf))
+        self.steps += 2 * len(spans)
+        checked = []
+        for i, total in spans:
+            packet = buf[i:i + total] if i or total != len(buf) else buf
+            fast = self._decode_fast(packet, total) if self.fast else None
+            decoded, verified = fast if fast is not None else self._decode_packet(packet)
+            if not verified:
+                return self._refuse(decoded.status, len(buf))
+            checked.append((decoded, packet))
+        out = []
+        for decoded, packet in checked:
+            if decoded.status is DecodeStatus.OK:  # a message still to be sequenced
+                decoded = self._sequenced(decoded.message, packet)
             self.counts[decoded.status] += 1
             out.append(decoded)
         return out
 
-    def _later_valid_packet(self, buf: bytearray) -> int | None:
-        i = buf.find(MAGIC_V2, 1)
-        while i >= 0 and i + 3 <= len(buf):
-            total = claimed_length(buf, i)
-            if i + total <= len(buf) and buf[i + 2] == 0:
-                try:
-                    m = self._mav.decode(bytearray(buf[i:i + total]))
-                except Exception:
-                    m = None
-                if m is not None and not isinstance(m, mavlink.MAVLink_unknown):
-                    return i
-            i = buf.find(MAGIC_V2, i + 1)
-        return None
+    def _refuse(self, status: DecodeStatus, n: int) -> list[Decoded]:
+        self.counts[status] += 1
+        self.garbage_bytes += n
+        return [Decoded(status, None, None)]
 
-    def _decode_fast(self, buf: bytearray, total: int) -> tuple[Decoded, bool] | None:
-        """:meth:`_decode_packet` of ``buf[:total]`` for the link's messages; None for others."""
+    def _decode_fast(self, buf: bytes, total: int) -> tuple[Decoded, bool] | None:
+        """:meth:`_decode_packet` of ``buf[:total]`` for the link's messages; None for others.
+        An OK message is not sequenced yet."""
         if buf[2] != 0:
             return None
         entry = DECODERS.get(message_id(buf))
@@ -121,24 +108,32 @@ class MavlinkDecoder:
             message = to_message(fields)
         except (ValueError, TypeError, OverflowError):
             return Decoded(DecodeStatus.OUT_OF_RANGE, None, seq), True
-        return self._sequenced(message, seq, (buf[5], buf[6])), True
+        return Decoded(DecodeStatus.OK, message, seq), True
 
-    def _sequenced(self, message: object, seq: int, key: tuple[int, int]) -> Decoded:
-        """``message`` with its sequence status; updates the sender's last sequence number."""
+    def _sequenced(self, message: object, packet: bytes) -> Decoded:
+        """``message`` of the verified ``packet`` with its sequence status; updates the
+        sender's last sequence number and CRC."""
+        seq, key, crc = packet[4], (packet[5], packet[6]), packet[-2] | packet[-1] << 8
         last = self._last_seq.get(key)
-        delta = 1 if last is None else (seq - last) % 256
+        self._last_seq[key] = seq, crc
+        if last is None:
+            return Decoded(DecodeStatus.OK, message, seq)
+        delta = (seq - last[0]) % 256
+        if delta == 1:
+            return Decoded(DecodeStatus.OK, message, seq)
         if delta == 0:
-            return Decoded(DecodeStatus.REPEATED_COUNTER, message, seq)
-        self._last_seq[key] = seq
-        status = DecodeStatus.OK if delta == 1 else DecodeStatus.COUNTER_JUMP
-        return Decoded(status, message, seq)
+            if crc == last[1]:
+                return Decoded(DecodeStatus.REPEATED_COUNTER, message, seq)
+            self.seq_clashes += 1  # same number, another packet: not a repeat
+        return Decoded(DecodeStatus.COUNTER_JUMP, message, seq)
 
-    def _decode_packet(self, packet: bytearray) -> tuple[Decoded, bool]:
-        """The decoded packet, and whether its CRC was verified."""
+    def _decode_packet(self, packet: bytes) -> tuple[Decoded, bool]:
+        """The decoded packet (an OK message not sequenced yet), and whether its CRC was
+        verified."""
         if packet[2] != 0:  # incompat flags: we never sign
             return Decoded(DecodeStatus.BAD_CRC, None, None), False
         try:
-            m = self._mav.decode(packet)
+            m = self._mav.decode(bytearray(packet))
         except Exception:  # pymavlink raises MAVError, and struct/type errors on odd input
             return Decoded(DecodeStatus.BAD_CRC, None, None), False
         if isinstance(m, mavlink.MAVLink_unknown):
@@ -150,5 +145,4 @@ class MavlinkDecoder:
             return Decoded(DecodeStatus.OUT_OF_RANGE, None, seq), True
         if message is None:
             return Decoded(DecodeStatus.UNKNOWN_ID, None, seq), True
-        key = (int(m.get_srcSystem()), int(m.get_srcComponent()))
-        return self._sequenced(message, seq, key), True
+        return Decoded(DecodeStatus.OK, message, seq), True

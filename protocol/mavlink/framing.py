@@ -1,6 +1,15 @@
 """MAVLink 2 framing, written once: the ends of the HIL link, the header, the X.25 CRC
-(CRC-16/MCRF4XX, then CRC_EXTRA), packing one packet as pymavlink does, and the one packet
-walker (how long a packet claims to be, its message id, the packets of a buffer)."""
+(CRC-16/MCRF4XX, then CRC_EXTRA), packing one packet as pymavlink does, the one packet
+walker (how long a packet claims to be, its message id, the packets of a buffer) and the
+datagram framer (:func:`tile`: the packets a datagram holds, or None).
+
+Framing is per datagram. A MAVLink UDP datagram is a whole number of packets back to back
+(pymavlink, MAVProxy, QGroundControl and our encoder all send them so); a datagram that is not
+(garbage, a truncated packet, a length byte that re-frames the packets behind it, a signed
+packet, which this link never sends) is refused whole, and nothing of it is kept for the
+next one. :func:`tile` reads one header per packet, at most :data:`MAX_PACKETS` of them, so
+the work a datagram costs is bounded whatever its bytes (a 64 KB datagram of start markers:
+one header read)."""
 
 from __future__ import annotations
 
@@ -9,8 +18,8 @@ from collections.abc import Iterator
 
 from protocol.generated import mavlink_tork as mavlink
 
-__all__ = ["AUTOPILOT_ID", "CRC_LEN", "HEADER_LEN", "MAGIC_V2", "PLANT_ID", "claimed_length",
-           "message_id", "message_ids", "pack_packet", "walk", "x25"]
+__all__ = ["AUTOPILOT_ID", "CRC_LEN", "HEADER_LEN", "MAGIC_V2", "MAX_PACKETS", "PLANT_ID",
+           "claimed_length", "message_id", "message_ids", "pack_packet", "tile", "walk", "x25"]
 
 # (system id, component id) of the two ends of the HIL link
 AUTOPILOT_ID = (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
@@ -21,6 +30,8 @@ HEADER_LEN = 10
 CRC_LEN = 2
 SIGNATURE_LEN = 13
 SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
+#: packets one datagram may hold (the link sends at most three; a GCS one)
+MAX_PACKETS = 32
 HEADER = struct.Struct("<BBBBBBBHB")  # MAVLink_header.pack, protocol 2
 CRC = struct.Struct("<H")
 
@@ -86,3 +97,21 @@ def message_ids(datagram: bytes | bytearray) -> list[int]:
     """The message ids of the MAVLink 2 packets a datagram holds (:func:`walk`; for
     addressing faults by message on our own datagrams)."""
     return [mid for _, _, mid in walk(datagram)]
+
+
+def tile(datagram: bytes | bytearray) -> list[tuple[int, int]] | None:
+    """``(offset, length)`` of the unsigned MAVLink 2 packets that make up ``datagram`` back to
+    back, from its first byte to its last, read from the headers only (no CRC check); None if
+    the datagram is not such a tiling (empty, a byte that does not start a packet where one
+    must start, incompat flags set, a last packet longer than what is left, or more than
+    :data:`MAX_PACKETS` packets). At most one header read per packet, so at most
+    :data:`MAX_PACKETS` + 1 steps whatever the datagram's size."""
+    n, i, out = len(datagram), 0, []
+    while i < n:
+        if (len(out) == MAX_PACKETS or i + HEADER_LEN + CRC_LEN > n
+                or datagram[i] != MAGIC_V2 or datagram[i + 2]):
+            return None
+        total = HEADER_LEN + datagram[i + 1] + CRC_LEN
+        out.append((i, total))
+        i += total
+    return out if i == n and out else None
