@@ -1,5 +1,6 @@
 """The autopilot: controllers (pure units), their design code, the reference schedule and
-:class:`Autopilot` (one tick, no I/O). The fixed-rate process is :mod:`autopilot.process`."""
+:class:`Autopilot` (one tick, no I/O). The fixed-rate process is
+:mod:`hil.processes.autopilot`."""
 
 from autopilot.core import Autopilot, FailsafeCause, Mode
 

@@ -23,7 +23,7 @@ from pathlib import Path
 from hil.bench_baseline import ROOT, TRANSPORTS, worktree
 
 SHORT_S, LONG_S = 4.0, 14.0
-PROCESSES = {"plant_server.server": "plant", "autopilot.process": "autopilot",
+PROCESSES = {"hil.processes.plant": "plant", "hil.processes.autopilot": "autopilot",
              "hil.transports.canhub": "hub"}
 
 _HARNESS = """

@@ -52,8 +52,8 @@ from hil.trajectory import Trajectory
 #: the interpreter of the children (a wrapper may stand in: hil/bench_syscalls.py)
 PY = sys.executable
 #: the process shells run_processes starts (``python -m``)
-PLANT_MODULE = "plant_server.server"
-AUTOPILOT_MODULE = "autopilot.process"
+PLANT_MODULE = "hil.processes.plant"
+AUTOPILOT_MODULE = "hil.processes.autopilot"
 _compile_packages = compile_packages  # a module global: the name tests replace
 #: lockstep: how long plant and autopilot poll for the other's frames before they sleep. 0:
 #: they sleep at once in one ``ppoll`` and run in SCHED_FIFO (:mod:`hil.realtime`). Polling

@@ -39,7 +39,7 @@ def test_from_scenario_and_step_shapes(ap):
 def test_the_autopilot_does_not_import_the_plant():
     code = ("import sys, numpy as np\n"
             "from autopilot import Autopilot\n"
-            "import autopilot.process  # the process, its bus nodes, faults and recording\n"
+            "import hil.processes.autopilot  # the process, its node, faults and recording\n"
             f"ap = Autopilot.from_scenario({str(TABLE_7_2)!r})\n"
             "ap.step(0.0, np.zeros(12))\n"
             "print([m for m in sys.modules if m.split('.')[0] == 'plant_server'])\n")

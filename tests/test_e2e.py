@@ -291,14 +291,14 @@ def test_recordings_read_back_with_rerun(table, tmp_path):
 
 
 def test_process_commands_have_help_and_reject_bad_input(tmp_path):
-    for mod in ("plant_server.server", "autopilot.process"):
+    for mod in ("hil.processes.plant", "hil.processes.autopilot"):
         h = subprocess.run([sys.executable, "-m", mod, "--help"], capture_output=True,
                            text=True, cwd=ROOT)
         assert h.returncode == 0 and "lockstep" in h.stdout
     bad = tmp_path / "bad.toml"
     bad.write_text((SCEN / "smoke_10s.toml").read_text().replace("rate_hz = 100",
                                                                  "rate_hz = fast"))
-    for mod in ("plant_server.server", "autopilot.process"):
+    for mod in ("hil.processes.plant", "hil.processes.autopilot"):
         r = subprocess.run([sys.executable, "-m", mod, "--scenario", str(bad), "--out",
                             str(tmp_path / "o"), "--link", "mavlink", "--mavlink-port", "1",
                             "--mavlink-peer-port", "2"], capture_output=True, text=True,

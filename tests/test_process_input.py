@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 
 from autopilot.config import ConfigError
-from autopilot.process import AutopilotProcess
-from autopilot.process import build_parser as ap_parser
+from hil.processes.autopilot import AutopilotProcess
+from hil.processes.autopilot import build_parser as ap_parser
 from hil.scenario import load_scenario
-from plant_server.server import PlantServer
-from plant_server.server import build_parser as plant_parser
+from hil.processes.plant import PlantServer
+from hil.processes.plant import build_parser as plant_parser
 
 SMOKE = Path(__file__).resolve().parents[1] / "hil" / "scenarios" / "smoke_10s.toml"
 MAV = ["--link", "mavlink", "--mavlink-port", "1", "--mavlink-peer-port", "2"]
