@@ -28,7 +28,8 @@ import json
 import math
 import os
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +37,7 @@ import numpy as np
 
 from autopilot.config import AutopilotConfig, parameters, parse_autopilot
 from autopilot.gcs.settings import GcsConfig, gcs_parameters, parse_gcs
-from autopilot.params import ConfigError, Param, values
+from autopilot.params import ConfigError, Param, spec_fields
 from protocol.generated import mavlink_tork as mavlink
 
 __all__ = ["RESTART_KEYS", "ParamServer", "SetResult", "decimal32", "load_saved", "save"]
@@ -77,10 +78,41 @@ def _nest(flat: dict[str, Any]) -> tuple[dict, dict]:
     return ap, gcs
 
 
+@cache
+def _paths() -> tuple[tuple[str, str | None, str], ...]:
+    """(key, holder, field) of every parameter: holder None = the config itself, "gcs" =
+    the GcsConfig, else the config's spec field (walked once: reading is then getattr)."""
+    tables = {cls.TABLE: name for name, cls in spec_fields(AutopilotConfig)}
+    out = []
+    for p in parameters():
+        head, _, tail = p.key.partition(".")
+        out.append((p.key, tables[head], tail) if tail else (p.key, None, head))
+    out += [(p.key, "gcs", p.key.partition(".")[2]) for p in gcs_parameters()]
+    return tuple(out)
+
+
 def _flat(cfg: AutopilotConfig, gcs: GcsConfig) -> dict[str, Any]:
-    out = values(cfg)
-    out.update({f"gcs.{k}": v for k, v in values(gcs).items()})
+    """{key: value} of every parameter (``gcs.`` keys for the GCS's)."""
+    out = {}
+    for key, holder, name in _paths():
+        obj = cfg if holder is None else gcs if holder == "gcs" else getattr(cfg, holder)
+        out[key] = getattr(obj, name)
     return out
+
+
+def _with(cfg: AutopilotConfig, gcs: GcsConfig, key: str, value: Any
+          ) -> tuple[AutopilotConfig, GcsConfig]:
+    """The configurations with ``key`` = ``value``, checked by the table (dataclass
+    ``replace`` runs the checks of the spec and of the configuration)."""
+    found = {k: (h, n) for k, h, n in _paths()}.get(key)
+    if found is None:
+        raise ConfigError(f"unknown key {key}")
+    holder, name = found
+    if holder == "gcs":
+        return cfg, replace(gcs, **{name: value})
+    if holder is None:
+        return replace(cfg, **{name: value}), gcs
+    return replace(cfg, **{holder: replace(getattr(cfg, holder), **{name: value})}), gcs
 
 
 class ParamServer:
@@ -95,6 +127,7 @@ class ParamServer:
         self.save_path = Path(save_path) if save_path else None
         self.accepted = 0
         self.refused = 0
+        self._values = _flat(cfg, gcs)
 
     def __len__(self) -> int:
         return len(self.params)
@@ -102,7 +135,7 @@ class ParamServer:
     def value(self, i: int) -> float:
         """The number a ground station holds for parameter ``i`` (a choice's code)."""
         p = self.params[i]
-        return float(p.code(_flat(self.cfg, self.gcs)[p.key]))
+        return float(p.code(self._values[p.key]))
 
     def message(self, i: int) -> mavlink.MAVLink_param_value_message:
         p = self.params[i]
@@ -147,16 +180,16 @@ class ParamServer:
             if armed and not p.in_flight:
                 raise ConfigError(f"{p.name}: only disarmed")
             new = self._decode(p, float(value))
-            flat = _flat(self.cfg, self.gcs)
-            flat[p.key] = new
-            ap_table, gcs_table = _nest(flat)
-            cfg = parse_autopilot(ap_table, p.name)
-            gcs = parse_gcs(gcs_table, p.name)
+            if new == self._values[p.key] and type(new) is type(self._values[p.key]):
+                cfg, gcs = self.cfg, self.gcs  # unchanged: accepted, nothing re-designed
+            else:
+                cfg, gcs = _with(self.cfg, self.gcs, p.key, new)
         except (ConfigError, TypeError, ValueError) as exc:
             self.refused += 1
             return SetResult([self.message(i)], text=f"refused {exc}"[:50])
         self.accepted += 1
         self.cfg, self.gcs = cfg, gcs
+        self._values = _flat(cfg, gcs)
         if self.save_path is not None:
             save(self.save_path, cfg, gcs)
         text = f"{p.name} saved: applies at next start" if p.key in RESTART_KEYS else ""

@@ -44,9 +44,21 @@ _STATE_KEPT = ("mode", "failsafe_cause", "ticks", "restarts", "telemetry", "_t_p
 
 
 def redesign(ap: Autopilot, cfg: AutopilotConfig) -> Autopilot:
-    """A Python autopilot flying ``cfg`` that continues ``ap``: the gains re-designed, each
-    unit's state kept where the unit is the same, the reference ramp and mode carried over."""
-    new = Autopilot(cfg, ap.schedule)
+    """A Python autopilot flying ``cfg`` that continues ``ap``: the gains of every unit whose
+    spec changed re-designed (the others' kept), each unit's state kept where the unit is the
+    same, the reference ramp and mode carried over. A heading SIMS re-design (its exact
+    rational pole placement) takes ~6 ms, the others well under 1 ms."""
+    same_model = (cfg.design_model, cfg.design_speed_m_s) == (ap.config.design_model,
+                                                              ap.config.design_speed_m_s)
+    model = ap.model if same_model else None
+    designed = None
+    if same_model:  # only the units whose spec changed are designed again
+        designed = {}
+        for axis, c in registry.selected(cfg).items():
+            old, spec = ap.units[axis], cfg.spec_for(c.spec)
+            designed[c.unit] = old.params if old.name == c.unit and \
+                spec == ap.config.spec_for(c.spec) else c.design(ap.model, spec)
+    new = Autopilot(cfg, ap.schedule, model, designed)
     for axis, u in new.units.items():
         old = ap.units[axis]
         if old.name == u.name:

@@ -1,0 +1,192 @@
+"""The UDP endpoint of the ground-station link: pymavlink's ``mavutil`` sockets, MAVLink 2
+(dialect ``tork.xml``, which includes ``common.xml``), bidirectional, any number of ground
+stations, driven by one small call per control tick.
+
+Addresses (``--gcs URL``, repeatable): ``udpout:HOST:PORT`` sends to a ground station that
+listens there (MAVProxy's ``--master udpin:...``, QGroundControl's default 14550) and hears its
+answers on the socket's own port; ``udpin:HOST:PORT`` listens, and answers every client that
+sent to it (several scripts on one port). HOST is 127.0.0.1 by default (``--gcs-port PORT`` is
+``--gcs udpout:127.0.0.1:PORT``), and a udpout socket is bound to 127.0.0.1 before it sends.
+**The HOST of ``--gcs`` is the one place a user may widen the link** (a ground station on
+another machine: ``udpout:192.168.2.1:14550``, or ``udpin:0.0.0.0:14550``): the vehicle then
+takes commands from that network, and the GCS link has no signing yet.
+
+Per tick: :meth:`GcsEndpoint.poll` reads what arrived (at most ``max_datagrams`` per socket and
+``budget_s`` of reading per call, so that a flood costs bounded time per tick: the rest waits
+in the socket, and what the kernel's buffer cannot hold is dropped), hands every message to
+the session, sends the answers, then what the session's clock says is due (streams,
+failsafes). Bad input (random
+bytes, broken frames, CRC errors) is counted by the parser and never raises; a send that fails
+is counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import struct
+import time
+from collections import Counter
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from autopilot.config import AutopilotConfig
+from autopilot.gcs import GcsSession, ParamServer, Vehicle, parse_gcs
+from autopilot.gcs.paramproto import load_saved
+from protocol.generated import mavlink_tork as mavlink
+
+__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "gcs_urls", "open_gcs",
+           "parse_url"]
+
+DEFAULT_URL = "udpout:127.0.0.1:14550"
+LOOPBACK = ("127.0.0.1", "localhost")
+
+
+def parse_url(url: str) -> tuple[str, str, int]:
+    """(``udpout`` | ``udpin``, host, port) of a ``--gcs`` address (``udp:`` = ``udpin:``)."""
+    kind, _, rest = str(url).partition(":")
+    host, _, port = rest.rpartition(":")
+    kind = {"udp": "udpin"}.get(kind, kind)
+    if kind not in ("udpout", "udpin") or not host or not port.isdigit() \
+            or not 0 < int(port) < 65536:
+        raise ValueError(f"--gcs {url!r}: expected udpout:HOST:PORT or udpin:HOST:PORT")
+    return kind, host, int(port)
+
+
+class GcsEndpoint:
+    """The sockets of one vehicle's GCS link around a :class:`autopilot.gcs.GcsSession`."""
+
+    def __init__(self, urls: list[str], session: GcsSession, max_datagrams: int = 64,
+                 budget_s: float = 0.002) -> None:
+        self.session = session
+        self.max_datagrams = max_datagrams
+        self.budget_s = budget_s
+        self.counts: Counter = Counter()
+        self.conns = []
+        try:
+            for url in urls:
+                self.conns.append(self._open(url))
+        except OSError:
+            self.close(final=False)
+            raise
+
+    def _open(self, url: str):
+        kind, host, port = parse_url(url)
+        s = self.session
+        conn = mavutil.mavlink_connection(f"{kind}:{host}:{port}", source_system=s.sysid,
+                                          source_component=1, input=kind == "udpin")
+        if kind == "udpout":  # bind before the first send (an unbound send binds 0.0.0.0)
+            conn.port.bind(("127.0.0.1" if host in LOOPBACK else "", 0))
+        mav = mavlink.MAVLink(conn, s.sysid, 1)
+        mav.robust_parsing = True
+        conn.mav = mav
+        conn.url = url
+        return conn
+
+    @property
+    def local_ports(self) -> list[int]:
+        return [c.port.getsockname()[1] for c in self.conns]
+
+    def _send(self, conns, msg) -> None:
+        for c in conns:
+            try:
+                c.mav.send(msg)
+                self.counts["sent"] += 1
+            except (OSError, struct.error, ValueError, TypeError) as exc:
+                self.counts[f"send_error {type(exc).__name__}"] += 1
+
+    def poll(self, now_s: float, sensors_fresh: bool = True) -> None:
+        """Take what arrived, answer it, then send what is due (module docstring)."""
+        handle = self.session.handle
+        clock = time.perf_counter
+        t_end = clock() + self.budget_s
+        for c in self.conns:
+            for _ in range(self.max_datagrams):
+                if clock() > t_end:  # a flood: the rest waits in the socket for the next tick
+                    self.counts["deferred_polls"] += 1
+                    break
+                try:
+                    data = c.recv()
+                except OSError:
+                    self.counts["recv_error"] += 1
+                    break
+                if not data:
+                    break
+                self.counts["datagrams"] += 1
+                try:
+                    msgs = c.mav.parse_buffer(data) or []
+                except (mavlink.MAVError, struct.error, ValueError, IndexError) as exc:
+                    self.counts[f"parse_error {type(exc).__name__}"] += 1
+                    continue
+                for m in msgs:
+                    if m.get_type() == "BAD_DATA":
+                        self.counts["bad_data"] += 1
+                        continue
+                    for to_sender, out in handle(m, now_s):
+                        self._send((c,) if to_sender else self.conns, out)
+        for out in self.session.poll(now_s, sensors_fresh):
+            self._send(self.conns, out)
+
+    def close(self, events: list | None = None, final: bool = True) -> None:
+        """The final heartbeat and text to every GCS, then the sockets; the vehicle's events
+        (arming, modes, parameter sets) appended to ``events``."""
+        if final:
+            for out in self.session.final():
+                self._send(self.conns, out)
+        if events is not None:
+            events.extend(self.session.vehicle.events)
+        for c in self.conns:
+            c.close()
+        self.conns = []
+
+    def stats(self) -> dict:
+        s = self.session
+        return {"urls": [getattr(c, "url", "") for c in self.conns], **dict(self.counts),
+                "received": dict(s.counts), "params_accepted": s.params.accepted,
+                "params_refused": s.params.refused}
+
+
+def add_gcs_arguments(ap: argparse.ArgumentParser) -> None:
+    """``--gcs URL`` (repeatable), ``--gcs-port`` (= udpout:127.0.0.1:PORT), ``--gcs-params``."""
+    from hil.transports.mavlink_udp import udp_port
+
+    ap.add_argument("--gcs", action="append", default=[], metavar="URL",
+                    help="ground-station link (MAVLink 2, ArduSub modes), repeatable: "
+                         f"udpout:HOST:PORT or udpin:HOST:PORT (e.g. {DEFAULT_URL}); HOST "
+                         "is the one place to widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
+    ap.add_argument("--gcs-port", type=udp_port, help="the same as --gcs "
+                    "udpout:127.0.0.1:PORT (QGroundControl and MAVProxy: 14550)")
+    ap.add_argument("--gcs-params", metavar="TOML", help="parameters set by a ground station "
+                    "are saved here and loaded from here at the start (default: "
+                    "OUT/gcs_params.toml, saved only)")
+
+
+def gcs_urls(args: argparse.Namespace) -> list[str]:
+    urls = list(getattr(args, "gcs", []) or [])
+    if getattr(args, "gcs_port", None):
+        urls.append(f"udpout:127.0.0.1:{args.gcs_port}")
+    for u in urls:
+        parse_url(u)
+    return urls
+
+
+def open_gcs(args: argparse.Namespace, cfg: AutopilotConfig, schedule, scenario_doc: dict,
+             make, out_dir: str | Path):
+    """The GCS link a process's arguments ask for: ``(cfg, autopilot, endpoint)``. Without
+    ``--gcs``: ``cfg``, ``make(cfg, schedule)`` and None (nothing changes). With it: ``cfg``
+    with the saved parameters over it, the autopilot wrapped in a
+    :class:`autopilot.gcs.Vehicle`, and the endpoint. ``make(cfg, schedule)`` builds an
+    autopilot of the run's implementation."""
+    urls = gcs_urls(args)
+    if not urls:
+        return cfg, make(cfg, schedule), None
+    gcs = parse_gcs(scenario_doc.get("gcs"), "scenario")
+    load_path = Path(args.gcs_params) if args.gcs_params else None
+    if load_path is not None:
+        cfg, gcs = load_saved(load_path, cfg, gcs)
+    save_path = load_path or Path(out_dir) / "gcs_params.toml"
+    vehicle = Vehicle(make(cfg, schedule), gcs, rebuild=make)
+    session = GcsSession(vehicle, ParamServer(cfg, gcs, save_path))
+    return cfg, vehicle, GcsEndpoint(urls, session)
+
+
