@@ -66,6 +66,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return main_bench(args)
 
 
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    from hil.montecarlo import main_montecarlo
+
+    return main_montecarlo(args)
+
+
 def _cmd_vcan_shell(args: argparse.Namespace) -> int:
     from hil.vcan_guest import main as vcan_shell
 
@@ -141,6 +147,33 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--repeat", type=int, metavar="N", help="--baseline: runs per side and "
                     "transport (default 3, 1 with --quick)")
     bp.set_defaults(fn=_cmd_bench)
+
+    mc = sub.add_parser("montecarlo", help="fly a scenario N times under uncertainty on Dask "
+                        "and write the table, report and plots (docs/montecarlo.md)")
+    mc.add_argument("scenario", help="scenario file, e.g. hil/scenarios/table_7_2.toml")
+    mc.add_argument("--uncertainty", required=True, metavar="FILE",
+                    help="uncertainty file, e.g. hil/uncertainty/remus_default.toml")
+    mc.add_argument("--runs", type=int, default=100, metavar="N")
+    mc.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler "
+                    "(tcp://HOST:PORT); default: a LocalCluster of one worker per core")
+    mc.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers "
+                    "(default: one per core)")
+    mc.add_argument("--controllers", choices=CONTROLLERS, default="c-double")
+    mc.add_argument("--engine", choices=("auto", "sil", "python"), default="auto",
+                    help="sil: the whole mission in C (hil/sil); python: the in-process "
+                    "loop (hil/inproc.py); auto: sil for C controllers")
+    for axis in registry.selector_axes():
+        mc.add_argument(f"--{axis}", choices=registry.choices(axis))
+    mc.add_argument("--pair", action="append", metavar="AXIS=CHOICE", help="an alternative "
+                    "flown on the same draws (repeatable; default depth=cascaded_pid and "
+                    "heading=cascaded)")
+    mc.add_argument("--no-pairs", action="store_true", help="fly the base controllers only")
+    mc.add_argument("--batch-size", type=int, metavar="N", help="runs per Dask task "
+                    "(default 10; a resumed campaign keeps its own)")
+    mc.add_argument("--out", metavar="DIR", help="output folder (default runs/mc-NAME); "
+                    "the same folder resumes")
+    mc.add_argument("--no-progress", action="store_true")
+    mc.set_defaults(fn=_cmd_montecarlo)
 
     vs = sub.add_parser("vcan-shell", help="run a command in a user-mode Linux guest whose "
                         "kernel has vcan0 (for socketcan where the host has no CAN)",
