@@ -3,7 +3,8 @@
 One record per control tick k (t_k = k dt): ``state`` is the true state at t_k (n+1 rows,
 the last at the end of the run), ``cmd`` the autopilot's output for tick k, ``gamma`` what the
 actuators delivered to the hull over [t_k, t_k+1] (at its start), ``ref`` the references
-[u_ref, depth_ref, psi_ref] the autopilot used.
+[u_ref, depth_ref, psi_ref] the autopilot used; ``current`` (optional, None without one) the
+ocean current (NED, m/s) the plant held over each tick.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ class Trajectory:
     depth_mode: np.ndarray  # (n,)
     sigma: np.ndarray  # (n,)
     meta: dict = field(default_factory=dict)
+    current: np.ndarray | None = None  # (n, 3) NED current per tick, m/s
 
     @classmethod
     def allocate(cls, n: int, dt: float) -> Trajectory:
@@ -37,6 +39,8 @@ class Trajectory:
         self.t, self.state = self.t[: n + 1], self.state[: n + 1]
         self.cmd, self.gamma, self.ref = self.cmd[:n], self.gamma[:n], self.ref[:n]
         self.depth_mode, self.sigma = self.depth_mode[:n], self.sigma[:n]
+        if self.current is not None:
+            self.current = self.current[:n]
 
     @property
     def n(self) -> int:
@@ -50,8 +54,10 @@ class Trajectory:
         return h.hexdigest()
 
     def save(self, path: Path) -> None:
+        extra = {} if self.current is None else {"current_ned": self.current}
         np.savez_compressed(
-            path, t=self.t, state=self.state, cmd=self.cmd, gamma=self.gamma, ref=self.ref,
+            path, **extra, t=self.t, state=self.state, cmd=self.cmd, gamma=self.gamma,
+            ref=self.ref,
             depth_mode=self.depth_mode, sigma=self.sigma, dt=self.dt,
             state_names=np.array(["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p",
                                   "q", "r"]),
@@ -61,4 +67,5 @@ class Trajectory:
     def load(cls, path: Path) -> Trajectory:
         d = np.load(path)
         return cls(float(d["dt"]), d["t"], d["state"], d["cmd"], d["gamma"], d["ref"],
-                   d["depth_mode"], d["sigma"])
+                   d["depth_mode"], d["sigma"],
+                   current=d["current_ned"] if "current_ned" in d else None)

@@ -227,26 +227,57 @@ def T(p: VehicleParams, u: float) -> np.ndarray:
     )
 
 
-def generalized_force(p: VehicleParams, state: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-    """Right-hand side of M v_dot = T Gamma - C v - D v - L v - g (3.75)."""
+def current_body(eta: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
+    """nu_c = [J1(eta)^T v_c^n ; 0]: an irrotational current v_c^n (NED, m/s) in the body
+    frame (Fossen 2011, Sec. 10.3)."""
+    out = np.zeros(6)
+    out[:3] = J1(eta[3], eta[4], eta[5]).T @ np.asarray(current_ned, dtype=float)
+    return out
+
+
+def generalized_force(p: VehicleParams, state: np.ndarray, inputs: np.ndarray,
+                      current_ned: np.ndarray | None = None) -> np.ndarray:
+    """Right-hand side of M v_dot = T Gamma - C v - D v - L v - g (3.75).
+
+    With a current v_c^n (NED, constant; Fossen 2011, Sec. 10.3): the rigid-body terms on v,
+    the hydrodynamic ones on v_r = v - nu_c, and M_A nu_c_dot (nu_c_dot = [-S(w) v_c ; 0],
+    the constant NED current seen from the turning body) on the right-hand side:
+    M v_dot = T(u_r) Gamma - C_RB(v) v - C_A(v_r) v_r - D(v_r) v_r - L(v_r) v_r - g
+    + M_A nu_c_dot."""
     eta, nu = state[:6], state[6:]
+    if current_ned is None:
+        return (
+            T(p, nu[0]) @ inputs
+            - C(p, nu) @ nu
+            - D(p, nu) @ nu
+            - L(p, nu) @ nu
+            - g(p, eta)
+        )
+    nu_c = current_body(eta, current_ned)
+    nu_r = nu - nu_c
+    nu_c_dot = np.concatenate([-S(nu[3:]) @ nu_c[:3], np.zeros(3)])
     return (
-        T(p, nu[0]) @ inputs
-        - C(p, nu) @ nu
-        - D(p, nu) @ nu
-        - L(p, nu) @ nu
+        T(p, nu_r[0]) @ inputs
+        - C_RB(p, nu) @ nu
+        - C_A(p, nu_r) @ nu_r
+        - D(p, nu_r) @ nu_r
+        - L(p, nu_r) @ nu_r
         - g(p, eta)
+        + M_A(p) @ nu_c_dot
     )
 
 
 def derivatives_reference(
-    state: np.ndarray, inputs: np.ndarray, p: VehicleParams
+    state: np.ndarray, inputs: np.ndarray, p: VehicleParams,
+    current_ned: np.ndarray | None = None,
 ) -> np.ndarray:
-    """eq. (3.75) in matrix form, solved with numpy: the specification of model.derivatives."""
+    """eq. (3.75) in matrix form, solved with numpy: the specification of model.derivatives
+    (``current_ned``: an ocean current, see :func:`generalized_force`; eta_dot = J(eta) v
+    stays on the vehicle's velocity over ground)."""
     state = np.asarray(state, dtype=float)
     inputs = np.asarray(inputs, dtype=float)
     eta, nu = state[:6], state[6:]
-    nu_dot = np.linalg.solve(M(p), generalized_force(p, state, inputs))
+    nu_dot = np.linalg.solve(M(p), generalized_force(p, state, inputs, current_ned))
     return np.concatenate([J(eta) @ nu, nu_dot])
 
 

@@ -22,7 +22,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from plant_server import dynamics
-from plant_server.kernel import COS_THETA_MIN, Rhs, SingularAttitudeError, compile_rhs
+from plant_server.kernel import (
+    COS_THETA_MIN,
+    Rhs,
+    RhsCurrent,
+    SingularAttitudeError,
+    compile_rhs,
+    compile_rhs_current,
+)
 from plant_server.params import ParamsError, VehicleParams, default_params, load_params
 
 __all__ = [
@@ -66,6 +73,26 @@ def rhs_for(params: VehicleParams | None = None) -> Rhs:
     return fn
 
 
+_KERNELS_CURRENT: dict[int, tuple[VehicleParams, RhsCurrent]] = {}
+
+
+def rhs_current_for(params: VehicleParams | None = None) -> RhsCurrent:
+    """The compiled right-hand side with an ocean current, ``f(state, inputs, c)`` with c the
+    NED current (m/s): the relative-velocity form of :mod:`plant_server.kernel`."""
+    if params is None:
+        params = default_params()
+    hit = _KERNELS_CURRENT.get(id(params))
+    if hit is not None and hit[0] is params:
+        return hit[1]
+    if not isinstance(params, VehicleParams):
+        raise TypeError(f"params must be VehicleParams, got {type(params).__name__}")
+    fn = compile_rhs_current(params)
+    if len(_KERNELS_CURRENT) > 64:
+        _KERNELS_CURRENT.clear()
+    _KERNELS_CURRENT[id(params)] = (params, fn)
+    return fn
+
+
 def _as_floats(values: Sequence[float] | np.ndarray, n: int, what: str) -> list[float]:
     if isinstance(values, np.ndarray):
         if values.shape != (n,):
@@ -85,8 +112,16 @@ def derivatives(
     state: Sequence[float] | np.ndarray,
     inputs: Sequence[float] | np.ndarray,
     params: VehicleParams | None = None,
+    current_ned: Sequence[float] | np.ndarray | None = None,
 ) -> np.ndarray:
-    """d(state)/dt of eq. (3.75) at ``state`` with control ``inputs`` (Gamma, as given)."""
+    """d(state)/dt of eq. (3.75) at ``state`` with control ``inputs`` (Gamma, as given);
+    ``current_ned``: an ocean current [N, E, D] (m/s), the hydrodynamic terms then on the
+    relative velocity (Fossen 2011, Sec. 10.3; :mod:`plant_server.kernel`)."""
+    if current_ned is not None:
+        fc = rhs_current_for(params)
+        s = _as_floats(state, 12, "state")
+        g = _as_floats(inputs, 4, "inputs")
+        return np.array(fc(s, g, _as_floats(current_ned, 3, "current_ned")))
     f = rhs_for(params)
     s = _as_floats(state, 12, "state")
     g = _as_floats(inputs, 4, "inputs")

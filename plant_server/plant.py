@@ -8,7 +8,10 @@ no clock; the server and the in-process runner own time.
 Per substep, the actuators move first (servo rate and saturation, thruster lag) and the hull
 is then integrated with the actuators' outputs held: Gamma of (3.72) is what the fins and the
 propeller actually deliver, never the raw command. A disturbance added at the rudder input
-(Fig 6.6: 0.2 sin(0.2 pi t)) and a forced surge speed (Fig 5.7) are plant options.
+(Fig 6.6: 0.2 sin(0.2 pi t)) and a forced surge speed (Fig 5.7) are plant options, and so is
+an ocean current (:mod:`plant_server.current`: sampled once per ``advance``, held over its
+substeps, the hull then integrated in the relative-velocity form ``rhs_current``; without a
+current the plant runs the plain ``rhs`` exactly as before).
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ from plant_server.actuators import (
     actuators_follow,
     actuators_step,
 )
-from plant_server.model import rhs_for, rk4_step
+from plant_server.current import CurrentOptions, CurrentProcess
+from plant_server.model import rhs_current_for, rhs_for, rk4_step
 from plant_server.params import VehicleParams, default_params
 
 
@@ -49,6 +53,7 @@ class PlantOptions:
     rudder_disturbance_freq_hz: float = 0.1  # 0.2 sin(0.2 pi t): 0.1 Hz
     noise: SensorNoise = field(default_factory=SensorNoise)
     actuator_dynamics: bool = True
+    current: CurrentOptions = field(default_factory=CurrentOptions)
     # vehicle parameters changed from the plant's table (name, value), SI (a campaign's draw)
     vehicle: tuple[tuple[str, float], ...] = ()
     fin_bias_rad: tuple[float, float] = (0.0, 0.0)  # (delta_s, delta_r) servo zero offsets
@@ -70,6 +75,10 @@ class Plant:
         self.cmd = ActuatorCommand()
         self.t_s = 0.0
         self._rng = np.random.default_rng(self.options.noise.seed)
+        cur = self.options.current
+        self.current = CurrentProcess(cur) if cur.active else None
+        self._rhs_current = rhs_current_for(self.params) if cur.active else None
+        self._current_log: list[tuple[float, float, float]] = []
 
     def command(self, cmd: ActuatorCommand) -> None:
         bs, br = self.options.fin_bias_rad
@@ -97,13 +106,34 @@ class Plant:
     def advance(self, dt: float) -> None:
         n = self.options.substeps
         h = dt / n
+        rhs = self._rhs
+        if self.current is not None:
+            c = self.current.ned()
+            self._current_log.append(c)
+            f = self._rhs_current
+
+            def rhs(s, g, f=f, c=c):
+                return f(s, g, c)
         for _ in range(n):
             if self.options.actuator_dynamics:
                 self.actuators = actuators_step(self.actuators, self.cmd, h, self.params)
             else:
                 self.actuators = actuators_follow(self.actuators, self.cmd)
-            self.state = rk4_step(self._rhs, self.state, list(self.gamma()), h)
+            self.state = rk4_step(rhs, self.state, list(self.gamma()), h)
             self.t_s += h
+        if self.current is not None:
+            self.current.step(dt)
+
+    def current_ned(self) -> tuple[float, float, float]:
+        """The ocean current (NED, m/s) the next ``advance`` holds; zero without one."""
+        return self.current.ned() if self.current is not None else (0.0, 0.0, 0.0)
+
+    def current_history(self, n: int | None = None) -> np.ndarray | None:
+        """(ticks, 3) the NED current each ``advance`` held (the first ``n``); None without a
+        current."""
+        if self.current is None:
+            return None
+        return np.array(self._current_log[:n], dtype=float).reshape(-1, 3)
 
     def sensors(self) -> list[float]:
         """The sensed state: true state plus bias plus seeded Gaussian noise; psi wrapped."""

@@ -2,7 +2,12 @@
 (named states, angles in degrees), ``[plant]`` (integration substeps, rudder disturbance,
 sensor noise, actuator dynamics) and the control rate (``[autopilot] rate_hz``: the plant
 ticks at the autopilot's rate). The plant reads nothing else of the file (the autopilot's
-sections are :mod:`autopilot.config`'s; the whole file: ``hil.scenario``). Strict: errors raise
+sections are :mod:`autopilot.config`'s; the whole file: ``hil.scenario``). ``[plant.current]``
+is the ocean current (:mod:`plant_server.current`; :data:`CURRENT_KEYS`, all optional):
+``speed_m_s`` (0), ``direction_deg`` (the direction the water flows toward, from north,
+clockwise; 0), ``gm_tau_s`` (Gauss-Markov time constant, 0: constant), ``gm_sigma_speed_m_s``,
+``gm_sigma_direction_deg`` (stationary standard deviations, need gm_tau_s > 0), ``seed`` (int).
+Strict: errors raise
 :class:`ScenarioError` naming the key and the file; angles become radians here (an edge).
 """
 
@@ -13,10 +18,12 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from plant_server.current import CurrentOptions
 from plant_server.plant import PlantOptions, SensorNoise
 from protocol.kinds import kind
 
-__all__ = ["DEG_KEYS", "PLANT_KEYS", "STATE_KEYS", "PlantScenario", "ScenarioError",
+__all__ = ["CURRENT_KEYS", "DEG_KEYS", "PLANT_KEYS", "STATE_KEYS", "PlantScenario",
+           "ScenarioError",
            "load_plant_scenario", "parse_plant_sections", "plant_sections_toml"]
 
 STATE_KEYS = ("x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "u_m_s", "v_m_s", "w_m_s",
@@ -24,7 +31,9 @@ STATE_KEYS = ("x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "u_m_s", "
 DEG_KEYS = frozenset({"phi_deg", "theta_deg", "psi_deg", "p_deg_s", "q_deg_s", "r_deg_s"})
 PLANT_KEYS = ("substeps", "rudder_disturbance_amp_rad", "rudder_disturbance_freq_hz",
               "noise_std", "noise_bias", "noise_seed", "actuator_dynamics", "fin_bias_deg",
-              "vehicle")
+              "vehicle", "current")
+CURRENT_KEYS = ("speed_m_s", "direction_deg", "gm_tau_s", "gm_sigma_speed_m_s",
+                "gm_sigma_direction_deg", "seed")
 
 
 class ScenarioError(ValueError):
@@ -126,6 +135,7 @@ def parse_plant_sections(doc: dict, where: str = "<scenario>") -> PlantScenario:
                             "delta_r, degrees)")
     fin_bias = tuple(math.radians(_num(x, "plant.fin_bias_deg", where)) for x in bias)
     options = PlantOptions(
+        current=parse_current(pl, where),
         substeps=substeps, vehicle=_vehicle(pl.get("vehicle", {}), where),
         fin_bias_rad=fin_bias,
         rudder_disturbance_amp_rad=_num(pl.get("rudder_disturbance_amp_rad", 0.0),
@@ -151,6 +161,30 @@ def _vehicle(table: object, where: str) -> tuple[tuple[str, float], ...]:
     return out
 
 
+def parse_current(pl: dict, where: str) -> CurrentOptions:
+    """``[plant.current]`` of the ``[plant]`` table ``pl`` (see the module docstring)."""
+    cu = _table(pl, "current", where)
+    _check_keys(cu, CURRENT_KEYS, "plant.current", where)
+
+    def num(key: str) -> float:
+        return _num(cu.get(key, 0.0), f"plant.current.{key}", where)
+
+    seed = cu.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f"{where}: plant.current.seed must be an integer >= 0, got {seed!r}")
+    out = CurrentOptions(num("speed_m_s"), math.radians(num("direction_deg")), num("gm_tau_s"),
+                         num("gm_sigma_speed_m_s"), math.radians(num("gm_sigma_direction_deg")),
+                         seed)
+    for key, v in (("gm_tau_s", out.gm_tau_s), ("gm_sigma_speed_m_s", out.gm_sigma_speed_m_s),
+                   ("gm_sigma_direction_deg", out.gm_sigma_direction_rad)):
+        if v < 0.0:
+            raise ScenarioError(f"{where}: plant.current.{key} must be >= 0, got {v}")
+    if out.gm_tau_s == 0.0 and (out.gm_sigma_speed_m_s or out.gm_sigma_direction_rad):
+        raise ScenarioError(f"{where}: plant.current.gm_sigma_*: a varying current needs "
+                            "gm_tau_s > 0 (0 is a constant current)")
+    return out
+
+
 def load_plant_scenario(path: str | Path) -> PlantScenario:
     """:func:`parse_plant_sections` of the file ``path``."""
     path = Path(path)
@@ -171,6 +205,18 @@ def _toml(v: object) -> str:
     return repr(v)
 
 
+def _degrees_exact(rad: float) -> float:
+    """Degrees that :func:`math.radians` maps back to ``rad`` bit for bit (degrees(rad) can be
+    an ulp off: the dumped scenario must fly the same current)."""
+    d = math.degrees(rad)
+    for _ in range(16):
+        back = math.radians(d)
+        if back == rad:
+            break
+        d = math.nextafter(d, math.inf if back < rad else -math.inf)
+    return d
+
+
 def plant_sections_toml(initial_state: tuple[float, ...], p: PlantOptions) -> list[str]:
     """The ``[initial_state]`` and ``[plant]`` tables as TOML lines that
     :func:`parse_plant_sections` reads back to equal values (angles in degrees)."""
@@ -186,6 +232,14 @@ def plant_sections_toml(initial_state: tuple[float, ...], p: PlantOptions) -> li
             f"actuator_dynamics = {_toml(p.actuator_dynamics)}"]
     if p.fin_bias_rad != (0.0, 0.0):
         out.append(f"fin_bias_deg = {_toml([math.degrees(x) for x in p.fin_bias_rad])}")
+    c = p.current
+    if c != CurrentOptions():
+        out += ["", "[plant.current]", f"speed_m_s = {_toml(c.speed_m_s)}",
+                f"direction_deg = {_toml(_degrees_exact(c.direction_rad))}",
+                f"gm_tau_s = {_toml(c.gm_tau_s)}",
+                f"gm_sigma_speed_m_s = {_toml(c.gm_sigma_speed_m_s)}",
+                f"gm_sigma_direction_deg = {_toml(_degrees_exact(c.gm_sigma_direction_rad))}",
+                f"seed = {c.seed}"]
     if p.vehicle:
         out += ["", "[plant.vehicle]"] + [f"{k} = {_toml(v)}" for k, v in p.vehicle]
     return out

@@ -1,0 +1,128 @@
+"""Builds the SIL fast path: the generated hull kernel, the mission loop and the C autopilot
+in one cffi API-mode extension per autopilot variant.
+
+* The hull kernel is not written by hand: :func:`plant_server.kernel.c_source` emits it from
+  the same term program that generates the Python kernel, with the coefficients read at run
+  time from an array (:func:`plant_server.kernel.coefficients`), so one build serves every
+  parameter set (a Monte Carlo draw changes the array, not the code).
+* ``sil_mission.c`` (beside this file) is the mission loop: actuators, RK4, sensors, current,
+  and ``ap_step`` of the firmware library, compiled with the sources, flags and defines
+  :mod:`autopilot.c_binding` uses for that variant; its cdef is the binding's plus ours.
+* The build lands in ``build/sil/<variant>-<content hash>/`` (the hash covers the generated
+  kernel text, the C sources here, the firmware sources through the binding's own hash, this
+  file and the Python version); an unchanged tree reuses it, so tests do not rebuild.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+from types import ModuleType
+
+from autopilot import c_binding as cb
+from plant_server import kernel
+
+HERE = Path(__file__).resolve().parent
+BUILD_DIR = cb.REPO_ROOT / "build" / "sil"
+KERNEL_C = "tork_plant_kernel.c"
+
+SIL_CDEF = """
+#define SIL_OK ...
+#define SIL_NONFINITE ...
+#define SIL_SINGULAR ...
+typedef struct {
+    double dt; int32_t substeps; int32_t n_ticks; int32_t actuator_dynamics;
+    double fin_max_rad; double fin_rate_max_rad_s; double thrust_tau_s; double x_prop_min_n;
+    double x_prop_max_n; double k_prop_tau_s; double k_prop_max_nm;
+    double dist_amp_rad; double dist_freq_hz;
+    int32_t has_fin_bias; double fin_bias_s_rad; double fin_bias_r_rad;
+    int32_t has_noise; double noise_bias[12];
+    int32_t has_current; int32_t current_varying; double current_speed_m_s;
+    double current_direction_rad; double gm_a; double gm_b_speed; double gm_b_direction;
+} sil_options_t;
+typedef struct {
+    double *state; double *cmd; double *gamma; double *ref; int8_t *depth_mode;
+    double *sigma; double *current;
+} sil_record_t;
+int32_t sil_run(const double *k, const sil_options_t *o, const ap_params_t *ap,
+                ap_state_t *st, const double *x0, const double *noise,
+                const double *gm_draws, const sil_record_t *rec, int32_t *n_done,
+                double *err_value);
+int tork_rhs(const double *k, const double *s, const double *g_in, double *out);
+int tork_rhs_current(const double *k, const double *s, const double *g_in, const double *c,
+                     double *out);
+int32_t sil_rk4(const double *k, const double *s, const double *g, const double *c, double h,
+                double *out, double *err_value);
+"""
+
+#: compile flags: the binding's (-O2, no FMA contraction: the Python arithmetic, op for op)
+FLAGS = (*cb.COMPILE_FLAGS, "-Wall", "-Wextra")
+
+
+def _digest(variant: str, kernel_c: str) -> str:
+    h = hashlib.sha256()
+    h.update(cb._content_hash(variant).encode())
+    h.update(kernel_c.encode())
+    h.update(SIL_CDEF.encode())
+    h.update(" ".join(FLAGS).encode())
+    h.update(Path(__file__).read_bytes())
+    h.update(sys.version.encode())
+    for name in ("sil_mission.c", "sil_mission.h"):
+        h.update((HERE / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+@cache
+def load(variant: str = "c-double") -> ModuleType:
+    """The compiled module (``.ffi``, ``.lib``) of ``variant`` (c-double, c-float, c-fixed)."""
+    if variant not in cb.VARIANTS:
+        raise ValueError(f"controllers must be one of {tuple(cb.VARIANTS)}, got {variant!r}")
+    import cffi
+
+    kernel_c = kernel.c_source()
+    digest = _digest(variant, kernel_c)
+    name = f"_sil_{variant.replace('-', '_')}_{digest}"
+    target = BUILD_DIR / f"{variant}-{digest}"
+    if target.is_dir():
+        try:
+            return cb._import_from(target, name)
+        except ImportError:
+            shutil.rmtree(target, ignore_errors=True)
+    BUILD_DIR.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f"{variant}-{digest}.", dir=BUILD_DIR))
+    try:
+        (tmp / KERNEL_C).write_text(kernel_c, encoding="utf-8")
+        ffi = cffi.FFI()
+        ffi.cdef(cb.cdef_text(variant) + SIL_CDEF)
+        ffi.set_source(
+            name,
+            '#include "ap_autopilot.h"\n#include "host/ap_host.h"\n#include "ap_fix.h"\n'
+            '#include "ap_math.h"\n#include "sil_mission.h"\n'
+            f'#include "{cb.DEFAULTS}.h"\n',
+            sources=[str(cb.SRC_DIR / s) for s in cb.LIB_SOURCES + cb.HOST_SOURCES
+                     + (() if variant == "c-fixed" else cb.MATH_SOURCES)]
+            + [str(cb.GENERATED_DIR / f) for f in (*cb.GENERATED_SOURCES, f"{cb.DEFAULTS}.c")]
+            + [str(HERE / "sil_mission.c"), str(tmp / KERNEL_C)],
+            include_dirs=[str(cb.SRC_DIR), str(cb.SRC_DIR / "control"), str(cb.GENERATED_DIR),
+                          str(HERE)],
+            define_macros=[(f"AP_SCALAR_{cb.VARIANTS[variant]}", "1")],
+            extra_compile_args=list(FLAGS),
+            libraries=["m"],
+        )
+        ffi.compile(tmpdir=str(tmp), verbose=False)
+        for junk in tmp.iterdir():  # keep the extension and the generated kernel (to read)
+            if not (junk.name.endswith(".so") or junk.name == KERNEL_C):
+                shutil.rmtree(junk) if junk.is_dir() else junk.unlink()
+        try:
+            os.replace(tmp, target)
+        except OSError:  # another process won the race; use its build
+            shutil.rmtree(tmp, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return cb._import_from(target, name)
