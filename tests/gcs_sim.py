@@ -22,10 +22,11 @@ from plant_server.plant import Plant
 SCENARIO = "hil/scenarios/table_7_2.toml"
 
 
-def baseline(seconds: float, scenario: str = SCENARIO) -> np.ndarray:
-    """The states of ``seconds`` flown without a ground station."""
+def baseline(seconds: float, scenario: str = SCENARIO, cfg=None) -> np.ndarray:
+    """The states of ``seconds`` flown without a ground station (``cfg``: another
+    configuration than the scenario's)."""
     sc = load_scenario(scenario)
-    ap = Autopilot(sc.autopilot, sc.schedule)
+    ap = Autopilot(cfg or sc.autopilot, sc.schedule)
     plant = Plant(sc.initial_state, options=sc.plant)
     dt = 1.0 / sc.autopilot.rate_hz
     out = []
@@ -39,7 +40,8 @@ def baseline(seconds: float, scenario: str = SCENARIO) -> np.ndarray:
 
 class Sim(threading.Thread):
     def __init__(self, urls: list[str], seconds: float, gcs: GcsConfig | None = None,
-                 tick_s: float = 0.002, save=None, hold_s: float = 0.0) -> None:
+                 tick_s: float = 0.002, save=None, hold_s: float = 0.0,
+                 start_when_armed: bool = False) -> None:
         super().__init__(daemon=True)
         sc = load_scenario(SCENARIO)
         self.sc = sc
@@ -49,6 +51,7 @@ class Sim(threading.Thread):
         self.endpoint = GcsEndpoint(urls, self.session)
         self.n = int(round(seconds * sc.autopilot.rate_hz))
         self.tick_s, self.hold_s = tick_s, hold_s
+        self.start_when_armed = start_when_armed
         self.states: list[list[float]] = []
         self.stop_event = threading.Event()
         self.go = threading.Event()  # the flight waits for it (polling meanwhile)
@@ -75,7 +78,8 @@ class Sim(threading.Thread):
             self._poll()
             v.last_state = list(plant.sensors())
             time.sleep(self.tick_s)
-            if self.hold_s and time.monotonic() > t_end:
+            if self.hold_s and time.monotonic() > t_end or \
+                    self.start_when_armed and v.armed:
                 self.go.set()
         for k in range(self.n):
             if self.stop_event.is_set():

@@ -18,8 +18,9 @@ once, saved, and handed to the vehicle, which applies it at the next tick bounda
 (re-designing the derived gains). Refused while armed: every parameter whose ``in_flight`` is
 false in the table (the controller choices, the design model and speed, the control rate,
 DEPTH_SCHED, DEPTH_FQ_W, GCS_ARM_START, the home position): they change what the controllers
-are, not a gain. AP_RATE_HZ is never applied live (the process's tick count follows it): it is
-saved and flies at the next start.
+are, not a gain. AP_RATE_HZ is refused always (the plant ticks at the scenario's rate: set it
+there) and never loaded from a saved file. With a C build every controller parameter is
+refused while armed (its state cannot be carried over a re-design).
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ from autopilot.gcs.settings import GcsConfig, gcs_parameters, parse_gcs
 from autopilot.params import ConfigError, Param, spec_fields
 from protocol.generated import mavlink_tork as mavlink
 
-__all__ = ["RESTART_KEYS", "ParamServer", "SetResult", "decimal32", "load_saved", "save"]
+__all__ = ["SCENARIO_KEYS", "ParamServer", "SetResult", "decimal32", "load_saved", "save"]
 
-RESTART_KEYS = frozenset({"rate_hz"})  # saved only: they apply at the next start
+SCENARIO_KEYS = frozenset({"rate_hz"})  # the plant's too: set in the scenario only
 
 _TYPE = {"float": mavlink.MAV_PARAM_TYPE_REAL32, "bool": mavlink.MAV_PARAM_TYPE_INT32,
          "choice": mavlink.MAV_PARAM_TYPE_INT32}
@@ -119,8 +120,9 @@ class ParamServer:
     """The parameter protocol of one vehicle (module docstring); ``save_path``: the TOML every
     accepted set is written to (None: not saved)."""
 
-    def __init__(self, cfg: AutopilotConfig, gcs: GcsConfig, save_path: str | Path | None = None
-                 ) -> None:
+    def __init__(self, cfg: AutopilotConfig, gcs: GcsConfig, save_path: str | Path | None = None,
+                 live: bool = True) -> None:
+        self.live = live  # sets while armed (the Python controllers; a C build: disarmed)
         self.params: tuple[Param, ...] = parameters() + gcs_parameters()
         self.by_name = {p.name: i for i, p in enumerate(self.params)}
         self.cfg, self.gcs = cfg, gcs
@@ -177,7 +179,9 @@ class ParamServer:
             return SetResult([], text=f"PARAM_SET: unknown {param_id[:30]}")
         p = self.params[i]
         try:
-            if armed and not p.in_flight:
+            if p.key in SCENARIO_KEYS:
+                raise ConfigError(f"{p.name}: set it in the scenario")
+            if armed and not (p.in_flight and (self.live or p.key.startswith("gcs."))):
                 raise ConfigError(f"{p.name}: only disarmed")
             new = self._decode(p, float(value))
             if new == self._values[p.key] and type(new) is type(self._values[p.key]):
@@ -192,8 +196,7 @@ class ParamServer:
         self._values = _flat(cfg, gcs)
         if self.save_path is not None:
             save(self.save_path, cfg, gcs)
-        text = f"{p.name} saved: applies at next start" if p.key in RESTART_KEYS else ""
-        return SetResult([self.message(i)], cfg, gcs, text)
+        return SetResult([self.message(i)], cfg, gcs)
 
 
 def _toml_value(v: Any) -> str:
@@ -242,7 +245,7 @@ def load_saved(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig
     for k, v in saved_ap.items():
         if isinstance(v, dict):
             flat.update({f"{k}.{kk}": vv for kk, vv in v.items()})
-        else:
+        elif k not in SCENARIO_KEYS:
             flat[k] = v
     flat.update({f"gcs.{k}": v for k, v in doc.get("gcs", {}).items()})
     ap_table, gcs_table = _nest(flat)

@@ -20,7 +20,8 @@ schedule whose end is ahead of the mission clock). Force-arm (param2 = 21196) sk
 Failsafes driven here: the pilot-input timeout (MANUAL without MANUAL_CONTROL for
 FS_PILOT_TMO: SURFACE) and the GCS loss (armed in MANUAL or ALT_HOLD with no GCS heartbeat for
 FS_GCS_TIMEOUT: FS_GCS_ACTION). The autopilot's own failsafe is shown, on every link, as mode
-SURFACE, MAV_STATE_CRITICAL and a STATUSTEXT with its cause.
+SURFACE, MAV_STATE_CRITICAL and a STATUSTEXT with its cause; any other change of mode, arming
+or the autopilot's state is a STATUSTEXT too ("AUTO armed, autopilot RUNNING").
 """
 
 from __future__ import annotations
@@ -287,12 +288,15 @@ class GcsSession:
                 v.set_mode(FlightMode.SURFACE, "gcs lost")
             out.append(self.text(f"Failsafe: GCS lost, {g.gcs_loss_action}",
                                  M.MAV_SEVERITY_CRITICAL))
-        shown = (v.shown_mode, v.armed, v.failsafe_cause)
+        shown = (v.shown_mode, v.armed, v.failsafe_cause, v.mode)
         if shown != self._shown:
             if v.mode == ApMode.FAILSAFE and (self._shown is None or self._shown[2] !=
                                               v.failsafe_cause):
                 out.append(self.text(f"Failsafe: {v.failsafe_cause.name}",
                                      M.MAV_SEVERITY_CRITICAL))
+            elif v.mode != ApMode.INIT:
+                out.append(self.text(f"{v.shown_mode.name} {'armed' if v.armed else 'disarmed'}"
+                                     f", autopilot {ApMode(v.mode).name}"))
             self._shown = shown
             self.due["HEARTBEAT"] = now_s
         for name, interval in self.intervals.items():

@@ -188,11 +188,8 @@ class Vehicle:
     def _apply_pending(self) -> None:
         cfg, self.pending = self.pending, None
         old = self.ap.config
-        same = {f: getattr(cfg, f) == getattr(old, f) for f in
-                ("rate_hz", "design_model", "design_speed_m_s", "surge", "roll", "depth",
-                 "heading")}
-        cfg = replace(cfg, rate_hz=old.rate_hz)  # AP_RATE_HZ applies at the next start
-        if self.python and all(v for k, v in same.items() if k != "rate_hz"):
+        structural = ("design_model", "design_speed_m_s", "surge", "roll", "depth", "heading")
+        if self.python and all(getattr(cfg, f) == getattr(old, f) for f in structural):
             self.ap = redesign(self.ap, cfg)
         elif self.rebuild is not None:
             hold = self.ap.schedule

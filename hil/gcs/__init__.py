@@ -5,10 +5,13 @@ from hil.gcs.endpoint import (
     DEFAULT_URL,
     GcsEndpoint,
     add_gcs_arguments,
+    attach,
+    attach_saved,
     gcs_urls,
     open_gcs,
     parse_url,
+    seed,
 )
 
-__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "gcs_urls", "open_gcs",
-           "parse_url"]
+__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_saved",
+           "gcs_urls", "open_gcs", "parse_url", "seed"]

@@ -31,12 +31,12 @@ from pathlib import Path
 from pymavlink import mavutil
 
 from autopilot.config import AutopilotConfig
-from autopilot.gcs import GcsSession, ParamServer, Vehicle, parse_gcs
-from autopilot.gcs.paramproto import load_saved
+from autopilot.gcs import GcsConfig, GcsSession, ParamServer, Vehicle, parse_gcs
+from autopilot.gcs.paramproto import load_saved, save
 from protocol.generated import mavlink_tork as mavlink
 
-__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "gcs_urls", "open_gcs",
-           "parse_url"]
+__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_saved",
+           "gcs_urls", "open_gcs", "parse_url", "seed"]
 
 DEFAULT_URL = "udpout:127.0.0.1:14550"
 LOOPBACK = ("127.0.0.1", "localhost")
@@ -62,6 +62,7 @@ class GcsEndpoint:
         self.max_datagrams = max_datagrams
         self.budget_s = budget_s
         self.counts: Counter = Counter()
+        self.urls = list(urls)
         self.conns = []
         try:
             for url in urls:
@@ -141,7 +142,7 @@ class GcsEndpoint:
 
     def stats(self) -> dict:
         s = self.session
-        return {"urls": [getattr(c, "url", "") for c in self.conns], **dict(self.counts),
+        return {"urls": self.urls, **dict(self.counts),
                 "received": dict(s.counts), "params_accepted": s.params.accepted,
                 "params_refused": s.params.refused}
 
@@ -170,11 +171,37 @@ def gcs_urls(args: argparse.Namespace) -> list[str]:
     return urls
 
 
+def attach(urls: list[str], ap, gcs: GcsConfig, save_path: str | Path | None, make=None
+           ) -> tuple[Vehicle, GcsEndpoint]:
+    """``ap`` wrapped in a :class:`autopilot.gcs.Vehicle` and its endpoint on ``urls``; sets
+    are saved to ``save_path``; ``make(cfg, schedule)`` rebuilds (structural sets)."""
+    vehicle = Vehicle(ap, gcs, rebuild=make)
+    params = ParamServer(ap.config, gcs, save_path, live=vehicle.python)
+    return vehicle, GcsEndpoint(urls, GcsSession(vehicle, params))
+
+
+def attach_saved(urls: list[str], cfg: AutopilotConfig, schedule, path: str | Path, make
+                 ) -> tuple[Vehicle, GcsEndpoint]:
+    """:func:`attach` to an autopilot ``make`` builds from ``cfg`` with the parameters saved
+    in ``path`` over it (``[gcs]`` from there too); sets are saved back to ``path``."""
+    cfg, gcs = load_saved(path, cfg, GcsConfig())
+    return attach(urls, make(cfg, schedule), gcs, path, make)
+
+
+def seed(path: str | Path, cfg: AutopilotConfig, gcs_table) -> Path:
+    """Write the parameter file a run's GCS starts from: ``cfg`` and the scenario's ``[gcs]``
+    (how ``hil run`` hands its scenario's ``[gcs]`` to the autopilot)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save(path, cfg, parse_gcs(gcs_table, "scenario"))
+    return path
+
+
 def open_gcs(args: argparse.Namespace, cfg: AutopilotConfig, schedule, scenario_doc: dict,
              make, out_dir: str | Path):
     """The GCS link a process's arguments ask for: ``(cfg, autopilot, endpoint)``. Without
     ``--gcs``: ``cfg``, ``make(cfg, schedule)`` and None (nothing changes). With it: ``cfg``
-    with the saved parameters over it, the autopilot wrapped in a
+    with the saved parameters over it (``--gcs-params``), the autopilot wrapped in a
     :class:`autopilot.gcs.Vehicle`, and the endpoint. ``make(cfg, schedule)`` builds an
     autopilot of the run's implementation."""
     urls = gcs_urls(args)
@@ -185,8 +212,5 @@ def open_gcs(args: argparse.Namespace, cfg: AutopilotConfig, schedule, scenario_
     if load_path is not None:
         cfg, gcs = load_saved(load_path, cfg, gcs)
     save_path = load_path or Path(out_dir) / "gcs_params.toml"
-    vehicle = Vehicle(make(cfg, schedule), gcs, rebuild=make)
-    session = GcsSession(vehicle, ParamServer(cfg, gcs, save_path))
-    return cfg, vehicle, GcsEndpoint(urls, session)
-
-
+    vehicle, endpoint = attach(urls, make(cfg, schedule), gcs, save_path, make)
+    return cfg, vehicle, endpoint

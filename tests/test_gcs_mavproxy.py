@@ -1,0 +1,149 @@
+"""MAVProxy, a real ground station, on the GCS endpoint, driven non-interactively through its
+command line on a pipe: ``param fetch`` gets every parameter, ``param set`` changes a gain
+that then shows in the flown trajectory (bit for bit the flight with that gain from the
+start), the modes are shown under ArduSub's names, ``arm throttle`` starts the mission.
+
+MAVProxy lives in a venv of its own, build/mavproxy-venv (``make mavproxy-venv``; the fixture
+installs it once when absent, and skips when that fails, e.g. offline)."""
+
+from __future__ import annotations
+
+import os
+import queue
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gcs_sim import Sim, baseline
+
+from autopilot.config import parameters
+from autopilot.gcs import GcsConfig
+from autopilot.gcs.settings import gcs_parameters
+from hil.transports.mavlink_udp import free_udp_ports
+
+ROOT = Path(__file__).resolve().parents[1]
+VENV = ROOT / "build" / "mavproxy-venv"
+MAVPROXY = VENV / "bin" / "mavproxy.py"
+PINS = ("MAVProxy==1.8.75", "pymavlink==2.4.50")
+
+
+@pytest.fixture(scope="module")
+def mavproxy() -> Path:
+    if not MAVPROXY.exists():
+        try:
+            subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True,
+                           capture_output=True, timeout=120)
+            subprocess.run([str(VENV / "bin" / "pip"), "install", "-q", *PINS], check=True,
+                           capture_output=True, timeout=600)
+        except (subprocess.SubprocessError, OSError) as exc:
+            pytest.skip(f"MAVProxy not installable into {VENV} ({type(exc).__name__}; offline?)"
+                        f": make mavproxy-venv")
+    return MAVPROXY
+
+
+class Console:
+    """MAVProxy with its command line on a pipe; its output read line by line."""
+
+    def __init__(self, exe: Path, port: int, home: Path) -> None:
+        home.mkdir(parents=True, exist_ok=True)
+        self.p = subprocess.Popen(
+            [str(exe), f"--master=udpin:127.0.0.1:{port}", "--no-state", "--default-modules=",
+             "--load-module=param,mode,arm,cmdlong"], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=home,
+            env=dict(os.environ, HOME=str(home)))
+        self.lines: list[str] = []
+        self.q: queue.Queue = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.p.stdout:
+            self.q.put(line.rstrip("\n"))
+
+    def send(self, cmd: str) -> None:
+        self.p.stdin.write(cmd + "\n")
+        self.p.stdin.flush()
+
+    def expect(self, text: str, timeout: float = 20.0) -> str:
+        end = time.monotonic() + timeout
+        for line in self.lines:
+            if text in line:
+                self.lines.remove(line)
+                return line
+        while time.monotonic() < end:
+            try:
+                line = self.q.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            if text in line:
+                return line
+            self.lines.append(line)
+        raise AssertionError(f"MAVProxy never printed {text!r}; last lines: {self.lines[-15:]}")
+
+    def ask(self, cmd: str, text: str, timeout: float = 20.0) -> str:
+        """``cmd`` again every second until MAVProxy prints ``text``."""
+        end = time.monotonic() + timeout
+        while True:
+            self.send(cmd)
+            try:
+                return self.expect(text, 1.0)
+            except AssertionError:
+                if time.monotonic() > end:
+                    raise
+
+    def close(self) -> None:
+        try:
+            self.send("exit")
+            self.p.wait(5)
+        except (OSError, subprocess.TimeoutExpired):
+            self.p.kill()
+            self.p.wait(5)
+
+
+def test_mavproxy_fetches_sets_names_modes_and_arms(mavproxy, tmp_path):
+    (port,) = free_udp_ports(1)
+    seconds = 8.0
+    sim = Sim([f"udpout:127.0.0.1:{port}"], seconds, GcsConfig(arm_at_start=False),
+              tick_s=0.002, start_when_armed=True, save=tmp_path / "gcs_params.toml")
+    sim.start()
+    con = Console(mavproxy, port, tmp_path / "home")
+    try:
+        con.expect("Detected vehicle 1:1")
+        con.expect("Mode AUTO")
+        con.send("param fetch")
+        n = len(parameters()) + len(gcs_parameters())
+        con.expect(f"Received {n} parameters", timeout=30.0)
+        con.send("param show DEPTH_MU2")
+        assert con.expect("DEPTH_MU2 ").split()[-1].startswith("1.2")
+        con.send("param set DEPTH_MU2 2.0")
+        con.ask("param show DEPTH_MU2", "DEPTH_MU2        2.0")
+        con.send("param set DEPTH_MU2 99")  # out of range: refused, the old value back
+        con.expect("AP: refused autopilot.depth_switched.mu2: must be in [")
+        con.expect("Failed to set DEPTH_MU2 to 99 (invalid returned value 2.0)")
+        con.send("mode MANUAL")
+        con.expect("Mode MANUAL")
+        con.send("mode ALT_HOLD")
+        con.expect("Mode ALT_HOLD")
+        con.send("mode AUTO")
+        con.expect("Mode AUTO")
+        con.send("mode GUIDED")  # a mode this vehicle does not fly
+        con.expect("DO_SET_MODE: DENIED")
+        con.send("arm throttle")
+        con.expect("COMPONENT_ARM_DISARM: ACCEPTED")
+        end = time.monotonic() + 30.0
+        while len(sim.states) < sim.n and time.monotonic() < end:
+            time.sleep(0.1)
+    finally:
+        con.close()
+        sim.stop()
+    assert sim.error is None
+    flown = np.array(sim.states)
+    sc = sim.sc
+    cfg = replace(sc.autopilot, depth_switched=replace(sc.autopilot.depth_switched, mu2=2.0))
+    assert np.array_equal(flown, baseline(seconds, cfg=cfg))  # the set gain, bit for bit
+    assert not np.array_equal(flown, baseline(seconds))
+    assert "mu2 = 2.0" in (tmp_path / "gcs_params.toml").read_text()
