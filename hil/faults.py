@@ -32,7 +32,9 @@ non-negative, with ``from_s < to_s``, ``0 <= p <= 1`` and ``ticks >= 1``: anythi
 :class:`FaultError` (a ValueError) that names the option.
 
 The plant applies the faults of the frames it sends, the autopilot those of the frames it sends
-(:func:`side_of`).
+(:func:`side_of`): the frame faults through :class:`FaultyTransport`, a decorator around the
+process's transport, the value faults (:meth:`FaultInjector.apply_values`) in the process
+before it encodes.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from hil.transports.base import Transport, TransportDecorator
 from protocol import kinds
 from protocol.packet import Packet
 
@@ -223,3 +226,20 @@ def _flip_bit(pkt: Packet, rng: random.Random) -> Packet:
         bit = rng.randrange(len(b) * 8)
         b[bit // 8] ^= 1 << (bit % 8)
     return pkt._replace(data=bytes(b))
+
+
+class FaultyTransport(TransportDecorator):
+    """``inner`` with the frame faults of ``injector`` applied to every send, per tick (the
+    ``tick`` each send names: ``delay`` holds frames back that many ticks); ``components``:
+    the link adapter's packet -> component(s) of the kind table
+    (:meth:`protocol.packet.LinkAdapter.components`). Receiving is the inner transport's."""
+
+    def __init__(self, inner: Transport, injector: FaultInjector,
+                 components: Callable[[Packet], str | tuple[str, ...]]) -> None:
+        super().__init__(inner)
+        self.injector = injector
+        self.components = components
+
+    def send(self, packets: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
+        self.inner.send(self.injector.apply_packets(timestamp, tick, packets, self.components),
+                        timestamp, tick)

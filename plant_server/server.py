@@ -60,11 +60,6 @@ class PlantCore:
         self.k_done = 0
         self._row: tuple | None = None  # tick k's rows not yet written (lockstep)
 
-    @property
-    def row_t(self) -> float:
-        """The sim time of the node's latest tick."""
-        return self.node.tick * self.dt
-
     def packets(self, k: int, sensed: list[float]) -> list:
         """The packets of tick ``k`` at ``k dt`` with the sensed state ``sensed`` (the end
         marker for ``k = n``)."""

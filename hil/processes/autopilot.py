@@ -38,13 +38,19 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.config import ConfigError, load_autopilot_config, scenario_duration_s
+from autopilot.config import (
+    ConfigError,
+    load_autopilot_config,
+    load_scenario_doc,
+    scenario_duration_s,
+)
 from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from autopilot.node import AutopilotNode
 from autopilot.pilot import Action, Pilot
 from autopilot.process import StepRecords, stats_us
-from hil.faults import FaultError, FaultInjector
+from hil.faults import FaultError, FaultInjector, FaultyTransport
+from hil.gcs import add_gcs_arguments, open_gcs
 from hil.processes.common import add_link_args, add_loop_args, check_loop_args, open_link
 from hil.processes.exitcodes import (
     EXIT_OK,
@@ -56,8 +62,7 @@ from hil.processes.exitcodes import (
 from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordinary
 from hil.recording import Timeline
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
-from hil.transports.can_link import TransportError
-from hil.transports.mavlink_udp import udp_port
+from hil.transports.base import TransportError
 
 __all__ = ["AutopilotProcess", "build_parser", "main"]
 
@@ -94,8 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--idle-timeout-s", type=float, default=20.0,
                     help="give up when nothing arrives for this long")
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC")
-    ap.add_argument("--gcs-port", type=udp_port, help="send MAVLink telemetry for a ground station "
-                    "(QGroundControl: 14550) to 127.0.0.1:PORT at 10 Hz")
+    add_gcs_arguments(ap)  # --gcs URL, --gcs-port, --gcs-params (hil/gcs/)
     ap.add_argument("--out", required=True)
     ap.add_argument("--run-id", default="run")
     ap.add_argument("--crash-after-ticks", type=int, default=None, help=argparse.SUPPRESS)
@@ -129,7 +133,9 @@ class AutopilotProcess:
             if not (math.isfinite(v) and v > 0.0):
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {v}")
         check_loop_args(args, ConfigError)
-        self.ap = make_autopilot(cfg, schedule, args.controllers)
+        cfg, self.ap, self.gcs = open_gcs(args, cfg, schedule, load_scenario_doc(args.scenario),
+                                          lambda c, s: make_autopilot(c, s, args.controllers),
+                                          args.out)
         self.rate = cfg.rate_hz
         self.dt = 1.0 / self.rate
         self.n = int(round(self.duration_s / self.dt))
@@ -137,16 +143,13 @@ class AutopilotProcess:
         self.out.mkdir(parents=True, exist_ok=True)
         self.faults = FaultInjector.from_specs(args.fault, "autopilot")
         self.link, self.transport = open_link(args, "autopilot")
+        if self.faults:
+            self.transport = FaultyTransport(self.transport, self.faults, self.link.components)
         self.node = AutopilotNode(self.link, self.rate)
         self.pilot = Pilot(self.ap, self.node, self.n, args.sensor_timeout_s)
         self.timeline = Timeline(args.run_id, self.out / "autopilot.rrd", not args.no_rerun)
         self.rec = StepRecords(self.n + 1)
         self.rt_info: dict | None = None
-        self.gcs = None
-        if args.gcs_port:
-            from hil.processes.gcs_link import GcsLink
-
-            self.gcs = GcsLink(args.gcs_port)
 
     @property
     def count(self) -> int:
@@ -155,9 +158,7 @@ class AutopilotProcess:
 
     # --- bus -----------------------------------------------------------------------------------
     def _send(self, pkts: list, k: int, t_s: float) -> None:
-        if self.faults:
-            pkts = self.faults.apply_packets(t_s, k, pkts, self.link.components)
-        self.transport.send(pkts, t_s)
+        self.transport.send(pkts, t_s, k)  # faults: the transport's decorator
 
     def _events(self, pkts: list, now_s: float):
         """The node's tick events of received packets, in order (each handled before the
@@ -174,15 +175,15 @@ class AutopilotProcess:
             import os
 
             os._exit(17)  # a test aid: die like a crashed process, without cleaning up
+        if self.gcs is not None:  # commands and parameter sets take effect at this step
+            self.gcs.poll(time.monotonic(), not self.node.stale(t_s, self.args.sensor_timeout_s))
         timed = not lockstep or self.rec.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
         pilot = self.pilot
         state, gamma = pilot.compute(t_s)
         if self.faults:
             gamma = tuple(self.faults.apply_values(t_s, list(gamma), sensors=False))
-        pkts, status = pilot.answer(k, t_s, gamma, lockstep)
-        if status and self.gcs is not None:
-            self.gcs.send(k, t_s, state, gamma, int(self.ap.mode), int(self.ap.failsafe_cause))
+        pkts, _ = pilot.answer(k, t_s, gamma, lockstep)
         self._send(pkts, k, t_s)
         self.rec.add(k, t_s, state, gamma, self.ap.telemetry, jitter,
                      time.perf_counter() - c0 if timed else math.nan, self.transport.received,
@@ -301,8 +302,8 @@ class AutopilotProcess:
     def finish(self, rc: int, error: str | None) -> None:
         """Close the transport, then write ``autopilot.rrd``, ``.npz`` and ``.json``."""
         self.transport.close()  # first: the hub writes its capture while we write ours
-        if self.gcs is not None:
-            self.gcs.close()
+        if self.gcs is not None:  # the final heartbeat; arming, modes, sets into the events
+            self.gcs.close(self.pilot.events)
         rec = self.rec
         self._flush_timeline()
         for ev in self.pilot.events:
@@ -325,6 +326,7 @@ class AutopilotProcess:
             "nan_count": int(self.ap.nan_count),
             "transport": self.transport.stats(), "node": self.node.stats(),
             "faults": dict(self.faults.counts), "events": pilot.events[:1000],
+            "gcs": self.gcs.stats() if self.gcs is not None else None,
         }
         (self.out / "autopilot.json").write_text(json.dumps(info, indent=2) + "\n")
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hil.faults import FaultError, FaultInjector
+from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.processes.common import (
     add_link_args,
     add_loop_args,
@@ -48,7 +48,7 @@ from hil.processes.exitcodes import (
 from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordinary
 from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
-from hil.transports.can_link import TransportError
+from hil.transports.base import TappedTransport, TransportError
 from plant_server.lockstep import PlantLockstep
 from plant_server.params import ParamsError, default_params, load_params
 from plant_server.scenario import load_plant_scenario
@@ -104,16 +104,20 @@ class PlantServer:
         self.faults = FaultInjector.from_specs(args.fault, "plant")
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
-        self.link, self.transport = open_link(args, "plant")
+        self.link, transport = open_link(args, "plant")
         lockstep = PlantLockstep(sc.n_ticks, sc.dt_s, args.lockstep_timeout_s,
                                  args.lockstep_retries, args.start_timeout_s)
         self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep)
-        core.received = lambda: self.transport.received
         self.plant, self.node = core.plant, core.node
-        self.capture = None
-        if not args.no_capture:
+        self.capture = self.tap = None
+        if not args.no_capture:  # what the bus carries: after the faults
             self.capture = (CandumpWriter(self.out / "bus.log") if args.link == "can"
                             else TlogWriter(self.out / "link.tlog"))
+            transport = self.tap = TappedTransport(transport, self.capture)
+        if self.faults:
+            transport = FaultyTransport(transport, self.faults, self.link.components)
+        self.transport = transport
+        core.received = lambda: transport.received
         self.timeline = Timeline(args.run_id, self.out / "plant.rrd", not args.no_rerun)
         self._sensed_k: list[float] = []  # what tick k published (a retransmission's values)
         self.error: str | None = None
@@ -127,22 +131,16 @@ class PlantServer:
     dt = property(lambda self: self.core.dt, doc="the tick, s")
     k_done = property(lambda self: self.core.k_done, doc="ticks integrated so far")
 
-    # --- the bus: faults and capture ---------------------------------------------------------
+    # --- the bus (faults and capture are the transport's decorators) -------------------------
     def _send(self, pkts: list, k: int, t_s: float) -> None:
-        if self.faults:
-            pkts = self.faults.apply_packets(t_s, k, pkts, self.link.components)
-        self.transport.send(pkts, t_s)
-        if self.capture is not None:
-            self.capture.packets(t_s, pkts)
+        self.transport.send(pkts, t_s, k)
 
-    def _take(self, pkts: list, t_s: float, now_s: float) -> None:
+    def _take(self, pkts: list, now_s: float) -> None:
         """Hand received packets to the node (``now_s``: the wall clock for the real-time
         command timeout; lockstep passes 0)."""
         receive = self.node.receive
         for p in pkts:
             receive(p, now_s)
-        if self.capture is not None:
-            self.capture.packets(t_s, pkts)
 
     def _sensed(self, t_s: float) -> list[float]:
         s = self.plant.sensors()
@@ -168,7 +166,7 @@ class PlantServer:
         pkts = self.transport.recv_batch(timeout_s)
         if not pkts:
             return False
-        self._take(pkts, self.core.row_t, 0.0)
+        self._take(pkts, 0.0)
         return True
 
     def ready(self, k: int) -> bool:
@@ -208,18 +206,20 @@ class PlantServer:
         for k in range(self.n):
             t_k = k * dt
             deadline = t0 + k * period
+            if self.tap is not None:
+                self.tap.rx_time = t_k  # what comes now is captured at this tick's time
             timed_out = False
             while (remaining := deadline - now) > 0.0:
                 pkts = tr.recv_batch(remaining)
                 now = clock()
                 timed_out = not pkts
                 if pkts:
-                    self._take(pkts, t_k, now)
+                    self._take(pkts, now)
             if not timed_out:  # late, or frames came at the end: what came since
                 pkts = tr.recv_batch(0.0)
                 if pkts:
                     now = clock()
-                    self._take(pkts, t_k, now)
+                    self._take(pkts, now)
             cmd = self.node.command_at(now)
             self._send(core.packets(k, self._sensed(t_k)), k, t_k)
             core.apply_and_advance(k, cmd)

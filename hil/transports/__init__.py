@@ -1,5 +1,8 @@
 """Transports: one small interface, one module per backend (STYLE.md, python-can BusABC).
 
+* :mod:`hil.transports.base`: the interface (:class:`~hil.transports.base.Transport`: send,
+  recv, recv_batch, close, stats), the frame paths' (``FramePath``) and the decorators
+  (capture: ``TappedTransport``; faults: :class:`hil.faults.FaultyTransport`);
 * :mod:`hil.transports.can_link`: the vehicle CAN bus through python-can, whatever the
   backend (``socketcan`` on vcan0, ``torkhub`` the CAN bus server on 127.0.0.1 of
   :mod:`hil.transports.canhub`, python-can-remote's ``remote``, ``udp_multicast`` (netns) in a

@@ -25,12 +25,12 @@ from __future__ import annotations
 import contextlib
 import os
 import time
-from collections import deque
 from typing import Any
 
 import can
 
-from hil.transports.fastpath import TransportError, fast_path
+from hil.transports.base import Transport, TransportError
+from hil.transports.fastpath import fast_path
 from hil.transports.mmsg import Waiter
 from protocol.packet import Link, Packet
 
@@ -57,14 +57,18 @@ def multicast_allowed() -> bool:
     return os.environ.get("TORK_PRIVATE_NETNS") == "1"
 
 
-class CanTransport:
-    """``spin_s``: in :meth:`recv_batch`, poll this long before sleeping in ``ppoll``
-    (lockstep on an idle machine; 0: sleep at once)."""
+class CanTransport(Transport):
+    """The vehicle CAN bus through python-can (:class:`hil.transports.base.Transport`):
+    ``interface`` and ``channel`` as python-can takes them (None: its configuration),
+    ``options`` more bus arguments; ``spin_s``: in :meth:`recv_batch`, poll this long before
+    sleeping in ``ppoll`` (lockstep on an idle machine; 0: sleep at once). ``ignore_ids``: the
+    ids this node sends itself, dropped when the bus echoes them (counted in ``echoes``)."""
 
     kind = "can"
 
     def __init__(self, interface: str | None = None, channel: str | None = None,
                  spin_s: float = 0.0, **options: Any) -> None:
+        super().__init__()
         cfg = can.util.load_config(config={k: v for k, v in
                                            (("interface", interface), ("channel", channel))
                                            if v is not None})
@@ -91,10 +95,9 @@ class CanTransport:
             self._fast.echoes = True
         self._more = False  # the last read may have left frames queued
         self._waiter: Waiter | None = None
-        self._pending: deque[Packet] = deque()  # read, not yet handed out
 
     # --- sending --------------------------------------------------------------------------
-    def send(self, frames: list[Packet], timestamp: float = 0.0) -> None:
+    def send(self, frames: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
         """Send frames (CAN :class:`Packet` s) in order; a bus error (the hub or the interface
         lost) is a :class:`TransportError`."""
         try:
@@ -114,20 +117,12 @@ class CanTransport:
         self.sent += len(frames)
 
     # --- receiving ------------------------------------------------------------------------
-    def recv(self, timeout: float | None) -> Packet | None:
-        """The next frame from another node, or None after ``timeout``."""
-        if not self._pending:
-            self._pending.extend(self.recv_batch(timeout))
-        return self._pending.popleft() if self._pending else None
-
     def recv_batch(self, timeout: float | None) -> list[Packet]:
         """Every frame from other nodes that is pending, waiting at most about ``timeout``
         (None: for ever) for the first; [] when none came. A bus error is a
         :class:`TransportError`."""
         if self._pending:
-            out = list(self._pending)
-            self._pending.clear()
-            return out
+            return self._take_pending()
         try:
             if self._fast is None:
                 return self._recv_generic(timeout)
@@ -214,10 +209,12 @@ class CanTransport:
                 wait = max(0.0, deadline - time.monotonic())
 
     def close(self) -> None:
+        """Shut the python-can bus down (errors while closing are passed over)."""
         with contextlib.suppress(Exception):
             self.bus.shutdown()
 
     def stats(self) -> dict:
+        """Frames sent, received and echoed, and the fast path's own counters."""
         out = {"interface": self.interface, "channel": str(self.channel),
                "frames_sent": self.sent, "frames_received": self.received,
                "own_frames_echoed": self.echoes}

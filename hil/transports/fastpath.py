@@ -13,10 +13,10 @@ tick's frames on the bus's own socket in as few system calls as the backend allo
 * ``udp_multicast`` (IPv4): python-can's datagrams (a msgpack map per frame, byte for byte
   what ``can.interfaces.udp_multicast`` sends), one ``sendmmsg`` / ``recvmmsg``.
 
-Each path has ``fileno()`` (to wait on), ``drain() -> (frames, more)`` (no waiting; frames as
-(id, data) pairs; ``more``: the read was full, read again before waiting), ``send(packets,
-timestamp)`` (:class:`protocol.packet.Packet` s), ``stats()`` and
-``echoes`` (the bus hands a node its own frames back).
+Each path is a :class:`hil.transports.base.FramePath`: ``fileno()`` (to wait on), ``drain() ->
+(frames, more)`` (no waiting; frames as (id, data) pairs; ``more``: the read was full, read
+again before waiting), ``send(packets, timestamp)`` (:class:`protocol.packet.Packet` s),
+``stats()`` and ``echoes`` (the bus hands a node its own frames back).
 Error, remote and extended frames are counted and passed over (the TORK bus is standard-id
 data frames); a datagram that is not a frame is counted, never raised.
 """
@@ -31,18 +31,17 @@ from typing import Any
 
 import can
 
+from hil.transports.base import FramePath, TransportError
 from hil.transports.mmsg import MultiSocket
 from protocol.packet import Packet
+
+__all__ = ["TransportError", "fast_path"]
 
 CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_ERR_FLAG = 0x80000000, 0x40000000, 0x20000000
 CAN_SFF_MASK = 0x7FF
 CAN_FRAME = struct.Struct("=IB3x8s")  # struct can_frame: id, len, pad, res0, len8_dlc, data
 CAN_HEAD = struct.Struct("=IB")
 TX_TIMEOUT_S = 1.0  # longest wait for a transmit queue that stays full
-
-
-class TransportError(RuntimeError):
-    pass
 
 
 def fast_path(bus: can.BusABC, interface: str | None) -> Any | None:
@@ -59,13 +58,19 @@ def fast_path(bus: can.BusABC, interface: str | None) -> Any | None:
     return None
 
 
-class _HubPath:
+class _HubPath(FramePath):
     echoes = False  # the hub never sends a client its own frames
 
     def __init__(self, bus) -> None:
         self.bus = bus
-        self.fileno = bus.fileno
+        self.fileno = bus.fileno  # bound once: no call through the methods below per tick
         self.drain = bus.drain_raw
+
+    def fileno(self) -> int:
+        return self.bus.fileno()
+
+    def drain(self) -> tuple[list[tuple[int, bytes]], bool]:
+        return self.bus.drain_raw()
 
     def send(self, frames: Sequence[Packet], timestamp: float) -> None:
         self.bus.send_raw(frames, timestamp)
@@ -74,7 +79,7 @@ class _HubPath:
         return {}
 
 
-class _DatagramPath:
+class _DatagramPath(FramePath):
     """Shared by socketcan and udp_multicast: sends that wait (``select``) only while the
     socket's queue is full, at most ``TX_TIMEOUT_S``."""
 

@@ -11,10 +11,10 @@ is: a few system calls per tick, whatever the tick carries.
 from __future__ import annotations
 
 import argparse
-import collections
 import socket
 import time
 
+from hil.transports.base import Transport
 from hil.transports.mmsg import MultiSocket, Waiter
 from protocol.mavlink import MavlinkLink
 from protocol.packet import Packet
@@ -36,12 +36,16 @@ def udp_port(text: str) -> int:
     return port
 
 
-class UdpTransport:
+class UdpTransport(Transport):
+    """MAVLink datagrams on 127.0.0.1 (:class:`hil.transports.base.Transport`): bound to
+    ``local_port``, sending to ``peer_port``; ``spin_s``: poll this long before sleeping in
+    ``recv`` / ``recv_batch`` (lockstep on an idle machine; 0: sleep at once, as in real
+    time)."""
+
     kind = "mavlink"
 
     def __init__(self, local_port: int, peer_port: int, spin_s: float = 0.0) -> None:
-        """``spin_s``: poll this long before sleeping in ``recv`` / ``recv_batch`` (lockstep on
-        an idle machine; 0: sleep at once, as in real time)."""
+        super().__init__()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind((HOST, local_port))
@@ -52,14 +56,13 @@ class UdpTransport:
         self.waiter = Waiter(self.ms.fd)
         self._probe = bytearray(MAX_DATAGRAM)  # the spin's receive buffer
         self._more = False
-        self._pending: collections.deque[Packet] = collections.deque()
         self.sent = 0
         self.received = 0
         self.bytes_sent = 0
         self.bytes_received = 0
         self.dropped_tx = 0  # datagrams the socket did not take (buffer full)
 
-    def send(self, datagrams: list[Packet], timestamp: float = 0.0) -> None:
+    def send(self, datagrams: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
         """Send the non-empty datagrams (MAVLink :class:`Packet` s) in order, in one system
         call."""
         out = [p.data for p in datagrams if p.data]
@@ -71,19 +74,11 @@ class UdpTransport:
         self.sent += len(out)
         self.bytes_sent += sum(map(len, out))
 
-    def recv(self, timeout: float | None) -> Packet | None:
-        """The next datagram, or None after ``timeout``."""
-        if not self._pending:
-            self._pending.extend(self.recv_batch(timeout))
-        return self._pending.popleft() if self._pending else None
-
     def recv_batch(self, timeout: float | None) -> list[Packet]:
         """Every datagram queued, waiting at most ``timeout`` (None: for ever) for the first;
         [] when none came."""
         if self._pending:
-            out = list(self._pending)
-            self._pending.clear()
-            return out
+            return self._take_pending()
         if self._more or timeout == 0.0:
             out, self._more = self.ms.recv_all()
             if out or timeout == 0.0:
@@ -116,9 +111,11 @@ class UdpTransport:
         return [_packet(d) for d in out]
 
     def close(self) -> None:
+        """Close the socket."""
         self.sock.close()
 
     def stats(self) -> dict:
+        """Datagrams and bytes each way, datagrams not sent or truncated."""
         return {"datagrams_sent": self.sent, "datagrams_received": self.received,
                 "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received,
                 "datagrams_not_sent": self.dropped_tx, "datagrams_truncated": self.ms.truncated}
