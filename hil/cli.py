@@ -8,7 +8,7 @@ import sys
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from hil.reproduce import main_reproduce
+    from hil.reports.reproduce import main_reproduce
 
     return main_reproduce(args.json, doc=not args.no_doc)
 
@@ -23,7 +23,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from hil.compare import main_compare
+    from hil.reports.compare import main_compare
 
     return main_compare(args.out, args.which)
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hil.thesis import PRINTED as P
+from hil.reports.thesis import PRINTED as P
 from plant_server import decoupled as dc
 from plant_server.params import VehicleParams, default_params
 
@@ -106,7 +106,7 @@ def build_design_toml(p: VehicleParams | None = None) -> str:
     out.append(f'b_r = {_fmt_list(lat_fit("b_r"))}')
     out += [
         "",
-        "# --- the thesis's printed models, u0 = 1.54 m/s (hil/thesis.py) ---",
+        "# --- the thesis's printed models, u0 = 1.54 m/s (hil/reports/thesis.py) ---",
         "[thesis.lon]  # Sec 5.3",
     ]
     for t in ("sin_theta", "q", "q|q|", "q^2", "const"):

@@ -13,7 +13,7 @@ runs them in this order and ``--check`` compares each against its committed inpu
     c-defaults    firmware_c/generated/ap_defaults_*.[ch]    firmware_c/tools/gen_defaults.py
     vectors       tests/vectors/*.txt, *.f64                 firmware_c/tools/gen_vectors.py
     docs          docs/reproduction.md, the sections between the GENERATED markers
-                                                             hil/reproduce.py, hil/compare.py
+                                                             hil/reports/reproduce.py, compare.py
     protocol      protocol/generated/ (the whole folder)     the protocol code generator
 
 A stale file is named with its generator and the command that rewrites it, with the first
@@ -93,8 +93,8 @@ def _vectors() -> dict[str, bytes]:
 
 
 def _docs() -> dict[str, bytes]:
-    from hil import compare, docsplice
-    from hil import reproduce as rp
+    from hil.reports import compare, docsplice
+    from hil.reports import reproduce as rp
 
     text = rp.DOC_PATH.read_text(encoding="utf-8")
     section = rp.render_markdown(rp.build_records())

@@ -67,11 +67,12 @@ class Progress:
 
 def run_inproc(scenario: Scenario, link=None, controllers: str = "py",
                progress: Callable[[float], None] | None = None,
-               params=None) -> Trajectory:
+               params=None, autopilot=None) -> Trajectory:
     """Fly ``scenario`` in this process; return the trajectory (meta has wall time).
-    ``params``: the plant's vehicle parameters (default: the tables)."""
+    ``params``: the plant's vehicle parameters (default: the tables); ``autopilot``: one built
+    by the caller (e.g. with gains set by hand) instead of ``controllers``' for the scenario."""
     link = link or DirectLink()
-    ap = make_autopilot(scenario, controllers)
+    ap = autopilot if autopilot is not None else make_autopilot(scenario, controllers)
     plant = Plant(scenario.initial_state, params=params, options=scenario.plant)
     dt = 1.0 / scenario.autopilot.rate_hz
     n = int(round(scenario.duration_s / dt))

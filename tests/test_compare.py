@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from hil import compare, docsplice
-from hil import reproduce as rp
+from hil.reports import compare, docsplice
+from hil.reports import reproduce as rp
 
 
 def _strict_json(text: str):
@@ -116,3 +116,38 @@ def test_missing_markers_are_named(tmp_path):
     fresh = tmp_path / "new.md"
     assert rp.update_doc([], path=fresh)  # a missing doc is created, as before
     assert fresh.read_text().startswith("# Reproduction\n\n" + rp.BEGIN)
+
+
+def test_an_aborted_run_loses():
+    """conclusions() reads each run's completed flag: a run that aborts loses, whatever its
+    IAE until the abort. The far-mode setting mu_t = (0.7, 1.0) at 2.5 m/s pitches to -89 deg
+    and aborts at 5.4 s with a quarter of the cascade's IAE."""
+    far = compare.Case("switched, u0 = 2.5", "switched", 2.5, 0.0, {"mu1_t": 0.7, "mu2_t": 1.0})
+    (run,) = compare._run_cases("depth", [far], 30.0, 120.0)
+    m = run["metrics"]
+    assert not m["completed"] and m["aborted_at_s"] == pytest.approx(5.44, abs=0.02)
+    assert np.degrees(run["trajectory"].state[:, 4].min()) < -88.0
+    r57, r66 = _metrics(non=500, lin=600, sch=550, sims=400, cas=500, rob=100)
+    assert m["iae"] < 600
+    r57[1] = {"metrics": m}
+    c57, _ = compare.conclusions(r57, r66)
+    assert "is worse than the cascade" in c57 and "aborted at 5.4 s" in c57
+    assert "it aborted" in c57 and c57.count("the conclusion does not hold here") == 1
+    r57, r66 = _metrics(non=500, lin=600, sch=550, sims=400, cas=500, rob=100)
+    r66[1]["metrics"].update(completed=False, aborted_at_s=3.0)  # SIMS aborts: loses too
+    _, c66 = compare.conclusions(r57, r66)
+    assert "SIMS does worse" in c66 and "aborted at 3.0 s" in c66
+
+
+def test_the_printed_gain_case_flies_k_pz_as_printed():
+    case = compare.Case(compare.PRINTED_1_54, "cascaded_pid", 1.54, 0.0,
+                        gains={"K_pz": compare.PRINTED_K_PZ})
+    ours = compare.Case("cascaded PD/P, u0 = 1.54", "cascaded_pid", 1.54, 0.0)
+    printed, designed = (r["metrics"] for r in compare._run_cases("depth", [case, ours], 3.0,
+                                                                  20.0))
+    assert printed["K_pz"] == -0.7 and designed["K_pz"] != -0.7
+    assert printed["K_theta_p"] == designed["K_theta_p"]  # only K_pz changed
+    assert printed["iae"] != designed["iae"]
+    text = compare._cascade_gains([{"metrics": printed}, {"metrics": designed}])
+    assert "K_pz = -0.7000 (printed)" in text and "(pole-ratio rule)" in text
+    assert {compare.PRINTED_1_54, compare.PRINTED_2_5} <= {c.label for c in compare.FIG_5_7}

@@ -154,8 +154,8 @@ def test_hil_run_exits_non_zero_when_acceptance_fails(tmp_path):
 
 
 def test_hil_compare_reproduces_the_documented_conclusions(tmp_path):
-    from hil import compare
-    from hil.reproduce import DOC_PATH
+    from hil.reports import compare
+    from hil.reports.reproduce import DOC_PATH
 
     r57, r66 = compare.fig_5_7(), compare.fig_6_6()
     text = compare.render(r57, r66)

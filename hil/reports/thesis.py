@@ -1,6 +1,6 @@
 """The numbers Yalman (2017) printed, as printed: the one place they are typed in.
 
-They are data to compare against (hil/reproduce.py) and the "thesis" design model the
+They are data to compare against (hil/reports/reproduce.py) and the "thesis" design model the
 controllers may be designed on (hil/design_model.py); nothing computes from them silently.
 Keys are the reproduction ids; values are the printed text, digits as printed.
 """

@@ -2,6 +2,9 @@
 
 * Fig 5.7, linear (cascaded PD/P) against nonlinear (switched) depth control when the surge
   speed goes from the design speed 1.54 m/s to 2.5 m/s: a 30 m depth step (Figs 5.5, 5.6).
+  The cascade's K_pz comes from the project's pole-ratio rule (Sec 5.2.2's "five times
+  slower"), not the printed K_pz = -0.7; the printed-gain rows fly the same cascade with
+  K_pz = -0.7 (:mod:`hil.reports.flights`).
 * Fig 6.6, cascaded against SIMS heading control at u0 = 2.5 m/s with 0.2 sin(0.2 pi t) rad
   added at the rudder input (the thesis's "unmodelled dynamics"): a 30 deg heading step
   (Figs 6.3, 6.5).
@@ -9,9 +12,10 @@
 Every controller is designed at 1.54 m/s (the thesis's design point) and flown at the speed of
 the case. Metrics on the controlled variable e = y - y_ref after the step: IAE (integral of
 |e|), overshoot past the reference in the step's direction, and the 2 % settling time (the last
-time |e| leaves 2 % of the step; None when |e| is still outside at the end of the run). Each
-comparison writes a table (markdown and JSON, where a number that is not finite is null) and
-an overlay plot.
+time |e| leaves 2 % of the step; None when |e| is still outside at the end of the run). A run
+that aborts (the model refuses |theta| >= 89 deg, a non-finite state) has ``completed`` False
+and loses every comparison, whatever its IAE up to the abort. Each comparison writes a table
+(markdown and JSON, where a number that is not finite is null) and an overlay plot.
 """
 
 from __future__ import annotations
@@ -24,12 +28,18 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.reference import Schedule, Segment
-from hil import docsplice
 from hil.inproc import run_inproc
+from hil.reports import docsplice
+from hil.reports.flights import PRINTED_DEPTH_GAINS, autopilot_with_depth_gains
 from hil.scenario import Scenario, load_scenario
 from hil.trajectory import Trajectory
 
-SCENARIO_DIR = Path(__file__).with_name("scenarios")
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+PRINTED_K_PZ = PRINTED_DEPTH_GAINS["K_pz"]
+PRINTED_1_54 = f"cascaded PD/P, printed K_pz = {PRINTED_K_PZ:g}, u0 = 1.54"
+PRINTED_2_5 = f"cascaded PD/P, printed K_pz = {PRINTED_K_PZ:g}, u0 = 2.5"
 
 
 @dataclass(frozen=True)
@@ -39,6 +49,7 @@ class Case:
     u0: float
     disturbance_rad: float
     spec: dict = field(default_factory=dict)  # overrides of the controller's design spec
+    gains: dict = field(default_factory=dict)  # depth Params set after the design
 
 
 def _scenario(base: Scenario, axis: str, case: Case, ref: float, duration: float) -> Scenario:
@@ -82,7 +93,8 @@ def _run_cases(axis: str, cases: list[Case], ref: float, duration: float) -> lis
     rows = []
     for c in cases:
         sc = _scenario(base, axis, c, ref, duration)
-        tr = run_inproc(sc)
+        ap, depth = autopilot_with_depth_gains(sc, **c.gains) if c.gains else (None, None)
+        tr = run_inproc(sc, autopilot=ap)
         if axis == "depth":
             y = tr.state[:, 2]
         else:
@@ -91,19 +103,30 @@ def _run_cases(axis: str, cases: list[Case], ref: float, duration: float) -> lis
         m.update(label=c.label, controller=c.controller, u0_m_s=c.u0,
                  disturbance_rad=c.disturbance_rad,
                  fin_max_abs_deg=math.degrees(float(np.max(np.abs(tr.cmd[:, 2:])))),
-                 completed=("error" not in tr.meta))
+                 completed=("error" not in tr.meta),
+                 aborted_at_s=None if "error" not in tr.meta else tr.n * tr.dt)
+        if axis == "depth" and c.controller == "cascaded_pid":
+            if depth is None:
+                from autopilot.core import Autopilot
+
+                depth = Autopilot(sc.autopilot, sc.schedule).units["depth"].params
+            m.update(K_pz=depth.K_pz, K_theta_p=depth.K_theta_p, K_theta_d=depth.K_theta_d)
         rows.append({"metrics": m, "trajectory": tr})
     return rows
 
 
+FIG_5_7 = (Case("cascaded PD/P, u0 = 1.54", "cascaded_pid", 1.54, 0.0),
+           Case("switched, u0 = 1.54", "switched", 1.54, 0.0),
+           Case("cascaded PD/P, u0 = 2.5", "cascaded_pid", 2.5, 0.0),
+           Case("switched, u0 = 2.5", "switched", 2.5, 0.0),
+           Case("switched, model at measured u, u0 = 2.5", "switched", 2.5, 0.0,
+                {"schedule": True}),
+           Case(PRINTED_1_54, "cascaded_pid", 1.54, 0.0, gains={"K_pz": PRINTED_K_PZ}),
+           Case(PRINTED_2_5, "cascaded_pid", 2.5, 0.0, gains={"K_pz": PRINTED_K_PZ}))
+
+
 def fig_5_7(duration: float = 120.0) -> list[dict]:
-    cases = [Case("cascaded PD/P, u0 = 1.54", "cascaded_pid", 1.54, 0.0),
-             Case("switched, u0 = 1.54", "switched", 1.54, 0.0),
-             Case("cascaded PD/P, u0 = 2.5", "cascaded_pid", 2.5, 0.0),
-             Case("switched, u0 = 2.5", "switched", 2.5, 0.0),
-             Case("switched, model at measured u, u0 = 2.5", "switched", 2.5, 0.0,
-                  {"schedule": True})]
-    return _run_cases("depth", cases, 30.0, duration)
+    return _run_cases("depth", list(FIG_5_7), 30.0, duration)
 
 
 def fig_6_6(duration: float = 60.0) -> list[dict]:
@@ -180,12 +203,29 @@ def _plot(rows: list[dict], axis: str, ref: float, path: Path, title: str) -> No
 LEVEL = 0.05
 
 
+def _aborted(x: dict) -> bool:
+    return not x.get("completed", True)
+
+
+def _better(a: dict, b: dict) -> bool:
+    """``a`` does better than ``b``: it completed and ``b`` aborted, or both completed and its
+    IAE is the smaller (an aborted run's IAE covers only the time before the abort)."""
+    if _aborted(a):
+        return False
+    return _aborted(b) or a["iae"] < b["iae"]
+
+
 def conclusions(r57: list[dict], r66: list[dict]) -> list[str]:
     """Whether the thesis's two conclusions hold here, stated from the numbers: every
-    "better", "worse" and verdict is chosen by comparing the IAEs."""
+    "better", "worse" and verdict is chosen by comparing the runs (:func:`_better`: an aborted
+    run loses)."""
     m = {r["metrics"]["label"]: r["metrics"] for r in r57 + r66}
 
     def fmt(x: dict, unit: str) -> str:
+        if _aborted(x):
+            at = x.get("aborted_at_s")
+            return (f"aborted{f' at {at:.1f} s' if at is not None else ''}, IAE "
+                    f"{x['iae']:.1f} {unit} s until then")
         return (f"IAE {x['iae']:.1f} {unit} s, overshoot {x['overshoot']:.2f} {unit}, "
                 f"settling {_settle(x['settling_time_s'])}")
 
@@ -193,27 +233,40 @@ def conclusions(r57: list[dict], r66: list[dict]) -> list[str]:
     sch = m["switched, model at measured u, u0 = 2.5"]
     cas, sims = m["cascaded, u0 = 2.5 + disturbance"], m["SIMS, u0 = 2.5 + disturbance"]
     rob = m["SIMS, eta by (6.15), u0 = 2.5 + disturbance"]
-    # every comparative word below follows from these numbers (IAE: the integrated error)
-    holds_57 = non["iae"] < lin["iae"]  # the thesis's switched control (constant model)
-    sch_rel = sch["iae"] / lin["iae"] - 1.0  # switched, model at the measured speed
-    sims_beats = sims["iae"] < cas["iae"]  # SIMS with the mission's eta
-    rob_beats = rob["iae"] < cas["iae"]  # SIMS with eta by (6.15)
+    # every comparative word below follows from these runs (IAE: the integrated error)
+    holds_57 = _better(non, lin)  # the thesis's switched control (constant model)
+    sims_beats = _better(sims, cas)  # SIMS with the mission's eta
+    rob_beats = _better(rob, cas)  # SIMS with eta by (6.15)
+    both = not (_aborted(sch) or _aborted(lin))
+    sch_rel = sch["iae"] / lin["iae"] - 1.0 if both else None  # switched at the measured speed
     if holds_57:
         non_vs_lin = "is better than"
         why_57 = ""
         verdict_57 = "holds here."
     else:
         non_vs_lin = "is worse than"
-        why_57 = ": b_q grows as u^2 and its pitch loop rings"
-        if sch_rel < -LEVEL:
+        why_57 = (": it aborted" if _aborted(non)
+                  else ": b_q grows as u^2 and its pitch loop rings")
+        if _aborted(sch):
+            sched = "aborts"
+        elif sch_rel is None or sch_rel < -LEVEL:
             sched = "beats the cascade"
         elif sch_rel <= LEVEL:
             sched = "draws level with the cascade but does not beat it clearly"
         else:
             sched = "is still worse than the cascade"
         verdict_57 = f"does not hold here; scheduled, the switched control {sched}."
+    rel_57 = f": IAE {sch_rel:+.0%} against the cascade" if sch_rel is not None else ""
+    printed = m.get(PRINTED_2_5)
+    printed_57 = ""
+    if printed is not None:
+        word = "better" if _better(non, printed) else "worse"
+        printed_57 = (f" The cascade above takes K_pz from the pole-ratio rule; with the "
+                      f"printed K_pz = {PRINTED_K_PZ:g} it gives {fmt(printed, 'm')}, and the "
+                      f"switched control does {word} than that cascade too.")
     sims_vs_cas = "better" if sims_beats else "worse"
-    why_66 = "" if sims_beats else ", because eta is below the bound of (6.15)"
+    why_66 = ("" if sims_beats else ", it aborted" if _aborted(sims)
+              else ", because eta is below the bound of (6.15)")
     if rob_beats and not sims_beats:
         verdict_66 = "holds here when eta is designed as (6.15) requires."
     elif rob_beats:
@@ -226,9 +279,9 @@ def conclusions(r57: list[dict], r66: list[dict]) -> list[str]:
         f"Fig 5.7 (the nonlinear depth control does better when u0 changes to 2.5 m/s): "
         f"with its model kept at the design speed, as the constants of Sec 5.3 are, the "
         f"switched control ({fmt(non, 'm')}) {non_vs_lin} the cascade ({fmt(lin, 'm')})"
-        f"{why_57}. With the model evaluated at the measured speed it gives {fmt(sch, 'm')}: "
-        f"IAE {sch_rel:+.0%} against the cascade. For the thesis's controller (constant "
-        f"model) the conclusion {verdict_57}",
+        f"{why_57}. With the model evaluated at the measured speed it gives {fmt(sch, 'm')}"
+        f"{rel_57}. For the thesis's controller (constant model) the conclusion {verdict_57}"
+        f"{printed_57}",
         f"Fig 6.6 (SIMS does better than the cascade at 2.5 m/s with 0.2 sin(0.2 pi t) at the "
         f"rudder): with the mission's eta = 0.2 SIMS does {sims_vs_cas} ({fmt(sims, 'deg')}) "
         f"than the cascade ({fmt(cas, 'deg')}){why_66}; with eta chosen by (6.15) for that "
@@ -243,10 +296,27 @@ def update_doc(text: str, path: Path | None = None) -> bool:
     """Put the comparison tables into docs/reproduction.md (or ``path``) between their
     markers; True if the file changed."""
     if path is None:
-        from hil.reproduce import DOC_PATH
+        from hil.reports.reproduce import DOC_PATH
 
         path = DOC_PATH
     return docsplice.update_file(path, BEGIN, END, "\n" + text)
+
+
+def _cascade_gains(rows: list[dict]) -> str:
+    """The depth cascade's gains, as flown: K_pz from the pole-ratio rule unless printed."""
+    seen = []
+    for r in rows:
+        m = r["metrics"]
+        if "K_pz" in m:
+            g = (m["K_theta_p"], m["K_theta_d"], m["K_pz"])
+            how = "printed" if math.isclose(m["K_pz"], PRINTED_K_PZ) else "pole-ratio rule"
+            if (g, how) not in seen:
+                seen.append((g, how))
+    parts = [f"K_theta_p = {kp:.4f}, K_theta_d = {kd:.4f}, K_pz = {kz:.4f} ({how})"
+             for (kp, kd, kz), how in seen]
+    return ("The cascade's gains (the pitch PD from Table 7.2's %OS and Tp on the design "
+            f"model; K_pz by the pole-ratio rule, not the printed {PRINTED_K_PZ:g}, except in "
+            "the printed-gain rows): " + "; ".join(parts) + ".\n")
 
 
 def render(r57: list[dict], r66: list[dict]) -> str:
@@ -254,6 +324,7 @@ def render(r57: list[dict], r66: list[dict]) -> str:
     if r57:
         md.append(_table("Fig 5.7: depth step 0 -> 30 m, controllers designed at 1.54 m/s",
                          "m", r57))
+        md.append(_cascade_gains(r57))
     if r66:
         md.append(_table("Fig 6.6: heading step 0 -> 30 deg, controllers designed at 1.54 m/s",
                          "deg", r66))
