@@ -230,7 +230,10 @@ def _bare_loop_p99_us(seconds: float) -> float:
     return late[int(0.99 * (n - 1))] * 1e6
 
 
-FIRMWARE_INSTR_TARGETS = {"double": "", "float": "<= 2000", "fixed": "<= 4000"}
+#: the budgets are the target's (issue 10: counted on the Cortex-M4 under QEMU, the rows of
+#: hil/pil/bench.py); the host counts are printed beside them for comparison
+FIRMWARE_INSTR_TARGETS = {"double": "", "float": "(target: <= 1200 on the M4)",
+                          "fixed": "(target: <= 3000 on the M4)"}
 
 
 def firmware_instructions(variant: str, ticks: int) -> float:
@@ -279,6 +282,9 @@ def bench_firmware(quick: bool = False) -> list[Row]:
             continue
         rows.append((f"ap_step instructions per tick, {v} (host -O2, Table 7.2)",
                      firmware_instructions(v, ticks), "instr", target))
+    from hil.pil.bench import target_rows
+
+    rows += target_rows(quick)  # the same ap_step on the Cortex-M4 (QEMU), the budgets
     sc = load_scenario(Path(__file__).with_name("scenarios") / "table_7_2.toml")
     states = [[0.0, 0.0, 0.5, 0.01, -0.02, 0.3, 1.5, 0.01, 0.02, 0.001, -0.002, 0.003]]
     number = 2000 if quick else 20000
@@ -313,6 +319,13 @@ def bench_hostile(quick: bool = False) -> list[Row]:
                             ("one sample datagram (3 packets)", sample))]
 
 
+def bench_sil(quick: bool = False) -> list[Row]:
+    """Table 7.2 in one C call against the Python path (hil/sil/bench.py)."""
+    from hil.sil.bench import bench_sil as run
+
+    return run(quick)
+
+
 SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
@@ -320,6 +333,7 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "vcan guest": bench_vcan_guest,
     "firmware": bench_firmware,
     "hostile": bench_hostile,
+    "sil": bench_sil,
 }
 
 

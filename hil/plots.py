@@ -92,4 +92,15 @@ def write_plots(tr: Trajectory, out_dir: Path, title: str = "") -> list[Path]:
     ax2.set_ylabel("K_prop (N m)")
     ax.legend(loc="upper right")
     files.append(_save(fig, out_dir / "thrust.png"))
+    if tr.current is not None and len(tr.current):  # the ocean current the plant held
+        c = tr.current
+        fig, ax = _fig(pre + "ocean current (NED)", "speed (m/s)")
+        ax.plot(tc[: len(c)], np.hypot(c[:, 0], c[:, 1]), label="speed (m/s)")
+        ax2 = ax.twinx()
+        ax2.plot(tc[: len(c)], np.degrees(np.arctan2(c[:, 1], c[:, 0])), color="tab:orange",
+                 label="flowing toward (deg from north)")
+        ax2.set_ylabel("direction (deg)")
+        ax.legend(loc="upper left")
+        ax2.legend(loc="upper right")
+        files.append(_save(fig, out_dir / "current.png"))
     return files
