@@ -177,13 +177,14 @@ def series_of(tr, scenario: Scenario, dt_s: float) -> np.ndarray:
     stride = max(1, int(round(dt_s / tr.dt)))
     out = np.full((len(SERIES), m), np.nan, dtype=np.float32)
     k = np.arange(m) * stride
-    ok = k < tr.n
+    ok = k <= tr.n if tr.n else k < 1
     kk = k[ok]
-    z_ref, psi_ref = step_references(scenario, max(tr.n, 1), tr.dt)
+    kg = np.minimum(kk, max(tr.n - 1, 0))  # the last state has no command after it
+    z_ref, psi_ref = step_references(scenario, tr.n + 1, tr.dt)
     st = tr.state[kk]
+    gam = tr.gamma[kg] if tr.n else np.zeros((len(kk), 4))
     cols = (st[:, 2], np.degrees(st[:, 5]), np.degrees(st[:, 3]), st[:, 6],
-            np.degrees(tr.gamma[kk, 2]), np.degrees(tr.gamma[kk, 3]), z_ref[kk],
-            np.degrees(psi_ref[kk]))
+            np.degrees(gam[:, 2]), np.degrees(gam[:, 3]), z_ref[kk], np.degrees(psi_ref[kk]))
     for j, c in enumerate(cols):
         out[j, ok] = c
     return out

@@ -6,6 +6,7 @@ on arrays (scipy for the t quantile and the rank correlation)."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -74,9 +75,11 @@ def spearman_ranking(draws: dict[str, np.ndarray], failed: np.ndarray,
     out = []
     for name, x in draws.items():
         x = np.asarray(x, float)
-        if len(x) != len(failed) or np.ptp(x) == 0.0:
+        if len(x) != len(failed) or not np.all(np.isfinite(x)) or np.ptp(x) == 0.0:
             continue
-        res = stats.spearmanr(x, failed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a constant rank vector: no rho, skipped below
+            res = stats.spearmanr(x, failed)
         rho, p = float(res.statistic), float(res.pvalue)
         if math.isfinite(rho):
             out.append((name, rho, p))
