@@ -1,0 +1,104 @@
+"""The GCS endpoint inside the autopilot process (``autopilot --gcs URL``), across processes in
+lockstep: a pymavlink GCS fetches every parameter while the mission flies, the flight is the
+same trajectory bit for bit as without a GCS, the sensor failsafe reaches the GCS as mode
+SURFACE with its cause, and the last heartbeat says the run is over."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import replace
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from autopilot.config import parameters
+from autopilot.gcs.settings import gcs_parameters
+from hil.orchestrate import run_processes
+from hil.scenario import load_scenario
+from hil.transports.mavlink_udp import free_udp_ports
+from protocol.generated import mavlink_tork as M
+
+SCEN = Path(__file__).resolve().parents[1] / "hil" / "scenarios"
+
+
+def _short(seconds: float):
+    sc = load_scenario(SCEN / "smoke_10s.toml")
+    seg = replace(sc.schedule.segments[0], t1_s=seconds)
+    return replace(sc, duration_s=seconds, schedule=replace(sc.schedule, segments=(seg,)))
+
+
+class Listener(threading.Thread):
+    """A GCS on udpin: asks for the parameter list at the first heartbeat, keeps everything."""
+
+    def __init__(self, port: int) -> None:
+        super().__init__(daemon=True)
+        self.c = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common",
+                                            source_system=255)
+        self.msgs: list = []
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        asked = False
+        while not self.stop.is_set():
+            m = self.c.recv_match(blocking=True, timeout=0.1)
+            if m is None:
+                continue
+            self.msgs.append(m)
+            if m.get_type() == "HEARTBEAT" and not asked:
+                asked = True
+                self.c.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                self.c.mav.param_request_list_send(1, 1)
+
+    def of(self, kind: str) -> list:
+        return [m for m in self.msgs if m.get_type() == kind]
+
+
+def _fly(sc, out: Path, mode: str, may_crash: bool = False, extra=(), **kw):
+    (port,) = free_udp_ports(1)
+    gcs = Listener(port)
+    gcs.start()
+    try:
+        _, s, crashed = run_processes(sc, "mavlink", mode, out, progress=False,
+                                      extra_autopilot=["--gcs", f"udpout:127.0.0.1:{port}",
+                                                       *extra], **kw)
+    finally:
+        gcs.stop.set()
+        gcs.join(5)
+        gcs.c.close()
+    assert may_crash or not crashed
+    return s, gcs
+
+
+def test_lockstep_with_a_gcs_is_bit_for_bit_the_run_without(tmp_path):
+    sc = _short(4.0)
+    _, s0, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path / "plain",
+                                   progress=False)
+    s1, gcs = _fly(sc, tmp_path / "gcs", "lockstep")
+    assert not crashed and s1["trajectory_sha256"] == s0["trajectory_sha256"]
+    hbs = gcs.of("HEARTBEAT")
+    assert hbs[0].autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA
+    assert mavutil.mode_string_v10(hbs[0]) == "AUTO"
+
+
+def test_realtime_a_gcs_fetches_every_parameter_and_sees_the_end(tmp_path):
+    s, gcs = _fly(_short(3.0), tmp_path, "realtime")
+    ids = {m.param_id for m in gcs.of("PARAM_VALUE")}
+    assert len(ids) == len(parameters()) + len(gcs_parameters())
+    hbs = gcs.of("HEARTBEAT")
+    assert mavutil.mode_string_v10(hbs[0]) == "AUTO" and hbs[0].base_mode & 128
+    assert hbs[-1].system_status == M.MAV_STATE_POWEROFF  # the final state, then silence
+    assert "Mission complete" in [m.text for m in gcs.of("STATUSTEXT")]
+    assert gcs.of("GLOBAL_POSITION_INT") and gcs.of("SYS_STATUS") and gcs.of("VFR_HUD")
+
+
+def test_sensor_failsafe_reaches_the_gcs(tmp_path):
+    # real time (in lockstep a lost frame is waited for, not failed safe); the autopilot then
+    # ends by its idle timeout (the plant stops first), which is not what is tested here
+    _, gcs = _fly(_short(3.0), tmp_path, "realtime", may_crash=True,
+                  faults=["off:nav_depth:from_s=1.5"], extra=["--idle-timeout-s", "1.5"])
+    texts = [m.text for m in gcs.of("STATUSTEXT")]
+    assert any(t.startswith("Failsafe: SENSOR_") for t in texts), texts
+    modes = [mavutil.mode_string_v10(m) for m in gcs.of("HEARTBEAT")]
+    assert "SURFACE" in modes and modes[0] == "AUTO"
+    crit = [m for m in gcs.of("HEARTBEAT") if m.system_status == M.MAV_STATE_CRITICAL]
+    assert crit and all(m.custom_mode == 9 for m in crit)
