@@ -13,6 +13,8 @@ converts them. Errors raise :class:`ConfigError` naming the key and the file.
 from __future__ import annotations
 
 import math
+import os
+import stat
 import tomllib
 from dataclasses import dataclass, replace
 from functools import cache
@@ -190,14 +192,42 @@ def parse_references(items: Any, where: str = "<scenario>") -> Schedule:
         raise ConfigError(f"{where}: {exc}") from exc
 
 
+#: a scenario file larger than this (bytes) is refused: scenarios are a few kB
+MAX_SCENARIO_BYTES = 1 << 20
+
+
+def read_scenario_text(path: str | Path) -> str:
+    """The text of a scenario file, refused with a :class:`ConfigError` (one line naming the
+    file) when it is not a regular file (a FIFO would block, a device like /dev/zero never
+    ends), is larger than :data:`MAX_SCENARIO_BYTES`, or is not UTF-8 text."""
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ConfigError(f"{path}: not a regular file (a scenario is a TOML file)")
+        data = os.read(fd, MAX_SCENARIO_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_SCENARIO_BYTES} bytes: not a scenario")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}): not a scenario "
+                          "file") from None
+
+
 def load_scenario_doc(path: str | Path) -> dict:
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from exc
+        return tomllib.loads(read_scenario_text(path))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
 
 
 def load_autopilot_config(path: str | Path) -> tuple[AutopilotConfig, Schedule]:

@@ -42,6 +42,8 @@ def zeta_from_overshoot(os_percent: float) -> float:
 
 def omega_n_from_peak_time(tp_s: float, zeta: float) -> float:
     """Natural frequency for peak time ``tp_s``: omega_n = pi / (Tp sqrt(1 - zeta^2))."""
+    if not math.isfinite(tp_s):
+        raise ValueError(f"need a finite Tp, got {tp_s}")
     if tp_s <= 0.0 or not 0.0 <= zeta < 1.0:
         raise ValueError(f"need Tp > 0 and 0 <= zeta < 1, got Tp={tp_s}, zeta={zeta}")
     return math.pi / (tp_s * math.sqrt(1.0 - zeta * zeta))
@@ -102,9 +104,12 @@ def depth_cascade_matrix(A: np.ndarray, B: np.ndarray, K_theta_p: float, K_theta
 def surge_pi_gains(zeta: float, omega_n: float) -> tuple[float, float]:
     """(K_p_u, K_i_u) of (4.8) from e_ddot + K_p e_dot + K_i e = 0: K_p = 2 zeta omega_n,
     K_i = omega_n^2."""
-    if zeta <= 0.0 or omega_n <= 0.0:
-        raise ValueError("zeta and omega_n must be > 0")
-    return 2.0 * zeta * omega_n, omega_n * omega_n
+    if not (0.0 < zeta < math.inf and 0.0 < omega_n < math.inf):
+        raise ValueError(f"zeta and omega_n must be finite and > 0, got {zeta}, {omega_n}")
+    K_p, K_i = 2.0 * zeta * omega_n, omega_n * omega_n
+    if not (math.isfinite(K_p) and math.isfinite(K_i)):
+        raise ValueError(f"zeta = {zeta}, omega_n = {omega_n}: gains overflow ({K_p}, {K_i})")
+    return K_p, K_i
 
 
 # --- from the design model to controller parameters ------------------------------------------
@@ -290,6 +295,8 @@ def sims_design(A, B, poles: tuple[float, float]) -> SIMSDesign:
     left null vector of A_c = A - B K (the eigenvector of A_c^T for the eigenvalue 0),
     scaled to h_psi = 1. Exact: the placed pole is exactly 0, so A_c^T is exactly singular
     and h is its null vector by elimination (no eigen solver)."""
+    if not all(-math.inf < p < 0.0 for p in poles):
+        raise ValueError(f"the SIMS poles must be finite and negative (stable), got {poles}")
     Ae = linalg.matrix(np.asarray(A, dtype=float))
     b = linalg.vector(np.asarray(B, dtype=float).ravel())
     n = len(Ae)

@@ -1,5 +1,9 @@
 """`hil`: the command line of the project (reproduce, run, compare, view, export, bench,
-vcan-shell)."""
+vcan-shell).
+
+Exit codes of ``hil run``: 0 the mission passed its acceptance; 1 it failed it; 2 bad input
+(a scenario, parameter or option that cannot be flown: one line on stderr naming the file and
+the key, no traceback); 3 a process crashed or the run was cut short; 130 interrupted."""
 
 from __future__ import annotations
 
@@ -13,13 +17,31 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return main_reproduce(args.json, doc=not args.no_doc)
 
 
+def check_out_dir(out: str | None) -> str | None:
+    """Why ``--out`` cannot be a run folder (it, or a folder above it, is a file), or None."""
+    if not out:
+        return None
+    from pathlib import Path
+
+    p = Path(out)
+    for q in (p, *p.parents):
+        if q.exists():
+            return None if q.is_dir() else f"--out {out}: {q} is a file, not a folder"
+    return None
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from hil.run import run_command
 
+    why = check_out_dir(args.out)
+    if why:
+        print(f"hil run: {why}", file=sys.stderr)
+        return 2
     return run_command(args.scenario, args.transport, args.mode, args.out, args.controllers,
                        args.quantize, {"surge": args.surge, "depth": args.depth,
                                        "heading": args.heading}, not args.no_plots,
-                       args.fault, None if not args.no_progress else False, args.can_server)
+                       args.fault, None if not args.no_progress else False, args.can_server,
+                       gcs=args.gcs)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -109,6 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--can-server", choices=("hub", "python-can-remote"), default="hub",
                     help="can-server: the CAN hub (default) or python-can-remote serving a "
                          "virtual bus (slower)")
+    rn.add_argument("--gcs", action="append", metavar="URL",
+                    help="a ground station (MAVLink 2, ArduSub modes; MAVProxy/QGC: "
+                         "udpout:127.0.0.1:14550), repeatable; the host is the one place to "
+                         "widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
     rn.add_argument("--no-plots", action="store_true")
     rn.add_argument("--no-progress", action="store_true")
     rn.set_defaults(fn=_cmd_run)

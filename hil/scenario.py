@@ -11,8 +11,12 @@ key and the file. :func:`dump_scenario` writes the effective scenario a run's pr
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, fields, replace
+from functools import cache
 from pathlib import Path
+
+import numpy as np
 
 from autopilot import registry
 from autopilot.config import (
@@ -25,6 +29,7 @@ from autopilot.config import (
 )
 from autopilot.params import values
 from autopilot.reference import Schedule
+from autopilot.vehicle_model import load_design_model
 from plant_server.plant import PlantOptions
 from plant_server.scenario import ScenarioError, parse_plant_sections, plant_sections_toml
 
@@ -94,6 +99,68 @@ def _acceptance_fields(table: dict, name: str, where: str) -> dict[str, float]:
     return out
 
 
+#: what a scenario name may be: it names the run folder (runs/NAME-TRANSPORT)
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+
+
+def check_name(name: str, where: str) -> None:
+    """A scenario name is one safe file-name component (it becomes the run folder's name):
+    letters, digits, ``_ . + -``, not starting with a dot, no ``..``; else a ConfigError (a
+    name like ``/etc`` or ``../../x`` wrote and unlinked files outside ``runs/``)."""
+    if not _NAME.fullmatch(name) or ".." in name:
+        raise ConfigError(f"{where}: scenario.name {name!r}: must be a plain name (letters, "
+                          "digits, _ . + -; no path, no '..'): it names the run folder")
+
+
+def _check_whole_numbers(doc: dict, where: str) -> None:
+    """Counts must be TOML integers (``substeps = 2.5`` was flown as 2)."""
+    plant = doc.get("plant", {})
+    if isinstance(plant, dict) and "substeps" in plant:
+        v = plant["substeps"]
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(f"{where}: plant.substeps: must be a whole number, got {v!r}")
+
+
+@cache
+def wire_time_max_s() -> float:
+    """The last sim time SIM_Tick's SimTime carries, read from the DBC's signal line (24 bits
+    of ms: 16,777.215 s): a scenario longer than that is refused at load."""
+    import protocol
+
+    dbc = (Path(protocol.__file__).parent / "can" / "tork.dbc").read_text(encoding="utf-8")
+    frame = dbc[dbc.index("SIM_Tick:"):]
+    m = re.search(r"SG_ SimTime : \d+\|\d+@\d[+-] \(([^,]+),([^)]+)\) \[([^|]+)\|([^\]]+)\]",
+                  frame)
+    if m is None:
+        raise AssertionError("tork.dbc: SIM_Tick has no SimTime signal")
+    return float(m.group(4))
+
+
+def check_design(ap: AutopilotConfig, where: str) -> None:
+    """Design every controller once on the configuration's design model, so that a design
+    that cannot be made (e.g. no K_pz reaches the asked depth-loop speed) is a ConfigError at
+    load, not a traceback when the run starts."""
+    try:
+        model = load_design_model(ap.design_model, ap.design_speed_m_s)
+        designed = registry.design_all(ap, model)
+    except (ValueError, ArithmeticError) as exc:
+        raise ConfigError(f"{where}: controller design: {exc}") from None
+    for unit, params in designed.items():
+        bad = [f.name for f in fields(params) if not _finite(getattr(params, f.name))]
+        if bad:
+            raise ConfigError(f"{where}: controller design: {unit}: non-finite {bad}")
+
+
+def _finite(v: object) -> bool:
+    if isinstance(v, float):
+        return math.isfinite(v)
+    if isinstance(v, tuple | list):
+        return all(_finite(x) for x in v)
+    if hasattr(v, "dtype"):  # numpy arrays
+        return bool(np.all(np.isfinite(v)))
+    return True
+
+
 def load_scenario(path: str | Path) -> Scenario:
     path = Path(path)
     where = str(path)
@@ -105,12 +172,19 @@ def load_scenario(path: str | Path) -> Scenario:
     name = sc.get("name", path.stem)
     if not isinstance(name, str):
         raise ConfigError(f"{where}: scenario.name must be a string")
+    check_name(name, where)
+    _check_whole_numbers(doc, where)
     schedule = parse_references(doc.get("references"), where)
     try:
         ps = parse_plant_sections(doc, where)
     except ScenarioError as exc:
         raise ConfigError(str(exc)) from None
+    limit = wire_time_max_s()
+    if ps.duration_s > limit:
+        raise ConfigError(f"{where}: scenario.duration_s = {ps.duration_s:g} s is longer than "
+                          f"the wire carries (SIM_Tick.SimTime ends at {limit:,.3f} s)")
     ap = parse_autopilot(doc.get("autopilot", {}), where)
+    check_design(ap, where)
 
     acc_doc = doc.get("acceptance", {})
     _check_keys(acc_doc, {f.name for f in fields(Acceptance)} | {"when"}, "acceptance", where)
