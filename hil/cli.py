@@ -40,7 +40,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return run_command(args.scenario, args.transport, args.mode, args.out, args.controllers,
                        args.quantize, {"surge": args.surge, "depth": args.depth,
                                        "heading": args.heading}, not args.no_plots,
-                       args.fault, None if not args.no_progress else False, args.can_server)
+                       args.fault, None if not args.no_progress else False, args.can_server,
+                       gcs=args.gcs)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -130,6 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--can-server", choices=("hub", "python-can-remote"), default="hub",
                     help="can-server: the CAN hub (default) or python-can-remote serving a "
                          "virtual bus (slower)")
+    rn.add_argument("--gcs", action="append", metavar="URL",
+                    help="a ground station (MAVLink 2, ArduSub modes; MAVProxy/QGC: "
+                         "udpout:127.0.0.1:14550), repeatable; the host is the one place to "
+                         "widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
     rn.add_argument("--no-plots", action="store_true")
     rn.add_argument("--no-progress", action="store_true")
     rn.set_defaults(fn=_cmd_run)

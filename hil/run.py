@@ -58,12 +58,21 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 out: str | None = None, controllers: str = "py", quantize: str | None = None,
                 choices: dict[str, str | None] | None = None, plots: bool = True,
                 faults: list[str] | None = None, progress: bool | None = None,
-                can_server: str = "hub") -> int:
+                can_server: str = "hub", gcs: list[str] | None = None) -> int:
     scenario = load_scenario(scenario_path).with_controllers(**(choices or {}))
     if transport == "auto":
         transport = best_transport()
         print(f"transport: {transport}", file=sys.stderr)
     out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{transport}"
+    if gcs:
+        from hil.gcs import parse_url
+
+        try:
+            for u in gcs:
+                parse_url(u)
+        except ValueError as exc:
+            print(f"hil run: {exc}", file=sys.stderr)
+            return 2
     if transport == "inproc":
         if faults:
             print("hil run: faults act on the bus between processes: use --transport "
@@ -72,7 +81,18 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
         if mode != "lockstep":
             print("note: the in-process runner is lockstep by construction", file=sys.stderr)
         prog = Progress(scenario.duration_s, f"{scenario.name} inproc", progress)
-        tr = run_inproc(scenario, make_link(quantize, scenario), controllers, prog)
+        ap = None
+        if gcs:  # a ground station on the in-process loop (hil/gcs/runs.py)
+            from hil.gcs import inproc_autopilot
+
+            ap = inproc_autopilot(gcs, scenario, scenario_path, controllers, out_dir,
+                                  paced=mode == "realtime")
+        try:
+            tr = run_inproc(scenario, make_link(quantize, scenario), controllers, prog,
+                            autopilot=ap)
+        finally:
+            if ap is not None:
+                ap.endpoint.close()
         prog.done()
         summary = build_summary(tr, scenario, "inproc", {"mode": "lockstep",
                                                           "quantize": quantize or "none"})
@@ -84,8 +104,14 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
             print("hil run: --quantize is for --transport inproc", file=sys.stderr)
             return 2
         try:
+            extra = None
+            if gcs:  # to the autopilot process (hil/gcs/runs.py)
+                from hil.gcs import process_args
+
+                extra = process_args(gcs, scenario, scenario_path, out_dir)
             tr, summary, crashed = run_processes(scenario, transport, mode, out_dir,
                                                  controllers, faults or [], progress,
+                                                 extra_autopilot=extra,
                                                  can_server=can_server)
         except TransportUnavailable as exc:
             from hil.vcan_guest import run_hint

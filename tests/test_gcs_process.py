@@ -102,3 +102,57 @@ def test_sensor_failsafe_reaches_the_gcs(tmp_path):
     assert "SURFACE" in modes and modes[0] == "AUTO"
     crit = [m for m in gcs.of("HEARTBEAT") if m.system_status == M.MAV_STATE_CRITICAL]
     assert crit and all(m.custom_mode == 9 for m in crit)
+
+
+def test_hil_run_inproc_with_a_gcs(tmp_path):
+    import json
+
+    from hil.run import run_command
+
+    scen = str(SCEN / "smoke_10s.toml")
+    assert run_command(scen, "inproc", out=str(tmp_path / "plain"), plots=False,
+                       progress=False) == 0
+    (port,) = free_udp_ports(1)
+    gcs = Listener(port)
+    gcs.start()
+    try:
+        rc = run_command(scen, "inproc", out=str(tmp_path / "gcs"), plots=False,
+                         progress=False, gcs=[f"udpout:127.0.0.1:{port}"])
+    finally:
+        gcs.stop.set()
+        gcs.join(5)
+        gcs.c.close()
+    assert rc == 0
+    sha = [json.loads((tmp_path / d / "summary.json").read_text())["trajectory_sha256"]
+           for d in ("plain", "gcs")]
+    assert sha[0] == sha[1]
+    hbs = gcs.of("HEARTBEAT")
+    assert mavutil.mode_string_v10(hbs[0]) == "AUTO"
+    assert hbs[-1].system_status == M.MAV_STATE_POWEROFF
+    assert "[gcs]" in (tmp_path / "gcs" / "gcs_params.toml").read_text()
+    assert run_command(scen, "inproc", out=str(tmp_path / "bad"), plots=False,
+                       progress=False, gcs=["tcp:1.2.3.4:5"]) == 2
+
+
+def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    (port,) = free_udp_ports(1)
+    gcs = Listener(port)
+    gcs.start()
+    url = f"udpout:127.0.0.1:{port}"
+    try:
+        r = subprocess.run([sys.executable, "-m", "hil.cli", "run",
+                            str(SCEN / "smoke_10s.toml"), "--transport", "mavlink",
+                            "--out", str(tmp_path), "--no-plots", "--no-progress", "--gcs", url],
+                           capture_output=True, text=True, cwd=SCEN.parents[1], timeout=120)
+    finally:
+        gcs.stop.set()
+        gcs.join(5)
+        gcs.c.close()
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads((tmp_path / "autopilot.json").read_text())
+    assert info["gcs"]["urls"] == [url]
+    assert mavutil.mode_string_v10(gcs.of("HEARTBEAT")[0]) == "AUTO"

@@ -12,6 +12,8 @@ from hil.gcs.endpoint import (
     parse_url,
     seed,
 )
+from hil.gcs.runs import Polled, inproc_autopilot, process_args
 
-__all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_saved",
-           "gcs_urls", "open_gcs", "parse_url", "seed"]
+__all__ = ["DEFAULT_URL", "GcsEndpoint", "Polled", "add_gcs_arguments", "attach",
+           "attach_saved", "gcs_urls", "inproc_autopilot", "open_gcs", "parse_url",
+           "process_args", "seed"]
