@@ -27,7 +27,7 @@ TOOLS := \
   valgrind:valgrind
 
 .PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench \
-        summary clean
+        summary clean mavproxy-venv
 
 $(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -108,6 +108,13 @@ pytest: setup
 ## summary: one line naming every skip of this `make test` (tools and pytest)
 summary:
 	@$(PY) -m hil.skips $(SKIPS) build/pytest-skips.txt
+
+## mavproxy-venv: MAVProxy (a real ground station) in a venv of its own, for tests/test_gcs_mavproxy.py
+MAVPROXY_VENV := build/mavproxy-venv
+mavproxy-venv: $(MAVPROXY_VENV)/bin/mavproxy.py
+$(MAVPROXY_VENV)/bin/mavproxy.py:
+	$(PYTHON) -m venv $(MAVPROXY_VENV)
+	$(MAVPROXY_VENV)/bin/pip install --quiet MAVProxy==1.8.75 pymavlink==2.4.50
 
 ## bench: speed and memory targets (measured, never asserted in tests); BASELINE=REV times REV beside
 bench: setup firmware-host
