@@ -31,6 +31,7 @@ from collections import Counter
 
 from autopilot.config import parse_autopilot
 from autopilot.gcs import telemetry
+from autopilot.gcs.mission import MissionServer
 from autopilot.gcs.modes import NAMES, FlightMode, heartbeat
 from autopilot.gcs.paramproto import ParamServer, _nest, decimal32
 from autopilot.gcs.vehicle import Vehicle
@@ -77,6 +78,7 @@ class GcsSession:
         self.sensors_fresh = True
         self._shown: tuple | None = None
         self._out: list = []  # to every GCS, sent at the next poll
+        self.missions = MissionServer()
 
     # --- helpers --------------------------------------------------------------------------
     def text(self, text: str, severity: int = M.MAV_SEVERITY_INFO):
@@ -139,6 +141,10 @@ class GcsSession:
             else:
                 p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
             return self._command(msg, msg.command, p, now_s)
+        if kind.startswith("MISSION_"):
+            if not self._for_us(getattr(msg, "target_system", self.sysid)):
+                return []
+            return self.missions.handle(kind, msg, now_s, self.vehicle)
         if kind == "SET_MODE":
             if not self._for_us(msg.target_system):
                 return []
@@ -183,6 +189,8 @@ class GcsSession:
             parse_autopilot(_nest(values(v.config))[0])
         except ConfigError as exc:
             return f"PreArm: params {exc}"
+        if not v.has_mission:
+            return "PreArm: no mission"
         if v.mission_started and v.mission_time() >= v._mission.t_end_s:
             return "PreArm: mission complete"
         return ""
@@ -244,6 +252,9 @@ class GcsSession:
             if got is None:
                 return self._ack(msg, cmd, M.MAV_RESULT_UNSUPPORTED)
             return self._ack(msg, cmd, ok) + [(True, m) for m in got]
+        if cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:
+            got = self.missions.set_current(int(p[0]), v)
+            return self._ack(msg, cmd, ok if got else denied) + got
         if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
             name = STREAM_OF_ID.get(int(p[0]))
             if name is None or not math.isfinite(p[1]):
@@ -288,6 +299,7 @@ class GcsSession:
                 v.set_mode(FlightMode.SURFACE, "gcs lost")
             out.append(self.text(f"Failsafe: GCS lost, {g.gcs_loss_action}",
                                  M.MAV_SEVERITY_CRITICAL))
+        out += self.missions.poll(now_s) + self.missions.reached(v)
         shown = (v.shown_mode, v.armed, v.failsafe_cause, v.mode)
         if shown != self._shown:
             if v.mode == ApMode.FAILSAFE and (self._shown is None or self._shown[2] !=

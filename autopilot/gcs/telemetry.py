@@ -39,7 +39,8 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
            | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
-                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT)
 
 
 def _ms(t_s: float) -> int:
@@ -105,9 +106,12 @@ def named_values(t_s: float, v: Vehicle) -> list:
 
 
 def mission_current(v: Vehicle) -> mavlink.MAVLink_mission_current_message:
-    n = len(v._mission.segments)
-    seq = v._mission.index(v.mission_time())
+    n = len(v.mission_items)
+    seg = v.segment()
+    seq = v.segment_seq[seg] if seg < len(v.segment_seq) else 0
     state = mavlink.MISSION_STATE_ACTIVE if v.armed else mavlink.MISSION_STATE_NOT_STARTED
+    if not v.has_mission:
+        state = mavlink.MISSION_STATE_NO_MISSION
     if v.mission_started and v.mission_time() >= v._mission.t_end_s:
         state = mavlink.MISSION_STATE_COMPLETE
     return mavlink.MAVLink_mission_current_message(seq, n, state, 0)

@@ -33,6 +33,7 @@ from dataclasses import replace
 from autopilot import registry
 from autopilot.config import AutopilotConfig
 from autopilot.core import SAFE_INPUTS, Autopilot, Mode
+from autopilot.gcs.mission import MissionError, home_item, items_from_schedule, segment_items
 from autopilot.gcs.modes import FlightMode
 from autopilot.gcs.settings import GcsConfig
 from autopilot.reference import Schedule, Segment
@@ -94,6 +95,13 @@ class Vehicle:
         self.last_gamma = SAFE_INPUTS
         self.steps = 0
         self._mission = ap.schedule  # the mission while ALT_HOLD flies its own schedule
+        g = self.gcs
+        self.home = home_item(g.home_lat_deg, g.home_lon_deg, g.home_alt_m)
+        try:
+            self.mission_items, self.segment_seq = items_from_schedule(ap.schedule, self.home)
+        except MissionError:  # a schedule not starting at 0: flown, not downloadable
+            self.mission_items, self.segment_seq = [self.home], []
+        self.has_mission = True
 
     # --- the autopilot's surface -----------------------------------------------------------
     def __getattr__(self, name: str):  # telemetry, config, schedule, nan_count, rate_hz, ...
@@ -174,6 +182,32 @@ class Vehicle:
         else:
             self.ap.schedule = self._mission
         self._event("speed", u_m_s=u_m_s)
+
+    def set_mission(self, schedule: Schedule, items: list) -> None:
+        """An uploaded mission: flown from the next tick (AUTO: at the current mission time)."""
+        self._mission = schedule
+        self.mission_items, self.segment_seq = list(items), segment_items(items)
+        self.has_mission = True
+        if not self.python:
+            self.ap = self.rebuild(self.ap.config, schedule)
+        elif self.flight_mode is not FlightMode.ALT_HOLD:
+            self.ap.schedule = schedule
+        self._event("mission uploaded", segments=len(schedule.segments))
+
+    def clear_mission(self) -> None:
+        self.mission_items, self.segment_seq = [self.home], []
+        self.has_mission = False
+        self._event("mission cleared")
+
+    def segment(self) -> int:
+        """The index of the segment the mission clock is in."""
+        return self._mission.index(self.mission_time())
+
+    def jump(self, segment: int) -> None:
+        """MISSION_SET_CURRENT: the mission clock to the start of ``segment``."""
+        t = self.last_t or 0.0
+        self.mission_t0 = t - self._mission.segments[segment].t0_s
+        self._event("mission current", segment=segment)
 
     def set_manual(self, x: float, r: float, z: float) -> None:
         self.manual = (x, r, z)
