@@ -5,7 +5,8 @@
 Runs are cut into batches of ``batch_size`` consecutive run indices, one Dask task each (not
 one task per run). Where the tasks run: ``scheduler`` (any Dask scheduler, ``tcp://...``) or,
 by default, a ``distributed.LocalCluster`` of one single-threaded worker process per core,
-bound to 127.0.0.1, without a dashboard. A worker that dies loses only the batch it was
+bound to 127.0.0.1 (its HTTP endpoint, and the dashboard where bokeh is installed, on a
+free 127.0.0.1 port). A worker that dies loses only the batch it was
 running: the scheduler hands that batch to another worker (up to
 ``distributed.scheduler.allowed-failures`` times); an exception in a batch is retried twice.
 
@@ -152,7 +153,7 @@ def _client(scheduler: str | None, workers: int | None):
         return Client(scheduler, timeout="30s"), None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                           host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=40,
                            memory_limit=0)
     return Client(cluster), cluster
 
