@@ -126,6 +126,9 @@ def test_two_ground_stations_and_hostile_input():
         a.mav.param_set_send(1, 1, b"FS_PILOT_TMO", 4.0, M.MAV_PARAM_TYPE_REAL32)
         wait(b, "PARAM_VALUE", lambda m: m.param_id == "FS_PILOT_TMO" and m.param_value == 4.0,
              timeout=15.0)
+        end = time.monotonic() + 20.0
+        while len(sim.states) < sim.n and time.monotonic() < end:
+            time.sleep(0.05)
     finally:
         sim.stop()
     assert sim.error is None and sim.is_alive() is False
