@@ -326,6 +326,13 @@ def bench_sil(quick: bool = False) -> list[Row]:
     return run(quick)
 
 
+def bench_montecarlo(quick: bool = False) -> list[Row]:
+    """Campaign throughput per core (hil/montecarlo/bench.py)."""
+    from hil.montecarlo.bench import bench_montecarlo as run
+
+    return run(quick)
+
+
 SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
@@ -334,6 +341,7 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "firmware": bench_firmware,
     "hostile": bench_hostile,
     "sil": bench_sil,
+    "montecarlo": bench_montecarlo,
 }
 
 
