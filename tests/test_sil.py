@@ -133,3 +133,12 @@ def test_a_run_ending_early_ends_the_same_way():
     assert "error" in ref.meta
     assert got.meta["error"] == ref.meta["error"]
     _compare(ref, got)
+
+
+def test_bad_input_is_refused_as_the_python_plant_refuses_it():
+    sc = load_scenario(TABLE_7_2)
+    bad = replace(sc, initial_state=(float("nan"),) + sc.initial_state[1:])
+    with pytest.raises(ValueError, match="initial state must be 12 finite values"):
+        fly(bad)
+    with pytest.raises(ValueError, match="controllers must be one of"):
+        fly(sc, "c-quad")

@@ -12,6 +12,7 @@ is (run_inproc's DirectLink).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -80,6 +81,9 @@ def fly(scenario: Scenario, controllers: str = "c-double",
     """Fly ``scenario`` in C; the trajectory as :func:`hil.inproc.run_inproc` returns it."""
     mod = build.load(controllers)
     ffi, lib = mod.ffi, mod.lib
+    x0_values = [float(v) for v in scenario.initial_state]
+    if len(x0_values) != 12 or not all(map(math.isfinite, x0_values)):
+        raise ValueError("initial state must be 12 finite values")  # as Plant's
     t_wall = time.perf_counter()
     config = scenario.autopilot
     model, designed = _designed(config, scenario.schedule)
@@ -130,7 +134,7 @@ def fly(scenario: Scenario, controllers: str = "c-double",
     rec.depth_mode = ffi.from_buffer("int8_t[]", tr.depth_mode)
     rec.sigma = ffi.from_buffer("double[]", tr.sigma)
     rec.current = ffi.from_buffer("double[]", current) if current is not None else ffi.NULL
-    x0 = ffi.new("double[12]", [float(v) for v in scenario.initial_state])
+    x0 = ffi.new("double[12]", x0_values)
     n_done = ffi.new("int32_t *")
     err = ffi.new("double *")
     status = lib.sil_run(k, o, ap, st, x0, noise, gm, rec, n_done, err)
