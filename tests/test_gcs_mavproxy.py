@@ -1,7 +1,9 @@
 """MAVProxy, a real ground station, on the GCS endpoint, driven non-interactively through its
 command line on a pipe: ``param fetch`` gets every parameter, ``param set`` changes a gain
 that then shows in the flown trajectory (bit for bit the flight with that gain from the
-start), the modes are shown under ArduSub's names, ``arm throttle`` starts the mission.
+start), ``wp load`` uploads Table 7.2 into a vehicle holding another mission and ``wp list``
+reads it back, the modes are shown under ArduSub's names, ``arm throttle`` starts the mission
+(flown bit for bit as the TOML's with the set gain).
 
 MAVProxy lives in a venv of its own, build/mavproxy-venv (``make mavproxy-venv``; the fixture
 installs it once when absent, and skips when that fails, e.g. offline)."""
@@ -23,7 +25,9 @@ from gcs_sim import Sim, baseline
 
 from autopilot.config import parameters
 from autopilot.gcs import GcsConfig
+from autopilot.gcs.mission import items_from_schedule, qgc_wpl
 from autopilot.gcs.settings import gcs_parameters
+from autopilot.reference import Schedule, Segment
 from hil.transports.mavlink_udp import free_udp_ports
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +57,7 @@ class Console:
         home.mkdir(parents=True, exist_ok=True)
         self.p = subprocess.Popen(
             [str(exe), f"--master=udpin:127.0.0.1:{port}", "--no-state", "--default-modules=",
-             "--load-module=param,mode,arm,cmdlong"], stdin=subprocess.PIPE,
+             "--load-module=param,mode,arm,cmdlong,wp"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=home,
             env=dict(os.environ, HOME=str(home)))
         self.lines: list[str] = []
@@ -109,6 +113,11 @@ def test_mavproxy_fetches_sets_names_modes_and_arms(mavproxy, tmp_path):
     seconds = 8.0
     sim = Sim([f"udpout:127.0.0.1:{port}"], seconds, GcsConfig(arm_at_start=False),
               tick_s=0.002, start_when_armed=True, save=tmp_path / "gcs_params.toml")
+    # the vehicle holds another mission; Table 7.2 comes by `wp load` (a QGC WPL file)
+    v = sim.vehicle
+    v.ap.schedule = v._mission = Schedule((Segment(0.0, 180.0, 0.5, 1.0, 0.0),))
+    items, _ = items_from_schedule(sim.sc.schedule, v.home)
+    (tmp_path / "table_7_2.txt").write_text(qgc_wpl(items))
     sim.start()
     con = Console(mavproxy, port, tmp_path / "home")
     try:
@@ -124,6 +133,13 @@ def test_mavproxy_fetches_sets_names_modes_and_arms(mavproxy, tmp_path):
         con.send("param set DEPTH_MU2 99")  # out of range: refused, the old value back
         con.expect("AP: refused autopilot.depth_switched.mu2: must be in [")
         con.expect("Failed to set DEPTH_MU2 to 99 (invalid returned value 2.0)")
+        con.send(f"wp load {tmp_path / 'table_7_2.txt'}")
+        con.expect(f"Sent all {len(items)} waypoints")
+        con.expect("Got MISSION_ACK: TYPE_MISSION: ACCEPTED")
+        con.send("wp list")
+        con.expect(f"Requesting {len(items)} waypoints")
+        con.expect("19 1 0.0000000000 0.0000000000 1.000000 p1=40.0")  # the last segment
+        assert v._mission == sim.sc.schedule
         con.send("mode MANUAL")
         con.expect("Mode MANUAL")
         con.send("mode ALT_HOLD")

@@ -35,7 +35,7 @@ from autopilot.gcs.paramproto import decimal32
 from autopilot.reference import Schedule, ScheduleError, Segment
 from protocol.generated import mavlink_tork as M
 
-__all__ = ["Item", "MissionError", "MissionServer", "items_from_schedule",
+__all__ = ["Item", "MissionError", "MissionServer", "items_from_schedule", "qgc_wpl",
            "schedule_from_items", "segment_items"]
 
 
@@ -79,12 +79,25 @@ def items_from_schedule(schedule: Schedule, home: Item) -> tuple[list[Item], lis
             u = s.u_m_s
         if s.heading_rad != psi:
             items.append(Item(M.MAV_CMD_CONDITION_YAW, M.MAV_FRAME_MISSION,
-                              math.degrees(s.heading_rad)))
+                              decimal32(math.degrees(s.heading_rad))))
             psi = s.heading_rad
         index.append(len(items))
         items.append(Item(M.MAV_CMD_NAV_LOITER_TIME, M.MAV_FRAME_LOCAL_NED, s.t1_s - s.t0_s,
                           z=s.depth_m))
     return items, index
+
+
+def qgc_wpl(items: list[Item]) -> str:
+    """The mission as a QGC WPL 110 file (MAVProxy's ``wp load``, QGroundControl's plain
+    format): x, y in degrees for a global frame."""
+    lines = ["QGC WPL 110"]
+    for i, it in enumerate(items):
+        glob = it.frame == M.MAV_FRAME_GLOBAL
+        x, y = (it.x / 1e7, it.y / 1e7) if glob else (it.x, it.y)
+        lines.append("\t".join(str(v) for v in (i, int(i == 0), it.frame, it.command, it.param1,
+                                                it.param2, it.param3, it.param4, x, y, it.z,
+                                                1)))
+    return "\n".join(lines) + "\n"
 
 
 def segment_items(items: list[Item]) -> list[int]:
