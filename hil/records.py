@@ -6,7 +6,8 @@ Owns what the plant, the autopilot and the CAN hub write at the end of a run, fi
 * ``autopilot.npz`` (:class:`AutopilotArrays`) and ``autopilot.json`` (:class:`AutopilotInfo`),
 * the hub's files (:data:`HUB_FILES`: the bus capture and the port file; it writes no summary).
 
-The writers (the process shells) build the dataclasses and call :func:`write`; the collector
+The writers (the process shells) build the dataclasses and call :func:`write_arrays` and
+:func:`write_info` (or :func:`write`, both); the collector
 (:mod:`hil.orchestration.collection`) calls :func:`read_plant` / :func:`read_autopilot`. A
 writer cannot leave a field out or add one the reader does not know (a dataclass), and
 :func:`write` rejects arrays whose lengths disagree. A reader takes what is there: a process
@@ -114,6 +115,7 @@ class AutopilotInfo:
     node: dict[str, Any] = field(default_factory=dict)
     faults: dict[str, int] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)
+    gcs: dict[str, Any] | None = None  # the ground-station link's stats() (--gcs-port)
     extra: dict[str, Any] = field(default_factory=dict)
     present: bool = True
 
@@ -157,18 +159,27 @@ def _check_arrays(arrays: PlantArrays | AutopilotArrays) -> None:
                          f"(from {n} ticks)")
 
 
+def write_arrays(out_dir: Path, arrays: PlantArrays | AutopilotArrays) -> None:
+    """Write one process's arrays (``plant.npz`` or ``autopilot.npz``) into ``out_dir``."""
+    _check_arrays(arrays)
+    npz = PLANT_NPZ if isinstance(arrays, PlantArrays) else AUTOPILOT_NPZ
+    np.savez(Path(out_dir) / npz, **{f.name: getattr(arrays, f.name)
+                                     for f in dataclasses.fields(arrays)})
+
+
+def write_info(out_dir: Path, info: PlantInfo | AutopilotInfo) -> None:
+    """Write one process's summary (``plant.json`` or ``autopilot.json``) into ``out_dir``."""
+    js = PLANT_JSON if isinstance(info, PlantInfo) else AUTOPILOT_JSON
+    (Path(out_dir) / js).write_text(json.dumps(info_dict(info), indent=2) + "\n")
+
+
 def write(out_dir: Path, arrays: PlantArrays | AutopilotArrays,
           info: PlantInfo | AutopilotInfo) -> None:
     """Write one process's record (its .npz, then its .json) into ``out_dir``."""
-    npz, js = ((PLANT_NPZ, PLANT_JSON) if isinstance(arrays, PlantArrays)
-               else (AUTOPILOT_NPZ, AUTOPILOT_JSON))
     if isinstance(info, PlantInfo) != isinstance(arrays, PlantArrays):
         raise TypeError(f"{type(arrays).__name__} written with {type(info).__name__}")
-    _check_arrays(arrays)
-    out_dir = Path(out_dir)
-    np.savez(out_dir / npz, **{f.name: getattr(arrays, f.name)
-                               for f in dataclasses.fields(arrays)})
-    (out_dir / js).write_text(json.dumps(info_dict(info), indent=2) + "\n")
+    write_arrays(out_dir, arrays)
+    write_info(out_dir, info)
 
 
 def _read_info(path: Path, cls: type[_I]) -> _I:

@@ -85,3 +85,22 @@ def test_the_writer_is_held_to_the_schema(tmp_path):
     with pytest.raises(TypeError):
         records.PlantInfo(no_such_field=1)  # a field the reader does not know
     assert not (tmp_path / records.PLANT_NPZ).exists()
+
+
+def test_the_process_shells_write_what_the_schema_reads(tmp_path):
+    """A real 1 s run over MAVLink: both records are read back whole, with no key the schema
+    does not know (the writers build the schema's dataclasses)."""
+    from dataclasses import replace
+
+    from hil.orchestrate import run_processes
+
+    sc = load_scenario(ROOT / "hil" / "scenarios" / "smoke_10s.toml")
+    sc = replace(sc, duration_s=1.0, schedule=replace(sc.schedule, segments=(
+        replace(sc.schedule.segments[0], t1_s=1.0),)))
+    _, _, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path, progress=False)
+    assert not crashed
+    plant, pilot = records.read_plant(tmp_path), records.read_autopilot(tmp_path)
+    n = int(round(sc.duration_s * sc.autopilot.rate_hz))
+    assert plant.info.present and plant.info.extra == {} and plant.info.ticks == n
+    assert pilot.info.present and pilot.info.extra == {} and pilot.info.ticks >= n
+    assert plant.arrays.state.shape == (n + 1, 12) and len(pilot.arrays.tick) == pilot.info.ticks

@@ -36,8 +36,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from autopilot.config import (
     ConfigError,
     load_autopilot_config,
@@ -49,6 +47,7 @@ from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from autopilot.node import AutopilotNode
 from autopilot.pilot import Action, Pilot
 from autopilot.process import StepRecords, stats_us
+from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.gcs import add_gcs_arguments, open_gcs
 from hil.processes.common import add_link_args, add_loop_args, check_loop_args, open_link
@@ -180,7 +179,7 @@ class AutopilotProcess:
         timed = not lockstep or self.rec.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
         pilot = self.pilot
-        state, gamma = pilot.compute(t_s)
+        state, gamma = pilot.compute(t_s, k)
         if self.faults:
             gamma = tuple(self.faults.apply_values(t_s, list(gamma), sensors=False))
         pkts, _ = pilot.answer(k, t_s, gamma, lockstep)
@@ -221,6 +220,10 @@ class AutopilotProcess:
                     return EXIT_OK
                 if now - last_rx > idle:
                     self.pilot.events.append({"event": "plant gone", "idle_s": now - last_rx})
+                    if not finished:  # mid-run: the last word says why it stops
+                        last = self.node.last_tick
+                        k, t_s = (last.tick, last.sim_time_s) if last else (0, 0.0)
+                        self._last_word(self.pilot.lockstep_lost(k, t_s, now - last_rx), k, t_s)
                     return EXIT_PLANT_GONE
                 continue
             heard = True
@@ -241,7 +244,14 @@ class AutopilotProcess:
         elif act is Action.REPEAT:
             a = self.pilot.cached
             self._send(self.pilot.repeat(), a.tick, a.t_s)
+        elif act is Action.END:
+            self._last_word(self.pilot.status(), ev.tick, ev.sim_time_s)  # mode STOPPED
         return act is Action.END
+
+    def _last_word(self, pkts: list, k: int, t_s: float) -> None:
+        """The status the autopilot ends with; the plant may have closed its end already."""
+        with contextlib.suppress(TransportError, OSError):
+            self._send(pkts, k, t_s)
 
     def run_realtime(self) -> int:
         """Deadlines at t0 + n dt with t0 half a period after the plant's first tick (its
@@ -288,8 +298,10 @@ class AutopilotProcess:
             n_step += 1
             if end > t0 + n_step * self.dt:  # ran into the next period: skip what it passed
                 n_next = int((end - t0) / self.dt)
-                self.pilot.overruns += n_next - n_step + 1
+                self.pilot.overran(tick, t_sim, n_next - n_step + 1, self.dt)
                 n_step = n_next
+        self.pilot.stopped = True
+        self._last_word(self.pilot.status(), tick, t_sim)  # mode STOPPED
         return EXIT_OK
 
     # --- outputs -------------------------------------------------------------------------------
@@ -310,7 +322,7 @@ class AutopilotProcess:
             self.timeline.event("/autopilot/events", int(ev.get("tick", 0)),
                                 float(ev.get("t_s", 0.0)), json.dumps(ev), "WARN")
         self.timeline.close()
-        np.savez(self.out / "autopilot.npz", **rec.arrays(self.dt))
+        records.write_arrays(self.out, records.AutopilotArrays(**rec.arrays(self.dt)))
         pilot = self.pilot
         info = {
             "ticks": rec.count, "exit_code": rc, "error": error, "mode": self.args.mode,
@@ -328,7 +340,7 @@ class AutopilotProcess:
             "faults": dict(self.faults.counts), "events": pilot.events[:1000],
             "gcs": self.gcs.stats() if self.gcs is not None else None,
         }
-        (self.out / "autopilot.json").write_text(json.dumps(info, indent=2) + "\n")
+        records.write_info(self.out, records.AutopilotInfo(**info))
 
 
 def main(argv: list[str] | None = None) -> int:

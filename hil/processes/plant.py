@@ -21,7 +21,7 @@ Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
 import math
 import sys
 import time
@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.processes.common import (
     add_link_args,
@@ -173,11 +174,12 @@ class PlantServer:
         return self.node.command_ready(k)
 
     def advance(self, k: int, wait_s: float) -> None:
+        self.node.lockstep_answered()
         self.core.wait_s[k] = wait_s
         self.core.apply_and_advance(k, self.node.command_now(), record=False)
 
     def timed_out(self, k: int) -> None:
-        self.node.lockstep_timeouts += 1
+        self.node.lockstep_timed_out()
 
     def progress(self, t_s: float) -> None:
         print(f"progress {t_s:.3f}", flush=True)
@@ -249,7 +251,7 @@ class PlantServer:
                 tl.event("/plant/events", ev["tick"], ev["tick"] * self.dt, ev["event"], "WARN")
             tl.blueprint()
         tl.close()
-        np.savez(self.out / "plant.npz", **core.arrays())
+        records.write_arrays(self.out, records.PlantArrays(**core.arrays()))
         wait = core.wait_s[:n]
         info = {
             "ticks": n, "ticks_planned": self.n, "exit_code": rc, "error": self.error,
@@ -268,7 +270,7 @@ class PlantServer:
         if self.capture is not None:
             self.capture.close()
         info["epoch_done"] = time.time()
-        (self.out / "plant.json").write_text(json.dumps(info, indent=2) + "\n")
+        records.write_info(self.out, records.PlantInfo(**info))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -295,6 +297,9 @@ def main(argv: list[str] | None = None) -> int:
     except ArithmeticError as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_SIM_ERROR
+        with contextlib.suppress(TransportError, OSError):  # SIM_Status FAULT, the last word
+            server.transport.send(server.node.fault_status(), server.k_done * server.dt,
+                                  server.k_done)
     except (TransportError, OSError, ProtocolError) as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_TRANSPORT
