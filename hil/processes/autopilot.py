@@ -179,7 +179,7 @@ class AutopilotProcess:
         timed = not lockstep or self.rec.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
         pilot = self.pilot
-        state, gamma = pilot.compute(t_s, k)
+        state, gamma = pilot.compute(t_s)
         if self.faults:
             gamma = tuple(self.faults.apply_values(t_s, list(gamma), sensors=False))
         pkts, _ = pilot.answer(k, t_s, gamma, lockstep)
@@ -220,10 +220,6 @@ class AutopilotProcess:
                     return EXIT_OK
                 if now - last_rx > idle:
                     self.pilot.events.append({"event": "plant gone", "idle_s": now - last_rx})
-                    if not finished:  # mid-run: the last word says why it stops
-                        last = self.node.last_tick
-                        k, t_s = (last.tick, last.sim_time_s) if last else (0, 0.0)
-                        self._last_word(self.pilot.lockstep_lost(k, t_s, now - last_rx), k, t_s)
                     return EXIT_PLANT_GONE
                 continue
             heard = True
@@ -244,14 +240,7 @@ class AutopilotProcess:
         elif act is Action.REPEAT:
             a = self.pilot.cached
             self._send(self.pilot.repeat(), a.tick, a.t_s)
-        elif act is Action.END:
-            self._last_word(self.pilot.status(), ev.tick, ev.sim_time_s)  # mode STOPPED
         return act is Action.END
-
-    def _last_word(self, pkts: list, k: int, t_s: float) -> None:
-        """The status the autopilot ends with; the plant may have closed its end already."""
-        with contextlib.suppress(TransportError, OSError):
-            self._send(pkts, k, t_s)
 
     def run_realtime(self) -> int:
         """Deadlines at t0 + n dt with t0 half a period after the plant's first tick (its
@@ -298,10 +287,8 @@ class AutopilotProcess:
             n_step += 1
             if end > t0 + n_step * self.dt:  # ran into the next period: skip what it passed
                 n_next = int((end - t0) / self.dt)
-                self.pilot.overran(tick, t_sim, n_next - n_step + 1, self.dt)
+                self.pilot.overruns += n_next - n_step + 1
                 n_step = n_next
-        self.pilot.stopped = True
-        self._last_word(self.pilot.status(), tick, t_sim)  # mode STOPPED
         return EXIT_OK
 
     # --- outputs -------------------------------------------------------------------------------
