@@ -55,6 +55,23 @@ def test_current_changes_only_the_hydrodynamics(params):
     np.testing.assert_allclose(sd[:3], c, atol=1e-14)  # over ground: the water's velocity
 
 
+def test_rigid_body_terms_are_the_same_in_the_water_frame(params, rng):
+    """Fossen (2011) Property 10.1 for a current constant in NED, here with r_G != 0 and the
+    Kirchhoff form (3.39): M_RB v_dot + C_RB(v) v = M_RB v_r_dot + C_RB(v_r) v_r, with
+    v_r_dot = v_dot - nu_c_dot, nu_c_dot = [-S(w) v_c ; 0]. This is why the model may keep the
+    rigid-body terms on v (docs/current.md)."""
+    p = general_params(params)
+    for _ in range(50):
+        eta, nu, nu_dot = random_state(rng)[:6], rng.normal(size=6), rng.normal(size=6)
+        nu_c = d.current_body(eta, rng.normal(scale=0.5, size=3))
+        nu_r = nu - nu_c
+        nu_c_dot = np.concatenate([-d.S(nu[3:]) @ nu_c[:3], np.zeros(3)])
+        lhs = d.M_RB(p) @ nu_dot + d.C_RB(p, nu) @ nu
+        rhs = d.M_RB(p) @ (nu_dot - nu_c_dot) + d.C_RB(p, nu_r) @ nu_r
+        np.testing.assert_allclose(lhs, rhs, rtol=1e-12, atol=1e-12)
+        assert not np.allclose(d.C_RB(p, nu) @ nu, d.C_RB(p, nu_r) @ nu_r)
+
+
 @pytest.mark.parametrize("general", [False, True])
 def test_relative_energy_rate_is_zero_without_damping_lift_and_inputs(params, rng, general):
     """d/dt (0.5 v_r^T M v_r + U) = 0 along the field with the current (water frame is
