@@ -99,10 +99,11 @@ def test_table_7_2_in_c_equals_the_in_process_run():
     assert res.trajectory.meta["controllers"] == "c-double"
 
 
-@pytest.mark.parametrize("variant", ["options", "current"])
-def test_plant_options_in_c_equal_python(variant):
-    """Noise, bias, rudder disturbance, fin bias, ideal actuators, substeps, and a varying
-    current: 30 s of Table 7.2 in C against run_inproc."""
+@pytest.mark.parametrize("variant", ["options", "current", "vehicle"])
+def test_plant_options_in_c_equal_python(variant, params):
+    """Noise, bias, rudder disturbance, fin bias, ideal actuators, substeps; a varying
+    current; a drawn vehicle ([plant.vehicle] overrides, as a campaign sets them): 30 s of
+    Table 7.2 in C against run_inproc."""
     sc = load_scenario(TABLE_7_2)
     sc = replace(sc, duration_s=30.0)
     if variant == "options":
@@ -110,8 +111,13 @@ def test_plant_options_in_c_equal_python(variant):
         plant = replace(sc.plant, substeps=2, rudder_disturbance_amp_rad=0.05,
                         noise=SensorNoise(std, (0.001,) * 12, seed=4), fin_bias_rad=(0.01, 0.0),
                         actuator_dynamics=False)
-    else:
+    elif variant == "current":
         plant = replace(sc.plant, current=CurrentOptions(0.3, 1.2, 20.0, 0.1, 0.3, seed=9))
+    else:
+        drawn = {"X_uu": 1.15, "Z_ww": 0.85, "M_qq": 1.2, "Z_wdot": 0.92, "M_uuds": 0.9,
+                 "N_uv": 1.1}
+        plant = replace(sc.plant, vehicle=tuple((k, getattr(params, k) * f)
+                                                for k, f in drawn.items()))
     sc = replace(sc, plant=plant)
     ref = run_inproc(sc, controllers="c-double")
     got = fly(sc, "c-double")
@@ -119,6 +125,9 @@ def test_plant_options_in_c_equal_python(variant):
     if variant == "current":
         np.testing.assert_array_equal(got.current, ref.current)
         assert np.ptp(got.current[:, 0]) > 0.01  # it varied
+    if variant == "vehicle":  # the drawn coefficients reached the C hull
+        base = fly(replace(sc, plant=replace(sc.plant, vehicle=())), "c-double")
+        assert np.max(np.abs(base.state - got.state)) > 1e-3
 
 
 def test_a_run_ending_early_ends_the_same_way():
