@@ -136,3 +136,44 @@ def test_two_ground_stations_and_hostile_input():
     assert st["received"]["PARAM_SET"] >= 1 and st["received"].get("errors", 0) == 0
     assert st["bad_data"] > 0  # the garbage was seen and counted
     assert len(sim.states) == sim.n and np.all(np.isfinite(np.array(sim.states)))
+
+
+def test_signing_setup_signed_traffic_and_unsigned_or_replayed_refused(tmp_path):
+    (port,) = free_udp_ports(1)
+    key_file = tmp_path / "gcs.key"
+    sim = Sim([f"udpin:127.0.0.1:{port}"], 2.0, tick_s=0.002)
+    sim.endpoint.key_file = key_file
+    sim.go.set()
+    sim.start()
+    key = bytes(range(1, 33))
+    try:
+        c = client(port)
+        wait(c, "HEARTBEAT")
+        c.mav.setup_signing_send(1, 1, key, 0)  # signing is off: taken unsigned
+        c.setup_signing(key, sign_outgoing=True, link_id=7)
+        wait(c, "STATUSTEXT", lambda m: m.text == "Signing on")
+        assert wait(c, "HEARTBEAT", lambda m: m.get_signed()).get_signed()
+        # signed: answered
+        c.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                                M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+        wait(c, "AUTOPILOT_VERSION")
+        # unsigned, from a second client: refused (no answer), counted
+        u = client(port, sysid=66)
+        u.mav.command_long_send(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+        # a signed disarm, then the same bytes again (a replay): the second is refused
+        frame = M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0,
+                                               0, 0, 0, 0, 0).pack(c.mav)
+        c.write(frame)
+        wait(c, "COMMAND_ACK", lambda m: m.command == M.MAV_CMD_COMPONENT_ARM_DISARM)
+        armed_after_first = sim.vehicle.armed
+        sim.vehicle.armed = True
+        c.write(frame)
+        time.sleep(0.5)
+        assert sim.vehicle.armed  # the replayed disarm was not taken
+    finally:
+        sim.stop()
+    assert sim.error is None and not armed_after_first
+    st = sim.endpoint.stats()
+    assert st["signed"] and st["refused_unsigned"] >= 1 and st["refused_bad_signature"] >= 1
+    assert key_file.read_text().strip() == key.hex()
+    assert (key_file.stat().st_mode & 0o777) == 0o600

@@ -9,9 +9,10 @@ PARAM_VALUE to every GCS); COMMAND_LONG and COMMAND_INT with COMMAND_ACK (arm/di
 pre-arm checks, DO_SET_MODE, MISSION_START, DO_CHANGE_SPEED, REQUEST_MESSAGE,
 SET_MESSAGE_INTERVAL, REQUEST_AUTOPILOT_CAPABILITIES, DO_FLIGHTTERMINATION and
 NAV_RETURN_TO_LAUNCH = surface/abort; anything else MAV_RESULT_UNSUPPORTED); SET_MODE;
-MANUAL_CONTROL (MANUAL only); PING and TIMESYNC. A command or set addressed to another system
-is ignored (counted). A refusal is a COMMAND_ACK with MAV_RESULT_DENIED and a STATUSTEXT naming
-the reason, as ArduSub does ("PreArm: ...").
+MANUAL_CONTROL (MANUAL only); PING and TIMESYNC; SETUP_SIGNING (the key for the endpoint).
+A command or set addressed to another system is ignored (counted). A refusal is a
+COMMAND_ACK with MAV_RESULT_DENIED and a STATUSTEXT naming the reason, as ArduSub does
+("PreArm: ..."). MISSION_* messages go to :mod:`autopilot.gcs.mission`.
 
 Pre-arm checks: the autopilot not in its failsafe, the sensor frames fresh (the caller says),
 the parameters valid (the table re-checks the configuration in force), the mission valid (a
@@ -79,6 +80,8 @@ class GcsSession:
         self._shown: tuple | None = None
         self._out: list = []  # to every GCS, sent at the next poll
         self.missions = MissionServer()
+        self.signing: tuple[bytes | None, int] | None = None  # (key, initial timestamp)
+        self.signing_changed = False
 
     # --- helpers --------------------------------------------------------------------------
     def text(self, text: str, severity: int = M.MAV_SEVERITY_INFO):
@@ -141,6 +144,8 @@ class GcsSession:
             else:
                 p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
             return self._command(msg, msg.command, p, now_s)
+        if kind == "SETUP_SIGNING":
+            return self._setup_signing(msg) if self._for_us(msg.target_system) else []
         if kind.startswith("MISSION_"):
             if not self._for_us(getattr(msg, "target_system", self.sysid)):
                 return []
@@ -167,6 +172,17 @@ class GcsSession:
                 return [(True, self.mav.timesync_encode(int(now_s * 1e9), msg.ts1))]
             return []
         return []
+
+    def _setup_signing(self, msg) -> list:
+        """SETUP_SIGNING: the key (all zero: signing off) and the initial timestamp, for the
+        endpoint to install (once signing is on, only a message signed with the key in force
+        gets here: the parser refuses the rest)."""
+        key = bytes(msg.secret_key)
+        if len(key) != 32:
+            raise ValueError("secret_key must be 32 bytes")
+        self.signing = (None if not any(key) else key, int(msg.initial_timestamp))
+        self.signing_changed = True
+        return [(True, self.text("Signing " + ("on" if any(key) else "off")))]
 
     def _param_set(self, msg) -> list:
         res = self.params.set(_id(msg.param_id), float(msg.param_value), self.vehicle.armed)

@@ -18,11 +18,20 @@ the session, sends the answers, then what the session's clock says is due (strea
 failsafes). Bad input (random
 bytes, broken frames, CRC errors) is counted by the parser and never raises; a send that fails
 is counted.
+
+Signing (``--gcs-key FILE``, or SETUP_SIGNING from a GCS; MAVLink 2 signing as pymavlink
+implements the spec: SHA-256 over the key and the frame, a 48-bit timestamp in 10 us units
+since 2015-01-01 that must grow per (link, system, component) stream, a new stream at most a
+minute behind): once on, every outgoing frame is signed, and unsigned, badly signed or replayed
+frames are refused before the session sees them, and counted (``refused_unsigned``,
+``refused_bad_signature`` in the stats). A SETUP_SIGNING is taken only while signing is off,
+or signed with the key in force; all zero turns it off.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import struct
 import time
 from collections import Counter
@@ -57,7 +66,7 @@ class GcsEndpoint:
     """The sockets of one vehicle's GCS link around a :class:`autopilot.gcs.GcsSession`."""
 
     def __init__(self, urls: list[str], session: GcsSession, max_datagrams: int = 64,
-                 budget_s: float = 0.002) -> None:
+                 budget_s: float = 0.002, key_file: str | Path | None = None) -> None:
         self.session = session
         self.max_datagrams = max_datagrams
         self.budget_s = budget_s
@@ -70,6 +79,30 @@ class GcsEndpoint:
         except OSError:
             self.close(final=False)
             raise
+        self._signing = [c.mav.signing for c in self.conns]  # its counters outlive close()
+        self.key_file = Path(key_file) if key_file else None
+        if self.key_file is not None and self.key_file.exists():
+            self._sign(load_key(self.key_file), None)
+
+    def _sign(self, key: bytes | None, initial_timestamp: int | None) -> None:
+        """MAVLink 2 signing on every connection with ``key`` (None: off): outgoing signed,
+        incoming unsigned or badly signed (a replayed timestamp included) refused, counted."""
+        for i, c in enumerate(self.conns):
+            if key is None:
+                c.mav.signing.secret_key = None
+                c.mav.signing.sign_outgoing = False
+            else:
+                c.setup_signing(key, True, lambda mav, msg_id: False, initial_timestamp or None,
+                                link_id=i)
+        self.signed = key is not None
+
+    def _signing_changed(self) -> None:
+        s = self.session
+        s.signing_changed = False
+        key, ts = s.signing
+        self._sign(key, ts)
+        if self.key_file is not None:
+            save_key(self.key_file, key)
 
     def _open(self, url: str):
         kind, host, port = parse_url(url)
@@ -123,7 +156,10 @@ class GcsEndpoint:
                     if m.get_type() == "BAD_DATA":
                         self.counts["bad_data"] += 1
                         continue
-                    for to_sender, out in handle(m, now_s):
+                    answers = handle(m, now_s)
+                    if self.session.signing_changed:  # the answer goes out signed already
+                        self._signing_changed()
+                    for to_sender, out in answers:
                         self._send((c,) if to_sender else self.conns, out)
         for out in self.session.poll(now_s, sensors_fresh):
             self._send(self.conns, out)
@@ -142,9 +178,29 @@ class GcsEndpoint:
 
     def stats(self) -> dict:
         s = self.session
-        return {"urls": self.urls, **dict(self.counts),
+        sig = self._signing
+        return {"urls": self.urls, **dict(self.counts), "signed": getattr(self, "signed", False),
+                "refused_unsigned": sum(g.reject_count for g in sig),
+                "refused_bad_signature": sum(g.badsig_count for g in sig),
                 "received": dict(s.counts), "params_accepted": s.params.accepted,
                 "params_refused": s.params.refused}
+
+
+def load_key(path: Path) -> bytes | None:
+    """A signing key file: 64 hex digits (all zero: signing off)."""
+    text = path.read_text(encoding="ascii").strip()
+    key = bytes.fromhex(text)
+    if len(key) != 32:
+        raise ValueError(f"{path}: a signing key is 64 hex digits")
+    return key if any(key) else None
+
+
+def save_key(path: Path, key: bytes | None) -> None:
+    """Write the key file (mode 0600; all zero when signing is off)."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text((key or bytes(32)).hex() + "\n", encoding="ascii")
+    os.chmod(tmp, 0o600)
+    os.replace(tmp, path)
 
 
 def add_gcs_arguments(ap: argparse.ArgumentParser) -> None:
@@ -157,6 +213,9 @@ def add_gcs_arguments(ap: argparse.ArgumentParser) -> None:
                          "is the one place to widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
     ap.add_argument("--gcs-port", type=udp_port, help="the same as --gcs "
                     "udpout:127.0.0.1:PORT (QGroundControl and MAVProxy: 14550)")
+    ap.add_argument("--gcs-key", metavar="FILE", help="MAVLink 2 signing on the GCS link: "
+                    "the key (64 hex digits) is read from FILE when it exists, and "
+                    "SETUP_SIGNING writes it there")
     ap.add_argument("--gcs-params", metavar="TOML", help="parameters set by a ground station "
                     "are saved here and loaded from here at the start (default: "
                     "OUT/gcs_params.toml, saved only)")
@@ -171,13 +230,13 @@ def gcs_urls(args: argparse.Namespace) -> list[str]:
     return urls
 
 
-def attach(urls: list[str], ap, gcs: GcsConfig, save_path: str | Path | None, make=None
-           ) -> tuple[Vehicle, GcsEndpoint]:
+def attach(urls: list[str], ap, gcs: GcsConfig, save_path: str | Path | None, make=None,
+           key_file: str | Path | None = None) -> tuple[Vehicle, GcsEndpoint]:
     """``ap`` wrapped in a :class:`autopilot.gcs.Vehicle` and its endpoint on ``urls``; sets
     are saved to ``save_path``; ``make(cfg, schedule)`` rebuilds (structural sets)."""
     vehicle = Vehicle(ap, gcs, rebuild=make)
     params = ParamServer(ap.config, gcs, save_path, live=vehicle.python)
-    return vehicle, GcsEndpoint(urls, GcsSession(vehicle, params))
+    return vehicle, GcsEndpoint(urls, GcsSession(vehicle, params), key_file=key_file)
 
 
 def attach_saved(urls: list[str], cfg: AutopilotConfig, schedule, path: str | Path, make
@@ -212,5 +271,6 @@ def open_gcs(args: argparse.Namespace, cfg: AutopilotConfig, schedule, scenario_
     if load_path is not None:
         cfg, gcs = load_saved(load_path, cfg, gcs)
     save_path = load_path or Path(out_dir) / "gcs_params.toml"
-    vehicle, endpoint = attach(urls, make(cfg, schedule), gcs, save_path, make)
+    vehicle, endpoint = attach(urls, make(cfg, schedule), gcs, save_path, make,
+                               getattr(args, "gcs_key", None))
     return cfg, vehicle, endpoint
