@@ -2,7 +2,8 @@
 command line on a pipe: ``param fetch`` gets every parameter, ``param set`` changes a gain
 that then shows in the flown trajectory (bit for bit the flight with that gain from the
 start), ``wp load`` uploads Table 7.2 into a vehicle holding another mission and ``wp list``
-reads it back, the modes are shown under ArduSub's names, ``arm throttle`` starts the mission
+reads it back, ``param help`` shows the metadata file's description and range, the modes
+are shown under ArduSub's names, ``arm throttle`` starts the mission
 (flown bit for bit as the TOML's with the set gain).
 
 MAVProxy lives in a venv of its own, build/mavproxy-venv (``make mavproxy-venv``; the fixture
@@ -26,6 +27,7 @@ from gcs_sim import Sim, baseline
 from autopilot.config import parameters
 from autopilot.gcs import GcsConfig
 from autopilot.gcs.mission import items_from_schedule, qgc_wpl
+from autopilot.gcs.pdef import pdef_xml
 from autopilot.gcs.settings import gcs_parameters
 from autopilot.reference import Schedule, Segment
 from hil.transports.mavlink_udp import free_udp_ports
@@ -128,6 +130,11 @@ def test_mavproxy_fetches_sets_names_modes_and_arms(mavproxy, tmp_path):
         con.expect(f"Received {n} parameters", timeout=30.0)
         con.send("param show DEPTH_MU2")
         assert con.expect("DEPTH_MU2 ").split()[-1].startswith("1.2")
+        (tmp_path / "tork.pdef.xml").write_text(pdef_xml())  # the metadata file
+        con.send(f"param set_xml_filepath {tmp_path / 'tork.pdef.xml'}")
+        con.send("param help DEPTH_MU1")
+        con.expect("DEPTH_MU1: near law: pole of x1 = z - z_d")
+        con.expect("Range : 0.01 10")
         con.send("param set DEPTH_MU2 2.0")
         con.ask("param show DEPTH_MU2", "DEPTH_MU2        2.0")
         con.send("param set DEPTH_MU2 99")  # out of range: refused, the old value back

@@ -291,3 +291,21 @@ def test_hostile_messages_do_not_raise():
     s.poll(1.0)
     assert s.counts["PARAM_SET"] == 500 and s.counts["errors"] == 0
     assert all(map(math.isfinite, v.step_values(0.2, v.last_state)))
+
+
+def test_parameter_metadata_file_lists_every_parameter():
+    import xml.etree.ElementTree as ET
+
+    from autopilot.gcs.pdef import pdef_xml
+
+    root = ET.fromstring(pdef_xml())
+    veh = {p.get("name"): p for p in root.find("vehicles/parameters")}
+    lib = {p.get("name"): p for p in root.find("libraries/parameters")}
+    assert set(veh) == {f"ArduSub:{p.name}" for p in parameters()}
+    assert set(lib) == {p.name for p in gcs_parameters()}
+    mu1 = veh["ArduSub:DEPTH_MU1"]
+    assert mu1.find("field[@name='Range']").text == "0.01 10"
+    assert mu1.find("field[@name='Units']").text == "1/s"
+    ctrl = veh["ArduSub:DEPTH_CTRL"]
+    assert [v.text for v in ctrl.find("values")] == ["switched", "cascaded_pid"]
+    assert "disarmed only" in ctrl.get("documentation")
