@@ -43,7 +43,7 @@ def write_outputs(out: Path, tr: Trajectory, scenario: Scenario, summary: dict[s
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     (out / "summary.md").write_text(summary_markdown(summary), encoding="utf-8")
     if plots:
-        write_plots(tr, out, scenario.name)
+        write_plots(tr, out, scenario.name, scenario=scenario)
 
 
 def make_link(quantize: str | None, scenario: Scenario):
