@@ -128,7 +128,13 @@ def load(dbc_path: Path | str = DBC_PATH) -> tuple[Any, tuple[Frame, ...]]:
     """The cantools database of ``dbc_path`` (strict) and every frame, checked, in the kind
     table's order."""
     db = cantools.database.load_file(str(dbc_path), strict=True)
-    version = db.dbc.attributes["ProtocolVersion"].value
+    attrs = db.dbc.attributes if db.dbc is not None else {}
+    if "ProtocolVersion" not in attrs:
+        raise DefinitionError(
+            f"{dbc_path}: database attribute ProtocolVersion missing: not the TORK DBC, or a "
+            "conversion dropped its custom attributes (ProtocolVersion, E2E_*); use "
+            "protocol/can/tork.dbc (AUTOSAR tools: python -m hil.protocol_tools.arxml)")
+    version = attrs["ProtocolVersion"].value
     if version != PROTOCOL_VERSION:
         raise DefinitionError(f"DBC ProtocolVersion {version} != {PROTOCOL_VERSION}")
     frames = tuple(_build_frame(db, k.frame, k.message_type, BINDINGS[k.message_type])
@@ -144,11 +150,13 @@ def _build_frame(db: Any, name: str, msg_type: type, binds: tuple[Bind, ...]) ->
         m = db.get_message_by_name(name)
     except KeyError:
         raise DefinitionError(f"DBC has no frame {name}") from None
-    attrs = m.dbc.attributes
+    attrs = m.dbc.attributes if m.dbc is not None else {}
 
     def attr(key: str) -> Any:
         if key not in attrs:
-            raise DefinitionError(f"{name}: attribute {key} missing")
+            raise DefinitionError(f"{name}: DBC attribute {key} missing (the frame's E2E "
+                                  "description: E2E_Profile, E2E_DataID, E2E_DataIDMode, "
+                                  "E2E_CrcSignal, E2E_CounterSignal, E2E_CrcPolynomial)")
         return attrs[key].value
 
     if m.is_extended_frame or m.frame_id > MAX_STANDARD_ID or m.length != FRAME_LENGTH:
