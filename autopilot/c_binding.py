@@ -251,6 +251,10 @@ def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Sched
     # as Autopilot.__init__ forms them
     p.fin_lag_max_rad = conv(math.radians(config.fin_lag_max_deg), "fin_lag_max_rad")
     p.thrust_lag_max_n = conv(config.thrust_lag_max_n, "thrust_lag_max_n")
+    p.fs_depth_max_m = conv(config.fs_depth_max_m, "fs_depth_max_m")
+    p.fs_pitch_max_rad = conv(math.radians(config.fs_pitch_max_deg), "fs_pitch_max_rad")
+    p.fs_speed_min_m_s = conv(config.fs_speed_min_m_s, "fs_speed_min_m_s")
+    p.fs_grace_s = conv(config.fs_grace_s, "fs_grace_s")
     for axis, c in registry.selected(config).items():
         if axis in registry.selector_axes():
             setattr(p, axis, c.c_value)

@@ -94,6 +94,27 @@ class AutopilotConfig:
         "Table 7.2's thrust by more only while the surge ramp starts and stops",
         "actuator feedback: a thrust this far behind its command, or this near its limit, "
         "holds the surge integrator", c_field="thrust_lag_max_n")
+    fs_depth_max_m: float = param(
+        100.0, "FS_DEPTH_MAX", "m", 1.0, 6000.0,
+        "implementation choice: the REMUS-100's rated depth (100 m); Table 7.2 dives to 30 m",
+        "envelope failsafe: a sensed depth beyond this surfaces the vehicle (DEPTH_LIMIT)",
+        c_field="fs_depth_max_m")
+    fs_pitch_max_deg: float = param(
+        45.0, "FS_PITCH_MAX", "deg", 5.0, 89.0,
+        "implementation choice: Table 7.2 pitches to 20.0 deg (36.6 deg with DEPTH_FQ_W off); "
+        "45 deg is where the fins stall and the AHRS's Euler angles near their singularity",
+        "envelope failsafe: a sensed |pitch| beyond this surfaces the vehicle (PITCH_LIMIT)",
+        si="deg", c_field="fs_pitch_max_rad")
+    fs_speed_min_m_s: float = param(
+        0.3, "FS_SPEED_MIN", "m/s", 0.0, 2.0,
+        "implementation choice: DEPTH_U_MIN, below which the fins lose their authority (0: "
+        "off)", "envelope failsafe: a surge speed below this while submerged (deeper than "
+        "1 m) after FS_GRACE surfaces the vehicle (SPEED_LOW)", c_field="fs_speed_min_m_s")
+    fs_grace_s: float = param(
+        30.0, "FS_GRACE", "s", 0.0, 600.0,
+        "implementation choice: Table 7.2 reaches 1.54 m/s from rest in 6.2 s; five times "
+        "that", "envelope failsafe: the minimum-speed check starts this long after the first "
+        "tick (the start from rest)", c_field="fs_grace_s")
     surge_fl: SurgeFLSpec = spec_field(SurgeFLSpec)
     surge_p: SurgePSpec = spec_field(SurgePSpec)
     roll_bs: RollSpec = spec_field(RollSpec)

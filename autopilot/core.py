@@ -32,9 +32,17 @@ Mode and FailsafeCause are the protocol's (``protocol.messages.ApMode`` and ``Fa
 the value tables of AP_Status in protocol/can/tork.dbc): one definition.
 
 Failsafe: ``enter_failsafe(cause)`` (called by the process on stale or invalid sensors) makes
-``step`` return the safe setting, thrust and roll moment zero and fins neutral, until
-``clear_failsafe()``; the controllers are reset on clearing. A non-finite sensor value is
-handled inside each controller (last good output held, counted in ``nan_count``).
+``step`` return the safe setting, thrust and roll moment zero and fins neutral (the vehicle,
+positively buoyant, surfaces; a ground station shows SURFACE), until ``clear_failsafe()``; the
+controllers are reset on clearing. A non-finite sensor value is handled inside each
+controller (last good output held, counted in ``nan_count``).
+
+Envelope failsafe (issue 14), checked every tick before the controllers, on the sensed state:
+a depth z > FS_DEPTH_MAX (DEPTH_LIMIT), a pitch |theta| > FS_PITCH_MAX (PITCH_LIMIT), or, from
+FS_GRACE after the first tick (since the last reset), a surge speed u < FS_SPEED_MIN while
+deeper than :data:`SUBMERGED_M` (SPEED_LOW; FS_SPEED_MIN = 0: off) enters the failsafe with
+that cause; that tick already returns the safe setting (ticks does not count it). A
+non-finite value never trips it (the comparisons are false; the controllers count it).
 """
 
 from __future__ import annotations
@@ -63,6 +71,8 @@ __all__ = ["SAFE_INPUTS", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Un
            "build_units", "step_array"]
 
 SAFE_INPUTS = (0.0, 0.0, 0.0, 0.0)
+#: the envelope's minimum-speed check holds deeper than this (m): "submerged"
+SUBMERGED_M = 1.0
 
 
 #: Telemetry.limited without feedback (read-only: shared by every tick)
@@ -153,8 +163,12 @@ class Autopilot:
         self.restarts = 0
         self.telemetry = Telemetry()
         self._t_prev: float | None = None
+        self._t_start: float | None = None  # the first tick's time since the last reset
         self._u_ref: float | None = None
         self._last_command: tuple[float, float, float, float] | None = None
+        #: the envelope (SI): depth max, pitch max, speed min, grace
+        self._fs = (config.fs_depth_max_m, math.radians(config.fs_pitch_max_deg),
+                    config.fs_speed_min_m_s, config.fs_grace_s)
 
     @classmethod
     def from_scenario(cls, path: str | Path) -> Autopilot:
@@ -173,6 +187,7 @@ class Autopilot:
         for u in self.units.values():
             u.reset(u.state)
         self._t_prev = None
+        self._t_start = None
         self._u_ref = None
         self._last_command = None
         self.mode = Mode.INIT
@@ -190,6 +205,21 @@ class Autopilot:
         """One control tick at sim time ``t_s`` with sensed ``state`` and the actuators'
         ``measured`` [X_prop K_prop delta_s delta_r] (None: no feedback); returns the inputs."""
         return step_array(self.step_values, t_s, state, measured)
+
+    def envelope_cause(self, t_s: float, z: float, theta: float, u: float) -> FailsafeCause:
+        """The envelope cause the sensed depth, pitch and speed at ``t_s`` trip (NONE: none),
+        in this order: depth, pitch, speed (module docstring)."""
+        depth_max, pitch_max, speed_min, grace = self._fs
+        fin = math.isfinite
+        if depth_max < z < math.inf:
+            return FailsafeCause.DEPTH_LIMIT
+        if pitch_max < abs(theta) < math.inf:
+            return FailsafeCause.PITCH_LIMIT
+        start = t_s if self._t_start is None else self._t_start
+        if (fin(u) and u < speed_min and SUBMERGED_M < z < math.inf
+                and grace <= t_s - start < math.inf):
+            return FailsafeCause.SPEED_LOW
+        return FailsafeCause.NONE
 
     def measured_limits(self, measured) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
         """((thrust up, down), (delta_s up, down)): what the measured actuators cannot do,
@@ -211,10 +241,21 @@ class Autopilot:
             self.restarts += 1
             self.reset()
         self._t_prev = t_s
+        if self._t_start is None:
+            self._t_start = t_s
+        x, y, z, phi, theta, psi, u, v, w, p, q, r = st
+        depth_max, pitch_max, speed_min, grace = self._fs
+        if (z > depth_max or abs(theta) > pitch_max
+                or (u < speed_min and z > SUBMERGED_M
+                    and grace <= t_s - self._t_start < math.inf)):
+            cause = self.envelope_cause(t_s, z, theta, u)
+            if cause:
+                self.enter_failsafe(cause)
+                self.telemetry.inputs = SAFE_INPUTS
+                return SAFE_INPUTS
         self.mode = Mode.RUNNING
         self.ticks += 1
         dt = self.dt
-        x, y, z, phi, theta, psi, u, v, w, p, q, r = st
         ref = self.schedule.at(t_s)
 
         # surge reference ramp: start from the measured speed, slope <= accel max

@@ -64,6 +64,10 @@ class FailsafeCause(enum.IntEnum):
     LOCKSTEP_LOST = 3
     NONFINITE = 4
     OVERRUN = 5
+    DEPTH_LIMIT = 6         # envelope: sensed depth beyond FS_DEPTH_MAX
+    PITCH_LIMIT = 7         # envelope: sensed |pitch| beyond FS_PITCH_MAX
+    SPEED_LOW = 8           # envelope: surge below FS_SPEED_MIN while submerged
+    SENSOR_IMPLAUSIBLE = 9  # a sensed value jumped faster than the vehicle can move
 
 
 class ApErrorFlags(enum.IntFlag):

@@ -32,7 +32,7 @@ SUFFIX_UNITS = {"_deg_s": "deg/s", "_deg": "deg", "_m_s2": "m/s^2", "_m_s": "m/s
 
 
 def test_every_parameter_carries_all_its_metadata():
-    assert len(PARAMS) == 39
+    assert len(PARAMS) == 43  # with the four envelope failsafe parameters (FS_*)
     for p in PARAMS:
         assert p.key and p.name and p.source and p.description, p
         assert isinstance(p.unit, str) and isinstance(p.in_flight, bool), p

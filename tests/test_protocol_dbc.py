@@ -181,7 +181,8 @@ def test_psi_range_is_one_turn_wrapped_to_minus_180_plus_180(db):
 ENUMS = [
     ("AP_Status", "Mode", ["INIT", "RUNNING", "FAILSAFE", "STOPPED"]),
     ("AP_Status", "FailsafeCause", ["NONE", "SENSOR_TIMEOUT", "SENSOR_INVALID", "LOCKSTEP_LOST",
-                                    "NONFINITE", "OVERRUN"]),
+                                    "NONFINITE", "OVERRUN", "DEPTH_LIMIT", "PITCH_LIMIT",
+                                    "SPEED_LOW", "SENSOR_IMPLAUSIBLE"]),
     ("FIN_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
     ("THR_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
     ("SIM_Status", "State", ["RUNNING", "WAITING_LOCKSTEP", "PAUSED", "FAULT"]),

@@ -24,6 +24,10 @@
 #define AP_FAILSAFE_LOCKSTEP_LOST 3
 #define AP_FAILSAFE_NONFINITE 4
 #define AP_FAILSAFE_OVERRUN 5
+#define AP_FAILSAFE_DEPTH_LIMIT 6
+#define AP_FAILSAFE_PITCH_LIMIT 7
+#define AP_FAILSAFE_SPEED_LOW 8
+#define AP_FAILSAFE_SENSOR_IMPLAUSIBLE 9
 
 /* controllers (autopilot/registry.py): the values of the selector fields of ap_params_t */
 #define AP_SURGE_FEEDBACK_LINEARIZATION 0
@@ -36,8 +40,8 @@
 
 /* the parameter table (autopilot.config.parameters(), autopilot/data/parameters.json):
  * its size, and the index and SI range of each parameter ap_params_t carries unchanged */
-#define AP_PARAM_COUNT 39
-#define AP_PARAM_CHECKED 22U
+#define AP_PARAM_COUNT 43
+#define AP_PARAM_CHECKED 26U
 #define AP_PARAM_AP_RATE_HZ 0  /* dt */
 #define AP_PARAM_AP_RATE_HZ_MIN AP_C(0.001)
 #define AP_PARAM_AP_RATE_HZ_MAX AP_C(1.0)
@@ -53,55 +57,67 @@
 #define AP_PARAM_AP_FB_THR_LAG 9  /* thrust_lag_max_n */
 #define AP_PARAM_AP_FB_THR_LAG_MIN AP_C(0.01)
 #define AP_PARAM_AP_FB_THR_LAG_MAX AP_C(20.0)
-#define AP_PARAM_SURGE_P_KP 12  /* surge_p.K_P_u */
+#define AP_PARAM_FS_DEPTH_MAX 10  /* fs_depth_max_m */
+#define AP_PARAM_FS_DEPTH_MAX_MIN AP_C(1.0)
+#define AP_PARAM_FS_DEPTH_MAX_MAX AP_C(6000.0)
+#define AP_PARAM_FS_PITCH_MAX 11  /* fs_pitch_max_rad */
+#define AP_PARAM_FS_PITCH_MAX_MIN AP_C(0.08726646259971647)
+#define AP_PARAM_FS_PITCH_MAX_MAX AP_C(1.5533430342749532)
+#define AP_PARAM_FS_SPEED_MIN 12  /* fs_speed_min_m_s */
+#define AP_PARAM_FS_SPEED_MIN_MIN AP_C(0.0)
+#define AP_PARAM_FS_SPEED_MIN_MAX AP_C(2.0)
+#define AP_PARAM_FS_GRACE 13  /* fs_grace_s */
+#define AP_PARAM_FS_GRACE_MIN AP_C(0.0)
+#define AP_PARAM_FS_GRACE_MAX AP_C(600.0)
+#define AP_PARAM_SURGE_P_KP 16  /* surge_p.K_P_u */
 #define AP_PARAM_SURGE_P_KP_MIN AP_C(1.0)
 #define AP_PARAM_SURGE_P_KP_MAX AP_C(1000.0)
-#define AP_PARAM_ROLL_LAMBDA 13  /* roll.lam */
+#define AP_PARAM_ROLL_LAMBDA 17  /* roll.lam */
 #define AP_PARAM_ROLL_LAMBDA_MIN AP_C(0.05)
 #define AP_PARAM_ROLL_LAMBDA_MAX AP_C(50.0)
-#define AP_PARAM_ROLL_ALPHA 14  /* roll.alpha */
+#define AP_PARAM_ROLL_ALPHA 18  /* roll.alpha */
 #define AP_PARAM_ROLL_ALPHA_MIN AP_C(0.05)
 #define AP_PARAM_ROLL_ALPHA_MAX AP_C(50.0)
-#define AP_PARAM_DEPTH_MU1 15  /* depth_switched.mu1 */
+#define AP_PARAM_DEPTH_MU1 19  /* depth_switched.mu1 */
 #define AP_PARAM_DEPTH_MU1_MIN AP_C(0.01)
 #define AP_PARAM_DEPTH_MU1_MAX AP_C(10.0)
-#define AP_PARAM_DEPTH_MU2 16  /* depth_switched.mu2 */
+#define AP_PARAM_DEPTH_MU2 20  /* depth_switched.mu2 */
 #define AP_PARAM_DEPTH_MU2_MIN AP_C(0.01)
 #define AP_PARAM_DEPTH_MU2_MAX AP_C(10.0)
-#define AP_PARAM_DEPTH_MU3 17  /* depth_switched.mu3 */
+#define AP_PARAM_DEPTH_MU3 21  /* depth_switched.mu3 */
 #define AP_PARAM_DEPTH_MU3_MIN AP_C(0.01)
 #define AP_PARAM_DEPTH_MU3_MAX AP_C(10.0)
-#define AP_PARAM_DEPTH_MU1_T 18  /* depth_switched.mu1_t */
+#define AP_PARAM_DEPTH_MU1_T 22  /* depth_switched.mu1_t */
 #define AP_PARAM_DEPTH_MU1_T_MIN AP_C(0.01)
 #define AP_PARAM_DEPTH_MU1_T_MAX AP_C(10.0)
-#define AP_PARAM_DEPTH_MU2_T 19  /* depth_switched.mu2_t */
+#define AP_PARAM_DEPTH_MU2_T 23  /* depth_switched.mu2_t */
 #define AP_PARAM_DEPTH_MU2_T_MIN AP_C(0.01)
 #define AP_PARAM_DEPTH_MU2_T_MAX AP_C(10.0)
-#define AP_PARAM_DEPTH_THETA_BAR 20  /* depth_switched.theta_bar */
+#define AP_PARAM_DEPTH_THETA_BAR 24  /* depth_switched.theta_bar */
 #define AP_PARAM_DEPTH_THETA_BAR_MIN AP_C(0.017453292519943295)
 #define AP_PARAM_DEPTH_THETA_BAR_MAX AP_C(0.7853981633974483)
-#define AP_PARAM_DEPTH_Z_HYST 21  /* depth_switched.z_hyst */
+#define AP_PARAM_DEPTH_Z_HYST 25  /* depth_switched.z_hyst */
 #define AP_PARAM_DEPTH_Z_HYST_MIN AP_C(0.0)
 #define AP_PARAM_DEPTH_Z_HYST_MAX AP_C(5.0)
-#define AP_PARAM_DEPTH_U_MIN 22  /* depth_switched.u_min */
+#define AP_PARAM_DEPTH_U_MIN 26  /* depth_switched.u_min */
 #define AP_PARAM_DEPTH_U_MIN_MIN AP_C(0.05)
 #define AP_PARAM_DEPTH_U_MIN_MAX AP_C(2.0)
-#define AP_PARAM_DEPTH_PID_THMAX 28  /* depth_cascaded.theta_max */
+#define AP_PARAM_DEPTH_PID_THMAX 32  /* depth_cascaded.theta_max */
 #define AP_PARAM_DEPTH_PID_THMAX_MIN AP_C(0.017453292519943295)
 #define AP_PARAM_DEPTH_PID_THMAX_MAX AP_C(0.7853981633974483)
-#define AP_PARAM_DEPTH_PID_KI 29  /* depth_cascaded.K_iz */
+#define AP_PARAM_DEPTH_PID_KI 33  /* depth_cascaded.K_iz */
 #define AP_PARAM_DEPTH_PID_KI_MIN AP_C(-1.0)
 #define AP_PARAM_DEPTH_PID_KI_MAX AP_C(1.0)
-#define AP_PARAM_HDG_PID_K_PSI 30  /* heading_cascaded.K_psi */
+#define AP_PARAM_HDG_PID_K_PSI 34  /* heading_cascaded.K_psi */
 #define AP_PARAM_HDG_PID_K_PSI_MIN AP_C(0.01)
 #define AP_PARAM_HDG_PID_K_PSI_MAX AP_C(10.0)
-#define AP_PARAM_HDG_PID_K_R 31  /* heading_cascaded.K_r */
+#define AP_PARAM_HDG_PID_K_R 35  /* heading_cascaded.K_r */
 #define AP_PARAM_HDG_PID_K_R_MIN AP_C(0.01)
 #define AP_PARAM_HDG_PID_K_R_MAX AP_C(50.0)
-#define AP_PARAM_HDG_PID_R_MAX 32  /* heading_cascaded.r_max */
+#define AP_PARAM_HDG_PID_R_MAX 36  /* heading_cascaded.r_max */
 #define AP_PARAM_HDG_PID_R_MAX_MIN AP_C(0.008726646259971648)
 #define AP_PARAM_HDG_PID_R_MAX_MAX AP_C(1.5707963267948966)
-#define AP_PARAM_HDG_PHI 36  /* heading_sims.phi */
+#define AP_PARAM_HDG_PHI 40  /* heading_sims.phi */
 #define AP_PARAM_HDG_PHI_MIN AP_C(0.001)
 #define AP_PARAM_HDG_PHI_MAX AP_C(10.0)
 
@@ -111,6 +127,10 @@ typedef struct {
     ap_integ_t u_ref_step_max; /* m/s per tick, surge_accel_max_m_s2 * dt, > 0 */
     ap_scalar_t fin_lag_max_rad; /* rad, AP_FB_FIN_LAG (actuator feedback) */
     ap_scalar_t thrust_lag_max_n; /* N, AP_FB_THR_LAG (actuator feedback) */
+    ap_scalar_t fs_depth_max_m; /* m, FS_DEPTH_MAX (envelope failsafe) */
+    ap_scalar_t fs_pitch_max_rad; /* rad, FS_PITCH_MAX (envelope failsafe) */
+    ap_scalar_t fs_speed_min_m_s; /* m/s, FS_SPEED_MIN (envelope failsafe; 0: off) */
+    ap_scalar_t fs_grace_s; /* s, FS_GRACE (envelope failsafe: before the speed check) */
     int32_t surge; /* AP_SURGE_* (SURGE_CTRL) */
     int32_t depth; /* AP_DEPTH_* (DEPTH_CTRL) */
     int32_t heading; /* AP_HEADING_* (HDG_CTRL) */

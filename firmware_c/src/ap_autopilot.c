@@ -73,6 +73,8 @@ void ap_reset(ap_state_t *state)
     ap_heading_cascaded_reset(&state->heading_cascaded);
     state->has_t_prev = false;
     state->t_prev = AP_C(0.0);
+    state->has_t_start = false;
+    state->t_start = AP_C(0.0);
     state->has_u_ref = false;
     state->u_ref = ap_integ_zero();
     state->has_last_command = false;
@@ -167,23 +169,62 @@ static void measured_limits(const ap_params_t *params, const ap_state_t *state,
     *lim_ds = ap_actuator_limited(ds_m, ds_c, ap_neg(ds_max), ds_max, params->fin_lag_max_rad);
 }
 
+/* Autopilot.envelope_cause: the envelope cause the sensed state trips (ap_autopilot.h, 3.) */
+static int32_t envelope_cause(const ap_params_t *params, const ap_state_t *state,
+                              ap_scalar_t t_s, const ap_scalar_t *st)
+{
+    int32_t cause = AP_FAILSAFE_NONE;
+    const bool z_ok = ap_is_finite(st[AP_Z]);
+    if (z_ok && ap_lt(params->fs_depth_max_m, st[AP_Z])) {
+        cause = AP_FAILSAFE_DEPTH_LIMIT;
+    } else if (ap_is_finite(st[AP_THETA]) &&
+               ap_lt(params->fs_pitch_max_rad, ap_abs(st[AP_THETA]))) {
+        cause = AP_FAILSAFE_PITCH_LIMIT;
+    } else if (ap_is_finite(st[AP_U]) && ap_lt(st[AP_U], params->fs_speed_min_m_s) && z_ok &&
+               ap_lt(AP_SUBMERGED_M, st[AP_Z]) &&
+               ap_is_finite(ap_sub(t_s, state->t_start)) &&
+               !ap_lt(ap_sub(t_s, state->t_start), params->fs_grace_s)) {
+        cause = AP_FAILSAFE_SPEED_LOW;
+    } else {
+        /* inside the envelope */
+    }
+    return cause;
+}
+
+static void fail_safe_output(ap_state_t *state, ap_output_t *out)
+{
+    safe_output(out);
+    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+        state->telemetry.inputs[i] = AP_C(0.0);
+    }
+}
+
 void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
              ap_output_t *out)
 {
-    if (state->mode == AP_MODE_FAILSAFE) {
-        safe_output(out);
-        for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-            state->telemetry.inputs[i] = AP_C(0.0);
-        }
-    } else {
+    if (state->mode != AP_MODE_FAILSAFE) {
         const ap_scalar_t t_s = in->t_s;
-        const ap_scalar_t *st = in->state;
         if (state->has_t_prev && ap_lt(t_s, state->t_prev)) {
             state->restarts = ap_count_up(state->restarts);
             ap_reset(state);
         }
         state->has_t_prev = true;
         state->t_prev = t_s;
+        if (!state->has_t_start) {
+            state->has_t_start = true;
+            state->t_start = t_s;
+        }
+        const int32_t envelope = envelope_cause(params, state, t_s, in->state);
+        if (envelope != AP_FAILSAFE_NONE) { /* as ap_enter_failsafe */
+            state->mode = AP_MODE_FAILSAFE;
+            state->failsafe_cause = envelope;
+        }
+    }
+    if (state->mode == AP_MODE_FAILSAFE) {
+        fail_safe_output(state, out);
+    } else {
+        const ap_scalar_t t_s = in->t_s;
+        const ap_scalar_t *st = in->state;
         state->mode = AP_MODE_RUNNING;
         state->ticks = ap_count_up(state->ticks);
         const ap_scalar_t dt = params->dt;

@@ -11,7 +11,13 @@
  *      neutral), telemetry.inputs likewise; nothing else changes (ticks does not count).
  *   2. restart: a t_s below the previous one (ap_lt: never for non-finite times) means the
  *      plant restarted: restarts + 1 and ap_reset().
- *   3. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s.
+ *   3. envelope failsafe (issue 14; Autopilot.envelope_cause): t_start = the first tick's t_s
+ *      since the last reset; a sensed z > fs_depth_max_m (AP_FAILSAFE_DEPTH_LIMIT), |theta| >
+ *      fs_pitch_max_rad (PITCH_LIMIT), or u < fs_speed_min_m_s while z > AP_SUBMERGED_M and
+ *      t_s - t_start >= fs_grace_s (SPEED_LOW) enters the failsafe with that cause: this tick
+ *      already gives the safe setting (ticks does not count it). Only finite values are
+ *      compared: a non-finite one never trips it (the controllers count it).
+ *   3b. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s.
  *   4. surge reference ramp: u_ref starts at the first tick's measured u (0 if non-finite) and
  *      moves toward the schedule's u_d by at most u_ref_step_max = surge_accel_max_m_s2 * dt
  *      per tick; u_ref_dot = du / dt is the feedforward of (4.8). The ramp runs in the
@@ -46,6 +52,8 @@
 #include "ap_registry.h" /* generated: modes, causes, selectors, ranges, ap_params_t */
 
 #define AP_N_STATES 12U
+/* m: the envelope's minimum-speed check holds deeper than this (autopilot.core.SUBMERGED_M) */
+#define AP_SUBMERGED_M AP_C(1.0)
 #define AP_N_INPUTS 4U
 
 /* state indices, plant_server.model's order */
@@ -118,6 +126,8 @@ typedef struct {
     uint32_t restarts;
     bool has_t_prev;
     ap_scalar_t t_prev;
+    bool has_t_start; /* the envelope's grace starts at t_start, the first tick since reset */
+    ap_scalar_t t_start;
     bool has_u_ref;
     ap_integ_t u_ref; /* m/s, the ramped surge reference */
     bool has_last_command;

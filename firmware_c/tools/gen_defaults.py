@@ -86,7 +86,11 @@ def render(scenario: Path = SCENARIO) -> tuple[str, str]:
                   f"    .surge_accel_max_m_s2 = AP_C({_literal(cfg.surge_accel_max_m_s2)}),",
                   f"    .u_ref_step_max = AP_INTEG_C({_literal(cfg.surge_accel_max_m_s2 * dt)}),",
                   f"    .fin_lag_max_rad = AP_C({_literal(math.radians(cfg.fin_lag_max_deg))}),",
-                  f"    .thrust_lag_max_n = AP_C({_literal(cfg.thrust_lag_max_n)}),"]
+                  f"    .thrust_lag_max_n = AP_C({_literal(cfg.thrust_lag_max_n)}),",
+                  f"    .fs_depth_max_m = AP_C({_literal(cfg.fs_depth_max_m)}),",
+                  f"    .fs_pitch_max_rad = AP_C({_literal(math.radians(cfg.fs_pitch_max_deg))}),",
+                  f"    .fs_speed_min_m_s = AP_C({_literal(cfg.fs_speed_min_m_s)}),",
+                  f"    .fs_grace_s = AP_C({_literal(cfg.fs_grace_s)}),"]
     selected = registry.selected(cfg)
     for axis in registry.selector_axes():
         src.append(f"    .{axis} = {selected[axis].c_name},")

@@ -41,6 +41,10 @@ HEAD_FIELDS = (
     ("ap_integ_t", "u_ref_step_max", "m/s per tick, surge_accel_max_m_s2 * dt, > 0"),
     ("ap_scalar_t", "fin_lag_max_rad", "rad, AP_FB_FIN_LAG (actuator feedback)"),
     ("ap_scalar_t", "thrust_lag_max_n", "N, AP_FB_THR_LAG (actuator feedback)"),
+    ("ap_scalar_t", "fs_depth_max_m", "m, FS_DEPTH_MAX (envelope failsafe)"),
+    ("ap_scalar_t", "fs_pitch_max_rad", "rad, FS_PITCH_MAX (envelope failsafe)"),
+    ("ap_scalar_t", "fs_speed_min_m_s", "m/s, FS_SPEED_MIN (envelope failsafe; 0: off)"),
+    ("ap_scalar_t", "fs_grace_s", "s, FS_GRACE (envelope failsafe: before the speed check)"),
 )
 TAIL_FIELDS = (("ap_schedule_t", "schedule", "the reference schedule"),)
 

@@ -387,8 +387,16 @@ TORK_FAILSAFE_CAUSE_NONFINITE = 4
 enums["TORK_FAILSAFE_CAUSE"][4] = EnumEntry("TORK_FAILSAFE_CAUSE_NONFINITE", """A non-finite value appeared in the controllers.""")
 TORK_FAILSAFE_CAUSE_OVERRUN = 5
 enums["TORK_FAILSAFE_CAUSE"][5] = EnumEntry("TORK_FAILSAFE_CAUSE_OVERRUN", """The control loop overran its period too often.""")
-TORK_FAILSAFE_CAUSE_ENUM_END = 6
-enums["TORK_FAILSAFE_CAUSE"][6] = EnumEntry("TORK_FAILSAFE_CAUSE_ENUM_END", """""")
+TORK_FAILSAFE_CAUSE_DEPTH_LIMIT = 6
+enums["TORK_FAILSAFE_CAUSE"][6] = EnumEntry("TORK_FAILSAFE_CAUSE_DEPTH_LIMIT", """Envelope: the sensed depth passed FS_DEPTH_MAX.""")
+TORK_FAILSAFE_CAUSE_PITCH_LIMIT = 7
+enums["TORK_FAILSAFE_CAUSE"][7] = EnumEntry("TORK_FAILSAFE_CAUSE_PITCH_LIMIT", """Envelope: the sensed pitch passed FS_PITCH_MAX.""")
+TORK_FAILSAFE_CAUSE_SPEED_LOW = 8
+enums["TORK_FAILSAFE_CAUSE"][8] = EnumEntry("TORK_FAILSAFE_CAUSE_SPEED_LOW", """Envelope: the surge speed fell below FS_SPEED_MIN while submerged.""")
+TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE = 9
+enums["TORK_FAILSAFE_CAUSE"][9] = EnumEntry("TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE", """A sensed value jumped faster than the vehicle can move.""")
+TORK_FAILSAFE_CAUSE_ENUM_END = 10
+enums["TORK_FAILSAFE_CAUSE"][10] = EnumEntry("TORK_FAILSAFE_CAUSE_ENUM_END", """""")
 
 # HL_FAILURE_FLAG
 enums["HL_FAILURE_FLAG"] = Enum()

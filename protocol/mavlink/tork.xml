@@ -44,6 +44,18 @@
       <entry value="5" name="TORK_FAILSAFE_CAUSE_OVERRUN">
         <description>The control loop overran its period too often.</description>
       </entry>
+      <entry value="6" name="TORK_FAILSAFE_CAUSE_DEPTH_LIMIT">
+        <description>Envelope: the sensed depth passed FS_DEPTH_MAX.</description>
+      </entry>
+      <entry value="7" name="TORK_FAILSAFE_CAUSE_PITCH_LIMIT">
+        <description>Envelope: the sensed pitch passed FS_PITCH_MAX.</description>
+      </entry>
+      <entry value="8" name="TORK_FAILSAFE_CAUSE_SPEED_LOW">
+        <description>Envelope: the surge speed fell below FS_SPEED_MIN while submerged.</description>
+      </entry>
+      <entry value="9" name="TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE">
+        <description>A sensed value jumped faster than the vehicle can move.</description>
+      </entry>
     </enum>
   </enums>
   <messages>

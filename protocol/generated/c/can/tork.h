@@ -124,6 +124,10 @@ extern "C" {
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_LOCKSTEP_LOST_CHOICE (3u)
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_NONFINITE_CHOICE (4u)
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_OVERRUN_CHOICE (5u)
+#define TORK_AP_STATUS_FAILSAFE_CAUSE_DEPTH_LIMIT_CHOICE (6u)
+#define TORK_AP_STATUS_FAILSAFE_CAUSE_PITCH_LIMIT_CHOICE (7u)
+#define TORK_AP_STATUS_FAILSAFE_CAUSE_SPEED_LOW_CHOICE (8u)
+#define TORK_AP_STATUS_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE_CHOICE (9u)
 
 #define TORK_FIN_STATUS_STATE_OK_CHOICE (0u)
 #define TORK_FIN_STATUS_STATE_TIMEOUT_NEUTRAL_CHOICE (1u)
@@ -798,7 +802,7 @@ struct tork_ap_status_t {
     /**
      * Why the autopilot is in FAILSAFE (NONE otherwise); the first cause is kept.
      *
-     * Range: 0..5 (0..5 -)
+     * Range: 0..9 (0..9 -)
      * Scale: 1
      * Offset: 0
      */

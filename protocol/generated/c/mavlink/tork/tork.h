@@ -57,7 +57,11 @@ typedef enum TORK_FAILSAFE_CAUSE
    TORK_FAILSAFE_CAUSE_LOCKSTEP_LOST=3, /* Lockstep ticks stopped or went backwards. | */
    TORK_FAILSAFE_CAUSE_NONFINITE=4, /* A non-finite value appeared in the controllers. | */
    TORK_FAILSAFE_CAUSE_OVERRUN=5, /* The control loop overran its period too often. | */
-   TORK_FAILSAFE_CAUSE_ENUM_END=6, /*  | */
+   TORK_FAILSAFE_CAUSE_DEPTH_LIMIT=6, /* Envelope: the sensed depth passed FS_DEPTH_MAX. | */
+   TORK_FAILSAFE_CAUSE_PITCH_LIMIT=7, /* Envelope: the sensed pitch passed FS_PITCH_MAX. | */
+   TORK_FAILSAFE_CAUSE_SPEED_LOW=8, /* Envelope: the surge speed fell below FS_SPEED_MIN while submerged. | */
+   TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE=9, /* A sensed value jumped faster than the vehicle can move. | */
+   TORK_FAILSAFE_CAUSE_ENUM_END=10, /*  | */
 } TORK_FAILSAFE_CAUSE;
 #endif
 
