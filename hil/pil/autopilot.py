@@ -127,12 +127,29 @@ class PilAutopilot:
             meas = [conv(float(v)) for v in measured]
         rec = self.target.command("STEP", t_s=conv(float(t_s)),
                                   state=[conv(float(v)) for v in st], measured=meas)
+        return self._took(rec)
+
+    def _took(self, rec: dict[str, object]) -> tuple[float, float, float, float]:
         self._rec = rec
-        self.instructions = int(rec["instructions"])
+        self.instructions = int(rec["instructions"])  # type: ignore[call-overload]
         self.log.add(self.instructions)
         out = rec["out"]
         return (self._to_double(out[0]), self._to_double(out[1]), self._to_double(out[2]),
                 self._to_double(out[3]))
+
+    def replay(self, rows) -> list[tuple[tuple[float, ...], tuple[float, ...], Telemetry, int]]:
+        """Open loop: ``rows`` of (t_s, state12, measured or None), sent ahead of their answers
+        (:meth:`PilTarget.commands`); per row (outputs, fins, telemetry, instructions), as
+        step_values, fins, telemetry and instructions after each tick."""
+        conv = self._conv
+        inputs = [{"t_s": conv(float(t)), "state": [conv(float(v)) for v in st],
+                   "measured": None if m is None else [conv(float(v)) for v in m]}
+                  for t, st, m in rows]
+        result = []
+        for rec in self.target.commands(inputs):
+            gamma = self._took(rec)
+            result.append((gamma, self.fins, self.telemetry, self.instructions))
+        return result
 
     @property
     def fins(self) -> tuple[float, float, float, float]:

@@ -47,7 +47,7 @@ CLOCK_HZ = 168e6
 #: accelerator); QEMU counts instructions, not cycles
 CPI_RANGE = (1.0, 1.5)
 APT_HINT = "sudo apt-get install qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi"
-STEP_TIMEOUT_S = 10.0
+STEP_TIMEOUT_S = 30.0
 START_TIMEOUT_S = 30.0
 
 
@@ -55,8 +55,10 @@ class PilUnavailable(RuntimeError):
     """QEMU, the cross compiler or the image is missing (the message says how to get it)."""
 
 
-class PilTargetLost(RuntimeError):
-    """The target stopped answering (QEMU exited, a pipe broke, a deadline passed)."""
+class PilTargetLost(ConnectionError):
+    """The target stopped answering (QEMU exited, a pipe broke, a deadline passed): the link
+    to the flight computer failed, so a process shell reports it as a failed link (OSError;
+    the autopilot process exits with EXIT_TRANSPORT)."""
 
 
 def tool_reason() -> str | None:
@@ -283,6 +285,32 @@ class PilTarget:
                                           f"status {out['status']}"))
         self._seq += 1
         return out
+
+    def commands(self, inputs: list[dict[str, object]], chunk: int = 200
+                 ) -> list[dict[str, object]]:
+        """Several STEP inputs (``t_s``, ``state``, ``measured``: as :meth:`command`) sent
+        ahead of their answers, ``chunk`` at a time (both pipes' buffers hold a chunk), for
+        open-loop replays: one wake-up of each side per chunk instead of per tick."""
+        lay_in, lay_out = self.lay["input"], self.lay["output"]
+        records: list[dict[str, object]] = []
+        for i in range(0, len(inputs), chunk):
+            part = inputs[i:i + chunk]
+            data = b"".join(lay_in.pack({
+                "seq": self._seq + j, "cmd": frame.COMMANDS["STEP"], "arg": 0,
+                "has_measured": 0 if x.get("measured") is None else 1, "t_s": x["t_s"],
+                "state": x["state"], "measured": x.get("measured") or (0,) * 4})
+                for j, x in enumerate(part))
+            deadline = time.monotonic() + self.step_timeout_s * max(1.0, len(part) / 100)
+            self._write(data, deadline)
+            raw = self._read(lay_out.size * len(part), deadline)
+            for j in range(len(part)):
+                out = lay_out.unpack(raw[j * lay_out.size:(j + 1) * lay_out.size])
+                if out["seq"] != self._seq or out["status"] != 0:
+                    raise PilTargetLost(self._why(f"answering seq {self._seq}: got seq "
+                                                  f"{out['seq']}, status {out['status']}"))
+                self._seq += 1
+                records.append(out)
+        return records
 
     @property
     def alive(self) -> bool:

@@ -1,0 +1,339 @@
+"""Processor in the loop (issue 10): the firmware's Cortex-M4 images (firmware_c/pil/) on QEMU's
+netduinoplus2, stepped in lockstep by hil/pil/.
+
+* the frames and ap_params_t: the header is current, and every offset and size is the same on
+  x86-64 (gcc, cffi) and on the Cortex-M4 (arm-none-eabi-gcc, both ABIs), with a negative
+  control (a wrong offset fails the ARM compile);
+* fixed: every tick of both golden vector sets equal to the host fixed build (outputs, fins,
+  telemetry, counters); Table 7.2 closed loop with c-fixed's trajectory_sha256;
+* float: within ap_tolerances.h of Python on the vectors; Table 7.2 passes;
+* instructions per ap_step within the target budgets over the Table 7.2 mission flown closed
+  loop (fixed <= 3000, float <= 1200 max);
+* QEMU killed mid-run: the plant's actuators time out to neutral (its failsafe), ``hil run``
+  exits 3 (a child crashed), no hang, no QEMU left; in process PilTargetLost at once;
+* a clear error when QEMU or the image is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
+
+import fwbuild  # noqa: E402
+import gen_vectors  # noqa: E402
+
+from autopilot.c_binding import TELEMETRY_FIELDS, CAutopilot  # noqa: E402
+from autopilot.config import load_autopilot_config  # noqa: E402
+from hil.pil import frame  # noqa: E402
+from hil.pil import target as pt  # noqa: E402
+
+REASON = pt.tool_reason()
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"PIL: {REASON}")
+SCENARIO = ROOT / "hil" / "scenarios" / "table_7_2.toml"
+OUTPUTS = {"x_prop": "X_PROP", "k_prop": "K_PROP", "delta_s": "DELTA_S", "delta_r": "DELTA_R"}
+TELEMETRY = {"u_ref": "U_REF", "u_ref_dot": "U_REF_DOT", "depth_ref": "DEPTH_REF",
+             "psi_ref": "PSI_REF", "theta_d": "THETA_D", "sigma": "SIGMA"}
+BUDGET = {"fixed": 3000, "float": 1200}
+ARM_FLAGS = {"float": ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"],
+             "fixed": ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=soft"]}
+INCLUDES = [f"-I{ROOT / 'firmware_c' / d}" for d in ("src", "src/control", "generated", "pil")]
+
+
+@pytest.fixture(scope="module")
+def images():
+    return {v: pt.build_image(v) for v in frame.VARIANTS}
+
+
+# --- layout ---------------------------------------------------------------------------------
+
+
+def _asserts(ffi, ctype, path: str, out: list[str]) -> None:
+    """_Static_asserts of the offset of every member under ``path`` (arrays: first and last
+    element) as cffi (the host compiler) lays them out."""
+    for name, f in ctype.fields:
+        member = f"{path}.{name}" if path else name
+        out.append(f"_Static_assert(offsetof(ap_params_t, {member}) == {base(ffi, member)}U, "
+                   f"\"{member}\");")
+        t = f.type
+        while t.kind == "array":
+            out.append(f"_Static_assert(sizeof(((ap_params_t *)0)->{member}) == "
+                       f"{ffi.sizeof(t)}U, \"sizeof {member}\");")
+            member, t = f"{member}[{t.length - 1}]", t.item
+            out.append(f"_Static_assert(offsetof(ap_params_t, {member}) == "
+                       f"{base(ffi, member)}U, \"{member}\");")
+        if t.kind == "struct":
+            _asserts(ffi, t, member, out)
+
+
+def base(ffi, member: str) -> int:
+    return ffi.offsetof("ap_params_t", *_designator(member))
+
+
+def _designator(member: str) -> list:
+    parts: list = []
+    for piece in member.split("."):
+        name, *idx = piece.replace("]", "").split("[")
+        parts.append(name)
+        parts += [int(i) for i in idx]
+    return parts
+
+
+def params_asserts(variant: str) -> str:
+    ap = CAutopilot(*load_autopilot_config(str(SCENARIO)), variant=f"c-{variant}")
+    lines = ['#include <stddef.h>', '#include "ap_autopilot.h"', '#include "ap_pil_frame.h"',
+             f"_Static_assert(sizeof(ap_params_t) == {ap.ffi.sizeof('ap_params_t')}U, \"size\");"]
+    _asserts(ap.ffi, ap.ffi.typeof("ap_params_t"), "", lines)
+    return "\n".join(lines) + "\n"
+
+
+def _compile(cc: str, flags: list[str], variant: str, src: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([cc, "-std=c11", "-fsyntax-only", "-Werror", *flags,
+                           f"-DAP_SCALAR_{variant.upper()}=1", *INCLUDES, str(src)],
+                          capture_output=True, text=True, check=False)
+
+
+@pytest.mark.parametrize("variant", tuple(frame.VARIANTS))
+def test_frames_and_params_have_one_layout_on_x86_64_and_arm(variant, tmp_path):
+    assert subprocess.run([sys.executable, str(ROOT / "firmware_c/tools/gen_pil_frame.py"),
+                           "--check"], check=False).returncode == 0
+    src = tmp_path / "layout.c"
+    text = params_asserts(variant)
+    assert text.count("_Static_assert") > 100  # every member, recursively
+    src.write_text(text)
+    for cc, flags in (("gcc", []), ("arm-none-eabi-gcc", ARM_FLAGS[variant])):
+        proc = _compile(cc, flags, variant, src)
+        assert proc.returncode == 0, (cc, proc.stderr[-2000:])
+    # the Python layout of the frames is the header's (its asserts ran just above)
+    lay = frame.layout("output", variant)
+    assert lay.size == 124 and lay.offsets["out"] == (36, 4)
+    # negative control: one wrong offset fails the ARM compile
+    src.write_text(text.replace("== 0U, \"dt\"", "== 4U, \"dt\""))
+    assert "dt" in _compile("arm-none-eabi-gcc", ARM_FLAGS[variant], variant, src).stderr
+
+
+def test_missing_qemu_or_image_is_a_clear_error(tmp_path, monkeypatch):
+    with pytest.raises(pt.PilUnavailable, match="no PIL image"):
+        pt.PilTarget("fixed", image=tmp_path / "nothing.elf")
+    elf = tmp_path / "x.elf"
+    elf.write_bytes(b"\x7fELF")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(pt.PilUnavailable, match="qemu-system-arm not installed.*apt-get"):
+        pt.PilTarget("fixed", image=elf)
+
+
+# --- open loop: the golden vectors ----------------------------------------------------------
+
+
+def replay(ap, data: np.ndarray):
+    cols = gen_vectors.COLUMNS
+    c_t, c_x, c_fb = cols.index("t_s"), cols.index("x"), cols.index("fb_x_prop")
+    n = len(data)
+    out, fins, tm = np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 9))
+    sat, inputs, instr = np.empty((n, 8), bool), np.empty((n, 4)), []
+    rows = [(float(data[k, c_t]), data[k, c_x:c_x + 12].tolist(),
+             data[k, c_fb:c_fb + 4].tolist()) for k in range(n)]
+    if hasattr(ap, "replay"):  # the target: inputs sent ahead of the answers
+        ticks = ap.replay(rows)
+    else:
+        ticks = [(ap.step_values(*row), ap.fins, ap.telemetry, 0) for row in rows]
+    for k, (gamma, fin, t, count) in enumerate(ticks):
+        out[k], fins[k] = gamma, fin
+        tm[k] = (t.t_s, t.u_ref, t.u_ref_dot, t.depth_ref, t.psi_ref, t.segment, t.theta_d,
+                 t.depth_mode, t.sigma)
+        sat[k] = [*t.saturated.values(), *t.limited.values()]
+        inputs[k] = t.inputs
+        instr.append(count)
+    counters = (ap.ticks, ap.restarts, ap.nan_count, int(ap.mode))
+    return {"out": out, "fins": fins, "tm": tm, "sat": sat, "inputs": inputs,
+            "counters": counters, "instr": np.array(instr)}
+
+
+@pytest.fixture(scope="module")
+def vector_runs(images):
+    from hil.pil.autopilot import PilAutopilot
+
+    runs = {}
+    for name in gen_vectors.SETS:
+        head, data = gen_vectors.load(name)
+        sc = gen_vectors.scenario_for(name)
+        for v in frame.VARIANTS:
+            with PilAutopilot(sc.autopilot, sc.schedule, f"pil-{v}") as pil:
+                runs[(v, name, "pil")] = replay(pil, data)
+            runs[(v, name, "host")] = replay(CAutopilot(sc.autopilot, sc.schedule, f"c-{v}"),
+                                             data)
+        runs[name] = (head, data)
+    return runs
+
+
+@pytest.mark.parametrize("name", tuple(gen_vectors.SETS))
+def test_fixed_target_equals_the_host_fixed_build_on_every_tick(name, vector_runs):
+    pil, host = vector_runs[("fixed", name, "pil")], vector_runs[("fixed", name, "host")]
+    for key in ("out", "fins", "tm", "sat", "inputs"):
+        differ = np.flatnonzero(np.any(pil[key] != host[key], axis=1))
+        assert differ.size == 0, (key, differ[:5])
+    assert pil["counters"] == host["counters"]
+    assert pil["counters"][0] == len(vector_runs[name][1])  # every tick counted
+    # the budget is the mission's (closed loop, below); here the actuator feedback is on at
+    # every tick, which costs about 5 % more
+    print(name, "fixed instructions mean/max", pil["instr"].mean(), pil["instr"].max())
+    assert 0 < pil["instr"].min() <= pil["instr"].max() < 2 * BUDGET["fixed"]
+
+
+@pytest.mark.parametrize("name", tuple(gen_vectors.SETS))
+def test_float_target_within_the_tolerances_of_python(name, vector_runs):
+    head, data = vector_runs[name]
+    pil, host = vector_runs[("float", name, "pil")], vector_runs[("float", name, "host")]
+    cols = head["cols"]
+    for j, (col, key) in enumerate(OUTPUTS.items()):
+        err = np.abs(pil["out"][:, j] - data[:, cols.index(col)])
+        assert err.max() <= fwbuild.tolerance("c-float", key), (col, int(err.argmax()))
+    names = ("t_s", "u_ref", "u_ref_dot", "depth_ref", "psi_ref", "segment", "theta_d",
+             "depth_mode", "sigma")
+    for col, key in TELEMETRY.items():
+        err = np.abs(pil["tm"][:, names.index(col)] - data[:, cols.index(col)])
+        assert err.max() <= fwbuild.tolerance("c-float", key), (col, int(err.argmax()))
+    flags = gen_vectors.unpack_flags(data[:, cols.index("flags")])
+    assert np.array_equal(pil["tm"][:, 5], flags["segment"])
+    assert np.array_equal(pil["tm"][:, 7], flags["depth_mode"])
+    # against the host float build: the same algorithm in IEEE single precision (src/ap_math.c,
+    # no libm), so the differences, if any, are last-bit ones
+    as_f32 = pil["out"].astype(np.float32).view(np.int32).astype(np.int64)
+    host_f32 = host["out"].astype(np.float32).view(np.int32).astype(np.int64)
+    ulps = np.abs(as_f32 - host_f32)
+    print(name, "ticks differing from the host float build:",
+          int(np.any(ulps > 0, axis=1).sum()), "max ULP", int(ulps.max()))
+    assert ulps.max() <= 64
+    print(name, "float instructions mean/max", pil["instr"].mean(), pil["instr"].max())
+    assert 0 < pil["instr"].min() <= pil["instr"].max() < 2 * BUDGET["float"]
+    assert TELEMETRY_FIELDS  # the binding's telemetry order is what PilAutopilot mirrors
+
+
+# --- closed loop ----------------------------------------------------------------------------
+
+
+def _fly(controllers: str) -> dict:
+    from hil.inproc import run_inproc
+    from hil.scenario import load_scenario
+    from hil.summary import build_summary
+
+    sc = load_scenario(str(SCENARIO))
+    tr = run_inproc(sc, controllers=controllers)
+    return build_summary(tr, sc, "inproc")
+
+
+def test_table_7_2_closed_loop_fixed_has_the_c_fixed_trajectory(images):
+    pil = _fly("pil-fixed")
+    host = _fly("c-fixed")
+    assert pil["acceptance"]["passed"]
+    assert pil["trajectory_sha256"] == host["trajectory_sha256"]
+    t = pil["target"]
+    print("fixed", t["instructions_per_step"], t["time_per_step_us"])
+    assert t["machine"] == "netduinoplus2" and t["variant"] == "fixed" and t["steps"] == 18000
+    assert t["image_sha256"] == pt.sha256(images["fixed"])
+    per = t["instructions_per_step"]
+    assert 0 < per["mean"] <= per["p99"] <= per["max"] <= BUDGET["fixed"]
+    assert t["within_budget"] and t["cpi_range"] == [1.0, 1.5]
+    assert "target" not in host
+
+
+def test_table_7_2_closed_loop_float_passes(images):
+    s = _fly("pil-float")
+    assert s["acceptance"]["passed"], s["acceptance"]
+    t = s["target"]
+    print("float", t["instructions_per_step"], t["time_per_step_us"])
+    assert t["variant"] == "float" and t["image_sha256"] == pt.sha256(images["float"])
+    assert 0 < t["instructions_per_step"]["max"] <= BUDGET["float"]
+
+
+# --- the target stops answering -------------------------------------------------------------
+
+
+def _qemus(marker: str) -> list[int]:
+    pids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().decode(errors="replace")
+            except OSError:
+                continue
+            if cmd.startswith("qemu-system-arm") and marker in cmd:
+                pids.append(int(d.name))
+    return pids
+
+
+def _wait_for(pred, timeout_s: float):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        got = pred()
+        if got:
+            return got
+        time.sleep(0.05)
+    return None
+
+
+def test_killed_target_in_process_raises_at_once_and_leaves_no_qemu(images, tmp_path,
+                                                                    monkeypatch):
+    from hil.pil.autopilot import PilAutopilot
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    ap = PilAutopilot(*load_autopilot_config(str(SCENARIO)), variant="pil-fixed")
+    st = [0.0] * 12
+    ap.step_values(0.0, st)
+    (pid,) = _qemus(str(tmp_path))
+    os.kill(pid, 9)
+    t0 = time.monotonic()
+    with pytest.raises(pt.PilTargetLost, match="QEMU exited with -9"):
+        for k in range(1, 100):
+            ap.step_values(k * 0.01, st)
+    assert time.monotonic() - t0 < 5.0
+    ap.close()
+    assert _qemus(str(tmp_path)) == []
+    # and one that is simply dropped is stopped by its finalizer
+    ap = PilAutopilot(*load_autopilot_config(str(SCENARIO)), variant="pil-fixed")
+    assert len(_qemus(str(tmp_path))) == 1
+    del ap
+    assert _wait_for(lambda: _qemus(str(tmp_path)) == [], 5.0)
+
+
+def test_killed_target_across_processes_gives_the_plant_failsafe_and_exit_3(images, tmp_path):
+    out = tmp_path / "run"
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    cmd = [sys.executable, "-m", "hil.cli", "run", "hil/scenarios/smoke_10s.toml",
+           "--controllers", "pil-fixed", "--transport", "can-server", "--mode", "realtime",
+           "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        assert _wait_for(lambda: (out / "autopilot.ready").exists(), 60.0), "never ready"
+        time.sleep(1.5)  # mid-run: the loop has been flying for a while
+        pids = _qemus(str(tmp_path))
+        assert len(pids) == 1
+        os.kill(pids[0], 9)
+        t_kill = time.monotonic()
+        text, _ = proc.communicate(timeout=90)
+        waited = time.monotonic() - t_kill
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 3, text[-2000:]  # EXIT_RUN_FAILED: a child failed
+    assert waited < 60.0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["exit_codes"]["autopilot"] == 5  # EXIT_TRANSPORT: its link failed mid-run
+    assert "PIL target lost" in (out / "autopilot.stderr.log").read_text()
+    plant = json.loads((out / "plant.json").read_text())
+    assert 0 < plant["ticks"] < plant["ticks_planned"]  # stopped mid-run, not at the end
+    assert summary["target"]["steps"] < plant["ticks_planned"]
+    assert _qemus(str(tmp_path)) == []
