@@ -143,7 +143,10 @@ def test_param_set_applies_at_a_tick_boundary_and_shows_in_the_trajectory(tmp_pa
             if k == 100 and value is not None:
                 out = s.handle(g(g.mav.param_set_encode(1, 1, b"DEPTH_MU2", value, 9)), t)
                 assert replies(out)[0].param_value == pytest.approx(value)
-        return fly(sc, v, s, 4.0, each), v
+        out = fly(sc, v, s, 4.0, each)
+        assert s.params.dirty == (value is not None)  # not written yet: no poll ran
+        s.params.flush()  # the end of a run (GcsSession.final) writes what was set
+        return out, v
 
     base, _ = run(None)
     same, _ = run(1.2)

@@ -14,7 +14,8 @@ A set is checked by the table (range, type, the cross-parameter constraints of t
 the whole configuration it makes; a refused set (unknown name, out of range, not a code,
 refused while armed) is answered with a STATUSTEXT saying why and, for a known name, the
 PARAM_VALUE of the value still in force. An accepted set is answered with its PARAM_VALUE at
-once, saved, and handed to the vehicle, which applies it at the next tick boundary
+once, saved (:meth:`ParamServer.flush`: at most once a second, and at the end), and handed to
+the vehicle, which applies it at the next tick boundary
 (re-designing the derived gains). Refused while armed: every parameter whose ``in_flight`` is
 false in the table (the controller choices, the design model and speed, the control rate,
 DEPTH_SCHED, DEPTH_FQ_W, GCS_ARM_START, the home position): they change what the controllers
@@ -130,6 +131,19 @@ class ParamServer:
         self.accepted = 0
         self.refused = 0
         self._values = _flat(cfg, gcs)
+        self.dirty = False
+        self._saved_s = -math.inf
+
+    def flush(self, now_s: float | None = None, every_s: float = 1.0) -> bool:
+        """Write the accepted sets to ``save_path``: at once without ``now_s``, else at most
+        every ``every_s`` (a burst of sets is one write). True when written."""
+        if not self.dirty or now_s is not None and now_s - self._saved_s < every_s:
+            return False
+        save(self.save_path, self.cfg, self.gcs)
+        self.dirty = False
+        if now_s is not None:
+            self._saved_s = now_s
+        return True
 
     def __len__(self) -> int:
         return len(self.params)
@@ -194,8 +208,7 @@ class ParamServer:
         self.accepted += 1
         self.cfg, self.gcs = cfg, gcs
         self._values = _flat(cfg, gcs)
-        if self.save_path is not None:
-            save(self.save_path, cfg, gcs)
+        self.dirty = self.save_path is not None
         return SetResult([self.message(i)], cfg, gcs)
 
 

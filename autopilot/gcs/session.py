@@ -316,6 +316,7 @@ class GcsSession:
             out.append(self.text(f"Failsafe: GCS lost, {g.gcs_loss_action}",
                                  M.MAV_SEVERITY_CRITICAL))
         out += self.missions.poll(now_s) + self.missions.reached(v)
+        self.params.flush(now_s)
         shown = (v.shown_mode, v.armed, v.failsafe_cause, v.mode)
         if shown != self._shown:
             if v.mode == ApMode.FAILSAFE and (self._shown is None or self._shown[2] !=
@@ -338,7 +339,9 @@ class GcsSession:
         return out
 
     def final(self, text: str = "Mission complete") -> list:
-        """The last messages of a run: a STATUSTEXT and a HEARTBEAT in the final state."""
+        """The last messages of a run: a STATUSTEXT and a HEARTBEAT in the final state (and
+        the parameters set since the last save written)."""
+        self.params.flush()
         return [self.text(text), self.heartbeat(finished=True)]
 
 

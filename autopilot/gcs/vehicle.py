@@ -22,6 +22,9 @@ the process shell and :class:`autopilot.pilot.Pilot` drive it unchanged. What it
 A parameter set is applied at the start of the next step: with the same controllers, their
 gains are re-designed from the new specs and their states kept (the Python controllers); a
 structural change (controller choice, design model; only disarmed) builds the autopilot anew.
+In a burst of sets the re-designs are at least ``APPLY_INTERVAL_S`` (0.2 s) of sim time apart
+and the last set wins: a heading SIMS re-design takes ~6 ms, and a flood of them must not
+stall a 10 ms loop.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from autopilot.reference import Schedule, Segment
 
 __all__ = ["Vehicle", "redesign"]
 
+APPLY_INTERVAL_S = 0.2  # sim time between re-designs in a burst of sets (module docstring)
 _STATE_KEPT = ("mode", "failsafe_cause", "ticks", "restarts", "telemetry", "_t_prev", "_u_ref",
                "_last_command")
 
@@ -90,6 +94,7 @@ class Vehicle:
         self.surface_reason = ""
         self.manual = (0.0, 0.0, 0.0)  # x, r, z of the last MANUAL_CONTROL, scaled -1..1
         self.pending: AutopilotConfig | None = None
+        self._applied_t: float | None = None  # sim time of the last re-design
         self.last_t: float | None = None
         self.last_state: list[float] | None = None
         self.last_gamma = SAFE_INPUTS
@@ -233,7 +238,9 @@ class Vehicle:
         self._event("parameters applied")
 
     def step_values(self, t_s: float, st: list[float], measured=None):
-        if self.pending is not None:
+        if self.pending is not None and (self._applied_t is None or t_s < self._applied_t or
+                                         t_s - self._applied_t >= APPLY_INTERVAL_S - 1e-9):
+            self._applied_t = t_s
             self._apply_pending()
         if self._start_pending:
             self._start_pending = False
