@@ -312,3 +312,13 @@ def test_parameter_metadata_file_lists_every_parameter():
     ctrl = veh["ArduSub:DEPTH_CTRL"]
     assert [v.text for v in ctrl.find("values")] == ["switched", "cascaded_pid"]
     assert "disarmed only" in ctrl.get("documentation")
+
+
+def test_the_sensor_failsafe_flies_the_surfacing_action():
+    sc, v, s = make()
+    fly(sc, v, s, 0.1)
+    v.enter_failsafe(FailsafeCause.SENSOR_INVALID)
+    assert v.step_values(0.2, v.last_state) == SAFE_INPUTS  # the defaults: the safe setting
+    v.configure(v.config, GcsConfig(surface_thrust_n=5.0, surface_pitch_deg=-10.0))
+    x, k, ds, dr = v.step_values(0.4, v.last_state)
+    assert (x, k, dr) == (5.0, 0.0, 0.0) and ds == pytest.approx(math.radians(-10.0))

@@ -15,9 +15,9 @@ the process shell and :class:`autopilot.pilot.Pilot` drive it unchanged. What it
   entry at the current speed reference (Python controllers only);
 * MANUAL: x (-1000..1000) * MAN_THR_MAX thrust, r * MAN_FIN_MAX rudder, z (0..1000, 500
   neutral) stern plane, roll moment zero;
-* SURFACE (abort, GCS or pilot-input loss): FS_SURF_THR thrust, FS_SURF_PITCH stern plane;
-  the autopilot's own failsafe (stale or invalid sensors) shows as SURFACE and flies what the
-  autopilot gives (its safe setting).
+* SURFACE (abort, GCS or pilot-input loss, and the autopilot's own failsafe on stale or
+  invalid sensors, which shows as SURFACE): FS_SURF_THR thrust, FS_SURF_PITCH stern plane,
+  roll moment and rudder zero; the defaults (0 N, 0 deg) are the autopilot's safe setting.
 
 A parameter set is applied at the start of the next step: with the same controllers, their
 gains are re-designed from the new specs and their states kept (the Python controllers); a
@@ -249,8 +249,9 @@ class Vehicle:
         self.last_t, self.last_state = t_s, st
         self.steps += 1
         ap, fm = self.ap, self.flight_mode
-        if ap.mode == Mode.FAILSAFE:
-            out = ap.step_values(t_s - self.mission_t0, st, measured)
+        if ap.mode == Mode.FAILSAFE:  # the autopilot's own: its safe setting, then surfacing
+            ap.step_values(t_s - self.mission_t0, st, measured)
+            out = self._surfacing()
         elif not self.armed:
             out = SAFE_INPUTS
         elif fm is FlightMode.AUTO or fm is FlightMode.ALT_HOLD:
@@ -261,7 +262,12 @@ class Vehicle:
             fin = math.radians(g.manual_fin_max_deg)
             out = (x * g.manual_thrust_max_n, 0.0, z * fin, r * fin)
         else:  # SURFACE
-            g = self.gcs
-            out = (g.surface_thrust_n, 0.0, math.radians(g.surface_pitch_deg), 0.0)
+            out = self._surfacing()
         self.last_gamma = out
         return out
+
+    def _surfacing(self) -> tuple[float, float, float, float]:
+        """FS_SURF_THR thrust, FS_SURF_PITCH stern plane, roll moment and rudder zero (the
+        defaults: the autopilot's safe setting, bit for bit)."""
+        g = self.gcs
+        return (g.surface_thrust_n, 0.0, math.radians(g.surface_pitch_deg), 0.0)
