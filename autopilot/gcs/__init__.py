@@ -8,9 +8,11 @@ sets at a tick boundary). Modules:
 * :mod:`autopilot.gcs.modes`: the ArduSub mode numbering and the HEARTBEAT;
 * :mod:`autopilot.gcs.settings`: the GCS's own parameters (``[gcs]`` scenario table);
 * :mod:`autopilot.gcs.paramproto`: the parameter protocol over the parameter table;
+* :mod:`autopilot.gcs.pdef`: the parameter metadata file (ArduPilot's apm.pdef.xml form);
+* :mod:`autopilot.gcs.mission`: the mission protocol, a mission being the schedule;
 * :mod:`autopilot.gcs.vehicle`: the commanded vehicle (modes, arming, pre-arm checks);
 * :mod:`autopilot.gcs.telemetry`: the telemetry messages of one vehicle view;
-* :mod:`autopilot.gcs.session`: message dispatch, commands, streams, failsafes.
+* :mod:`autopilot.gcs.session`: message dispatch, commands, streams, failsafes, signing setup.
 """
 
 from autopilot.gcs.modes import FlightMode, heartbeat
