@@ -131,6 +131,27 @@ def test_missing_qemu_or_image_is_a_clear_error(tmp_path, monkeypatch):
         pt.PilTarget("fixed", image=elf)
 
 
+def test_the_targets_64_by_32_division_is_exact():
+    """ap_fix_udiv_cap (the Cortex-M4's ap_fix_div and ap_fix_acc_div; a 64-bit host divides
+    in hardware) against Python's integer division: edges and 200,000 random pairs."""
+    from autopilot.c_binding import load
+
+    lib = load("c-fixed").lib
+    rng = np.random.default_rng(20261217)
+    cap = 1 << 31
+    pairs = [(0, 1), (1, 1), ((1 << 64) - 1, 1), ((1 << 64) - 1, (1 << 32) - 1), (cap, 1),
+             (cap - 1, 1), ((1 << 63) + 12345, cap), (1 << 32, (1 << 32) - 1)]
+    for _ in range(200_000):
+        bits_d = int(rng.integers(1, 33))
+        d = int(rng.integers(1, 1 << bits_d, dtype=np.uint64)) or 1
+        bits_q = int(rng.integers(0, 34))
+        n = min((1 << 64) - 1, d * int(rng.integers(0, 1 << bits_q, dtype=np.uint64))
+                + int(rng.integers(0, d, dtype=np.uint64)))
+        pairs.append((n, d))
+    bad = [(n, d) for n, d in pairs if lib.ap_fix_udiv_cap(n, d) != min(n // d, cap)]
+    assert bad == []
+
+
 # --- open loop: the golden vectors ----------------------------------------------------------
 
 

@@ -79,16 +79,34 @@ static inline int64_t ap_fix_round_shift(int64_t p, uint32_t s)
     return r;
 }
 
-/* a + b, saturated. */
+/* a + b, saturated: ap_fix_sat((int64_t)a + b) in 32-bit arithmetic (an add and two
+ * conditional moves on the target instead of a 64-bit add and two 64-bit compares). On
+ * overflow a and b have the sign of the true sum; INT32_MIN (AP_FIX_NAN) becomes AP_FIX_MIN. */
 static inline ap_fix_t ap_fix_add(ap_fix_t a, ap_fix_t b)
 {
-    return ap_fix_sat((int64_t)a + (int64_t)b);
+    ap_fix_t r;
+    if (__builtin_add_overflow(a, b, &r) != 0) {
+        r = (a > 0) ? AP_FIX_MAX : AP_FIX_MIN;
+    } else if (r == INT32_MIN) {
+        r = AP_FIX_MIN;
+    } else {
+        /* in range */
+    }
+    return r;
 }
 
-/* a - b, saturated. */
+/* a - b, saturated, as ap_fix_add. */
 static inline ap_fix_t ap_fix_sub(ap_fix_t a, ap_fix_t b)
 {
-    return ap_fix_sat((int64_t)a - (int64_t)b);
+    ap_fix_t r;
+    if (__builtin_sub_overflow(a, b, &r) != 0) {
+        r = (a >= 0) ? AP_FIX_MAX : AP_FIX_MIN;
+    } else if (r == INT32_MIN) {
+        r = AP_FIX_MIN;
+    } else {
+        /* in range */
+    }
+    return r;
 }
 
 /* -a (exact: the range is symmetric). */
@@ -109,6 +127,58 @@ static inline ap_fix_t ap_fix_mul(ap_fix_t a, ap_fix_t b)
     return ap_fix_sat(ap_fix_round_shift((int64_t)a * (int64_t)b, 16U));
 }
 
+/* floor(n / d) for d != 0, capped at 2^31 (every quotient beyond AP_FIX_MAX saturates): the
+ * 64-by-32-bit long division of Hacker's Delight (divlu, two 16-bit quotient digits) on
+ * 32-bit divides, which the Cortex-M4 has in hardware (UDIV). Exact, so the same quotient as a
+ * 64-bit division; on the target it replaces libgcc's __aeabi_uldivmod (a 64-by-64 routine,
+ * about 60 instructions more per call) in the per-tick path. */
+static inline uint32_t ap_fix_udiv_cap(uint64_t n, uint32_t d)
+{
+    const uint32_t cap = 0x80000000U;
+    const uint32_t u1 = (uint32_t)(n >> 32U);
+    const uint32_t u0 = (uint32_t)n;
+    uint32_t q = cap;
+    if (u1 < d) { /* else the quotient is >= 2^32 */
+        const uint32_t s = (uint32_t)__builtin_clz(d);
+        const uint32_t v = d << s;
+        const uint32_t vn1 = v >> 16U;
+        const uint32_t vn0 = v & 0xFFFFU;
+        const uint32_t un32 = (s == 0U) ? u1 : ((u1 << s) | (u0 >> (32U - s)));
+        const uint32_t un10 = u0 << s;
+        const uint32_t un1 = un10 >> 16U;
+        const uint32_t un0 = un10 & 0xFFFFU;
+        uint32_t q1 = un32 / vn1;
+        uint32_t rhat = un32 - (q1 * vn1);
+        while ((rhat <= 0xFFFFU) && ((q1 > 0xFFFFU) || ((q1 * vn0) > ((rhat << 16U) | un1)))) {
+            q1 -= 1U; /* at most twice */
+            rhat += vn1;
+        }
+        const uint32_t un21 = ((un32 << 16U) | un1) - (q1 * v);
+        uint32_t q0 = un21 / vn1;
+        rhat = un21 - (q0 * vn1);
+        while ((rhat <= 0xFFFFU) && ((q0 > 0xFFFFU) || ((q0 * vn0) > ((rhat << 16U) | un0)))) {
+            q0 -= 1U;
+            rhat += vn1;
+        }
+        const uint32_t quotient = (q1 << 16U) + q0;
+        q = (quotient > cap) ? cap : quotient;
+    }
+    return q;
+}
+
+/* floor(n / d) capped at 2^31 (d != 0): a 64-bit machine (__LP64__) divides in hardware, a
+ * 32-bit one (the Cortex-M4) by ap_fix_udiv_cap; the same exact quotient either way
+ * (tests/test_pil.py checks ap_fix_udiv_cap against Python's integer division). */
+static inline uint32_t ap_fix_udiv(uint64_t n, uint32_t d)
+{
+#if defined(__LP64__)
+    const uint64_t q = n / d;
+    return (q > 0x80000000U) ? 0x80000000U : (uint32_t)q;
+#else
+    return ap_fix_udiv_cap(n, d);
+#endif
+}
+
 /* a / b rounded to nearest (error <= 0.5 LSB), saturated. Division by zero saturates with the
  * sign of a: +-AP_FIX_MAX, and 0 for 0 / 0 (documented, never a trap). */
 static inline ap_fix_t ap_fix_div(ap_fix_t a, ap_fix_t b)
@@ -120,7 +190,7 @@ static inline ap_fix_t ap_fix_div(ap_fix_t a, ap_fix_t b)
     } else {
         const int64_t n = (int64_t)a * (int64_t)AP_FIX_ONE;
         const uint64_t un = (n < 0) ? ((uint64_t)0U - (uint64_t)n) : (uint64_t)n;
-        const uint64_t uq = (un + (ub >> 1U)) / ub;
+        const uint64_t uq = ap_fix_udiv(un + (ub >> 1U), (uint32_t)ub);
         const bool negative = (n < 0) != (b < 0);
         r = ap_fix_sat(negative ? -(int64_t)uq : (int64_t)uq);
     }
@@ -165,7 +235,7 @@ static inline ap_fix_t ap_fix_acc_div(ap_fix_acc_t a, ap_fix_t b)
         r = (a > 0) ? AP_FIX_MAX : ((a < 0) ? AP_FIX_MIN : 0);
     } else {
         const uint64_t ua = (a < 0) ? ((uint64_t)0U - (uint64_t)a) : (uint64_t)a;
-        const uint64_t uq = (ua + (ub >> 1U)) / ub;
+        const uint64_t uq = ap_fix_udiv(ua + (ub >> 1U), (uint32_t)ub);
         const bool negative = (a < 0) != (b < 0);
         r = (uq > (uint64_t)AP_FIX_MAX) ? (negative ? AP_FIX_MIN : AP_FIX_MAX)
                                          : (negative ? -(ap_fix_t)uq : (ap_fix_t)uq);
