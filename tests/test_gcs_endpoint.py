@@ -177,3 +177,33 @@ def test_signing_setup_signed_traffic_and_unsigned_or_replayed_refused(tmp_path)
     assert st["signed"] and st["refused_unsigned"] >= 1 and st["refused_bad_signature"] >= 1
     assert key_file.read_text().strip() == key.hex()
     assert (key_file.stat().st_mode & 0o777) == 0o600
+
+
+def test_in_process_polling_and_pacing():
+    from hil.gcs import Polled
+
+    class Endpoint:
+        def __init__(self):
+            self.polls = []
+
+        def poll(self, now_s):
+            self.polls.append(now_s)
+
+    class Vehicle:
+        telemetry = "tm"
+
+        def step_values(self, t_s, st, measured=None):
+            return (t_s, 0.0, 0.0, 0.0)
+
+    ep = Endpoint()
+    ap = Polled(Vehicle(), ep, paced=True)
+    t0 = time.monotonic()
+    out = [ap.step_values(k * 0.05, [0.0] * 12) for k in range(5)]
+    wall = time.monotonic() - t0
+    assert [o[0] for o in out] == [0.0, 0.05, 0.1, 0.15, 0.2] and ap.telemetry == "tm"
+    assert len(ep.polls) == 5 and wall >= 0.2 - 1e-3  # paced: sim time on the wall clock
+    fast = Polled(Vehicle(), Endpoint())
+    t0 = time.monotonic()
+    for k in range(5):
+        fast.step_values(k * 10.0, [0.0] * 12)
+    assert time.monotonic() - t0 < 0.5  # unpaced: as fast as it computes
