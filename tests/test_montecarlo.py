@@ -239,3 +239,12 @@ def test_campaign_writes_parquet_resumes_and_refuses_another(tmp_path, smoke, da
     replay = scenario_from_text((out / "worst" / f"run_{worst['run']:06d}.toml").read_text())
     assert replay.plant == drawn_scenario(spec, worst["run"])[0].plant
     assert "--controllers c-double" in worst["command"]
+
+
+def test_a_batch_failing_on_every_try_stops_with_a_clear_error(tmp_path, smoke, dask_client):
+    from hil.montecarlo.campaign import CampaignError, run_campaign
+
+    spec = CampaignSpec(smoke, load_uncertainty(DEFAULT), "py", "no-such-engine")
+    with pytest.raises(CampaignError, match="failed: ValueError: engine must be one of.*resume"):
+        run_campaign(spec, 2, tmp_path / "bad", batch_size=1, progress=False,
+                     client=dask_client)

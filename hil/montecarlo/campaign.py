@@ -58,7 +58,7 @@ def batch_path(out: Path, a: int, b: int) -> Path:
     return out / "batches" / f"runs_{a:06d}-{b:06d}.parquet"
 
 
-def _prepare(out: Path, spec: CampaignSpec, batch_size: int | None, workers: int) -> int:
+def _prepare(out: Path, spec: CampaignSpec, batch_size: int | None) -> int:
     """Write or check campaign.json; the batch size to use."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "batches").mkdir(exist_ok=True)
@@ -174,7 +174,7 @@ def run_campaign(spec: CampaignSpec, runs: int, out: Path, scheduler: str | None
     ``out/results.parquet``)."""
     if runs < 1:
         raise CampaignError(f"--runs must be >= 1, got {runs}")
-    size = _prepare(out, spec, batch_size, workers or 0)
+    size = _prepare(out, spec, batch_size)
     check_roundtrip(spec)
     plan = batches(runs, size)
     todo = [(a, b) for a, b in plan if not batch_path(out, a, b).exists()]
@@ -192,7 +192,15 @@ def run_campaign(spec: CampaignSpec, runs: int, out: Path, scheduler: str | None
             futs = [client.submit(run_batch, spec, a, b, key=f"mc-batch-{a}-{b}-{tag}",
                                   retries=2, pure=False) for a, b in todo]
             for fut in as_completed(futs):
-                res = fut.result()
+                try:
+                    res = fut.result()
+                except Exception as exc:  # a batch that failed on every try, or lost workers
+                    for f in futs:
+                        f.cancel()
+                    raise CampaignError(
+                        f"batch {fut.key} failed: {type(exc).__name__}: {exc}; the batches "
+                        f"done are kept in {out}/batches: run again with the same --out to "
+                        "resume") from exc
                 _write_batch(out, res)
                 base = [r for r in res["rows"] if r["variant"] == "base"]
                 prog.add(res["stop"] - res["first"], sum(r["passed"] for r in base),
