@@ -200,7 +200,7 @@ def test_in_process_polling_and_pacing():
     t0 = time.monotonic()
     out = [ap.step_values(k * 0.05, [0.0] * 12) for k in range(5)]
     wall = time.monotonic() - t0
-    assert [o[0] for o in out] == [0.0, 0.05, 0.1, 0.15, 0.2] and ap.telemetry == "tm"
+    assert [o[0] for o in out] == [k * 0.05 for k in range(5)] and ap.telemetry == "tm"
     assert len(ep.polls) == 5 and wall >= 0.2 - 1e-3  # paced: sim time on the wall clock
     fast = Polled(Vehicle(), Endpoint())
     t0 = time.monotonic()
