@@ -79,17 +79,26 @@ def _plot_sensitivity(cols: dict, top: list[tuple[str, float, float]], crit: str
     import matplotlib.pyplot as plt
 
     failed = ~cols[f"pass.{crit}"].astype(bool)
-    fig, axes = plt.subplots(1, len(top), figsize=(4 * len(top), 3.4))
-    for ax, (name, rho, _) in zip(np.atleast_1d(axes), top, strict=True):
+    fig, axes = plt.subplots(1, len(top), figsize=(4 * len(top), 3.4), squeeze=False)
+    for ax, (name, rho, _) in zip(axes[0], top, strict=True):
         x = cols[f"draw.{name}"].astype(float)
-        ax.scatter(x[~failed], cols["score"][~failed], s=6, c="tab:blue", label="passed")
-        ax.scatter(x[failed], cols["score"][failed], s=6, c="tab:red", label="failed")
+        edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, 11)))
+        which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+        mids, rate, lo, hi = [], [], [], []
+        for j in range(len(edges) - 1):
+            m = which == j
+            if m.any():
+                p, plo, phi = wilson(int(failed[m].sum()), int(m.sum()))
+                mids.append(float(np.median(x[m])))
+                rate.append(p)
+                lo.append(p - plo)
+                hi.append(phi - p)
+        ax.errorbar(mids, rate, yerr=[lo, hi], fmt="o-", ms=4, capsize=2)
         ax.set_xlabel(name)
-        ax.set_title(f"rho = {rho:+.2f}", fontsize=9)
-        ax.set_yscale("log")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(f"Spearman rho = {rho:+.2f}", fontsize=9)
         ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[0].set_ylabel("severity (max value / limit)")
-    np.atleast_1d(axes)[0].legend(fontsize=7)
+    axes[0][0].set_ylabel("failure rate per decile (Wilson 95 %)")
     fig.suptitle(f"{crit}: the three drawn parameters most correlated with failing")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
