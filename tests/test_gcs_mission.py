@@ -120,3 +120,22 @@ def test_clear_set_current_and_reached():
     got = replies(s.handle(g(g.mav.mission_clear_all_encode(1, 1, 0)), 13.0))
     assert got[0].type == M.MAV_MISSION_ACCEPTED and v.mission_items == [v.home]
     assert s.prearm() == "PreArm: no mission"
+
+
+def test_hostile_mission_messages_do_not_raise():
+    sc, v, s = vehicle()
+    g = Gcs(sysid=9)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        seq = int(rng.integers(0, 65536))
+        f = float(rng.choice([np.nan, np.inf, -1e30, rng.normal() * 1e3]))
+        for msg in (g.mav.mission_count_encode(1, 1, int(rng.integers(0, 65535)), 0),
+                    g.mav.mission_item_int_encode(1, 1, seq % 5, int(rng.integers(0, 20)),
+                                                  int(rng.integers(0, 300)), 0, 1, f, f, f, f,
+                                                  int(rng.integers(-2**31, 2**31)), 0, f, 0),
+                    g.mav.mission_request_int_encode(1, 1, seq, 0),
+                    g.mav.mission_set_current_encode(1, 1, seq),
+                    g.mav.mission_count_encode(1, 1, 3, int(rng.integers(0, 256)))):
+            s.handle(g(msg), 0.0)
+        s.poll(float(rng.uniform(0, 100)))
+    assert s.counts["errors"] == 0 and v.ap.schedule == sc.schedule

@@ -115,8 +115,8 @@ class GcsSession:
         self.counts[kind] += 1
         try:
             return self._handle(kind, msg, now_s)
-        except (AttributeError, TypeError, ValueError, OverflowError, UnicodeError,
-                ProtocolError, ConfigError) as exc:
+        except (AttributeError, TypeError, ValueError, OverflowError, UnicodeError, IndexError,
+                KeyError, ProtocolError, ConfigError) as exc:
             self.counts["errors"] += 1
             return [(True, self.text(f"bad {kind}: {type(exc).__name__}",
                                      M.MAV_SEVERITY_WARNING))]
