@@ -358,3 +358,29 @@ def test_killed_target_across_processes_gives_the_plant_failsafe_and_exit_3(imag
     assert 0 < plant["ticks"] < plant["ticks_planned"]  # stopped mid-run, not at the end
     assert summary["target"]["steps"] < plant["ticks_planned"]
     assert _qemus(str(tmp_path)) == []
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGKILL"])
+def test_no_qemu_left_after_ctrl_c_or_a_killed_hil_run(images, tmp_path, sig):
+    """Ctrl-C (SIGINT to ``hil run``, in process) and a crash (SIGKILL, no clean-up code
+    runs): QEMU goes with it (the finalizer; PR_SET_PDEATHSIG)."""
+    import signal
+
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    cmd = [sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--controllers", "pil-fixed",
+           "--out", str(tmp_path / "run")]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: _qemus(str(tmp_path)), 60.0), "QEMU never started"
+        time.sleep(1.0)  # mid-run
+        proc.send_signal(getattr(signal, sig))
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode != 0
+    if sig == "SIGINT":
+        assert "KeyboardInterrupt" in err or proc.returncode in (130, -2)
+    assert _wait_for(lambda: _qemus(str(tmp_path)) == [], 5.0), _qemus(str(tmp_path))
