@@ -129,6 +129,14 @@ def test_missing_qemu_or_image_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))
     with pytest.raises(pt.PilUnavailable, match="qemu-system-arm not installed.*apt-get"):
         pt.PilTarget("fixed", image=elf)
+    # hil run: one line saying what is missing and how to install it, exit 2, no traceback
+    proc = subprocess.run([sys.executable, "-m", "hil.cli", "run", str(SCENARIO),
+                           "--controllers", "pil-float", "--out", str(tmp_path / "run")],
+                          cwd=ROOT, capture_output=True, text=True, check=False,
+                          env={**os.environ, "PATH": str(tmp_path)})
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "qemu-system-arm" in proc.stderr and "apt-get install" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def test_the_targets_64_by_32_division_is_exact():

@@ -51,8 +51,9 @@ STEP_TIMEOUT_S = 30.0
 START_TIMEOUT_S = 30.0
 
 
-class PilUnavailable(RuntimeError):
-    """QEMU, the cross compiler or the image is missing (the message says how to get it)."""
+class PilUnavailable(FileNotFoundError):
+    """QEMU, the cross compiler or the image is missing (the message says how to get it);
+    ``hil`` reports it as a configuration error (exit 2), without a traceback."""
 
 
 class PilTargetLost(ConnectionError):
