@@ -9,8 +9,9 @@ netduinoplus2, stepped in lockstep by hil/pil/.
 * float: within ap_tolerances.h of Python on the vectors; Table 7.2 passes;
 * instructions per ap_step within the target budgets over the Table 7.2 mission flown closed
   loop (fixed <= 3000, float <= 1200 max);
-* QEMU killed mid-run: the plant's actuators time out to neutral (its failsafe), ``hil run``
-  exits 3 (a child crashed), no hang, no QEMU left; in process PilTargetLost at once;
+* QEMU killed mid-run across processes: the autopilot reports a failed link (exit 5) and
+  stops commanding, the supervisor stops the plant mid-run, ``hil run`` exits 3, no hang, no
+  QEMU left; in process PilTargetLost at once; Ctrl-C or SIGKILL of ``hil run``: no QEMU left;
 * a clear error when QEMU or the image is missing.
 """
 
@@ -336,7 +337,7 @@ def test_killed_target_in_process_raises_at_once_and_leaves_no_qemu(images, tmp_
     assert _wait_for(lambda: _qemus(str(tmp_path)) == [], 5.0)
 
 
-def test_killed_target_across_processes_gives_the_plant_failsafe_and_exit_3(images, tmp_path):
+def test_killed_target_across_processes_is_a_failed_link_and_exit_3(images, tmp_path):
     out = tmp_path / "run"
     env = {**os.environ, "TMPDIR": str(tmp_path)}
     cmd = [sys.executable, "-m", "hil.cli", "run", "hil/scenarios/smoke_10s.toml",
