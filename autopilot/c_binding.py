@@ -44,7 +44,7 @@ import numpy as np
 
 from autopilot import registry
 from autopilot.config import AutopilotConfig, parameters
-from autopilot.core import FailsafeCause, Mode, Telemetry, build_units, step_array
+from autopilot.core import STATE_NAMES, FailsafeCause, Mode, Telemetry, build_units, step_array
 from autopilot.reference import Schedule
 from autopilot.vehicle_model import DesignModel, load_design_model
 
@@ -325,6 +325,16 @@ class CAutopilot:
     @property
     def nan_count(self) -> int:
         return int(self.lib.ap_nan_count(self.params, self.state))
+
+    @property
+    def implausible_count(self) -> int:
+        return int(self.state.implausible_count)
+
+    @property
+    def implausible(self) -> str:
+        """The state that last jumped beyond the plausible (as Autopilot.implausible)."""
+        i = int(self.state.implausible_index)
+        return STATE_NAMES[i] if i >= 0 else ""
 
     def reset(self) -> None:
         self.lib.ap_reset(self.state)

@@ -43,6 +43,13 @@ FS_GRACE after the first tick (since the last reset), a surge speed u < FS_SPEED
 deeper than :data:`SUBMERGED_M` (SPEED_LOW; FS_SPEED_MIN = 0: off) enters the failsafe with
 that cause; that tick already returns the safe setting (ticks does not count it). A
 non-finite value never trips it (the comparisons are false; the controllers count it).
+
+Plausibility (issue 14), checked next: a sensed state that moved further since the previous
+tick than the vehicle can (:data:`PLAUSIBLE_RATE` times the time between them plus
+:data:`PLAUSIBLE_TOL`; heading by the shorter way round; finite values only) enters the
+failsafe with SENSOR_IMPLAUSIBLE (counted in ``implausible_count``, the state's name in
+``implausible``); that tick returns the safe setting. The previous tick is forgotten on
+reset (a restart).
 """
 
 from __future__ import annotations
@@ -73,6 +80,16 @@ __all__ = ["SAFE_INPUTS", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Un
 SAFE_INPUTS = (0.0, 0.0, 0.0, 0.0)
 #: the envelope's minimum-speed check holds deeper than this (m): "submerged"
 SUBMERGED_M = 1.0
+#: plausibility (issue 14): between two ticks dt apart a sensed state may move at most
+#: RATE * dt + TOL, per state [x y z phi theta psi u v w p q r] (SI). From the vehicle's
+#: physics with a wide margin: speed 5 m/s (a REMUS-100 tops out at 2.6 m/s), angular rate
+#: 3 rad/s, acceleration 5 m/s^2, angular acceleration 20 rad/s^2 (20 N of thrust moves 30 kg
+#: at 0.7 m/s^2); the jump tolerances (5 m, 0.5 rad, 2 m/s, 2 rad/s) stay far above sensor
+#: noise and the CAN grid, and far below a forged 1000 m
+PLAUSIBLE_RATE = (5.0, 5.0, 5.0, 3.0, 3.0, 3.0, 5.0, 5.0, 5.0, 20.0, 20.0, 20.0)
+PLAUSIBLE_TOL = (5.0, 5.0, 5.0, 0.5, 0.5, 0.5, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0)
+PSI_INDEX = 5
+STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 
 
 #: Telemetry.limited without feedback (read-only: shared by every tick)
@@ -91,6 +108,22 @@ def step_array(step_values, t_s: float, state, measured=None) -> np.ndarray:
             raise ValueError(f"measured must have shape (4,), got {m.shape}")
         measured = m.tolist()
     return np.array(step_values(float(t_s), s.tolist(), measured))
+
+
+def implausible_state(prev, st, dt_s: float) -> int:
+    """The index of the first state that moved from ``prev`` to ``st`` in ``dt_s`` further
+    than :data:`PLAUSIBLE_RATE` * dt_s + :data:`PLAUSIBLE_TOL` allow (the heading the shorter
+    way round), or -1; -1 for a ``dt_s`` that is not finite and >= 0, and for non-finite
+    values (the controllers' job)."""
+    if not 0.0 <= dt_s < math.inf:
+        return -1
+    for i, (a, b, rate, tol) in enumerate(zip(prev, st, PLAUSIBLE_RATE, PLAUSIBLE_TOL)):
+        d = abs(b - a)
+        if i == PSI_INDEX:
+            d = min(d, 2.0 * math.pi - d)
+        if rate * dt_s + tol < d < math.inf:
+            return i
+    return -1
 
 
 @dataclass(frozen=True)
@@ -164,6 +197,9 @@ class Autopilot:
         self.telemetry = Telemetry()
         self._t_prev: float | None = None
         self._t_start: float | None = None  # the first tick's time since the last reset
+        self._prev: tuple[float, tuple[float, ...]] | None = None  # (t, state) last tick
+        self.implausible_count = 0
+        self.implausible = ""  # the state that last jumped beyond the plausible
         self._u_ref: float | None = None
         self._last_command: tuple[float, float, float, float] | None = None
         #: the envelope (SI): depth max, pitch max, speed min, grace
@@ -188,6 +224,7 @@ class Autopilot:
             u.reset(u.state)
         self._t_prev = None
         self._t_start = None
+        self._prev = None
         self._u_ref = None
         self._last_command = None
         self.mode = Mode.INIT
@@ -251,6 +288,15 @@ class Autopilot:
             cause = self.envelope_cause(t_s, z, theta, u)
             if cause:
                 self.enter_failsafe(cause)
+                self.telemetry.inputs = SAFE_INPUTS
+                return SAFE_INPUTS
+        prev, self._prev = self._prev, (t_s, tuple(st))
+        if prev is not None:
+            bad = implausible_state(prev[1], st, t_s - prev[0])
+            if bad >= 0:
+                self.implausible_count += 1
+                self.implausible = STATE_NAMES[bad]
+                self.enter_failsafe(FailsafeCause.SENSOR_IMPLAUSIBLE)
                 self.telemetry.inputs = SAFE_INPUTS
                 return SAFE_INPUTS
         self.mode = Mode.RUNNING

@@ -71,7 +71,7 @@ class FailsafeCause(enum.IntEnum):
 
 
 class ApErrorFlags(enum.IntFlag):
-    """AP_Status.ErrorFlags bits (the DBC comment of the signal); bits 6..15 are reserved."""
+    """AP_Status.ErrorFlags bits (the DBC comment of the signal); bits 7..15 are reserved."""
     NONE = 0
     E2E_REJECT = 1 << 0
     NAV_STALE = 1 << 1
@@ -79,6 +79,7 @@ class ApErrorFlags(enum.IntFlag):
     THR_MISMATCH = 1 << 3
     CMD_SATURATED = 1 << 4
     PARAM_ERROR = 1 << 5
+    SENSOR_IMPLAUSIBLE = 1 << 6  # a sensed value jumped beyond the vehicle's physics
 
 
 class ActuatorState(enum.IntEnum):

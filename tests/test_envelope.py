@@ -58,7 +58,10 @@ def test_the_parameters_are_in_the_table_with_unit_and_range():
 ])
 def test_each_limit_trips_the_safe_setting_with_its_cause(scenario, variant, state, t_s, cause):
     ap = _make(variant, *scenario)
-    ap.step_values(0.0, _state())  # the first tick starts the grace at t = 0
+    # the first tick starts the grace at t = 0; near the tested state where nothing trips
+    # (a jump to it would be implausible)
+    near = [v if math.isfinite(v) else d for v, d in zip(state, _state(), strict=True)]
+    ap.step_values(0.0, near if cause is FailsafeCause.NONE else _state())
     out = ap.step_values(t_s, state) if t_s > 0.0 else ap.step_values(0.01, state)
     if cause is FailsafeCause.NONE:
         assert ap.mode == Mode.RUNNING and ap.failsafe_cause == FailsafeCause.NONE

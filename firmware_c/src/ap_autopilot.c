@@ -51,6 +51,8 @@ void ap_init(const ap_params_t *params, ap_state_t *state)
     state->failsafe_cause = AP_FAILSAFE_NONE;
     state->ticks = 0U;
     state->restarts = 0U;
+    state->implausible_count = 0U;
+    state->implausible_index = -1;
     ap_surge_fl_init(&params->surge_fl, &state->surge_fl);
     ap_surge_p_init(&params->surge_p, &state->surge_p);
     ap_roll_init(&params->roll, &state->roll);
@@ -75,6 +77,11 @@ void ap_reset(ap_state_t *state)
     state->t_prev = AP_C(0.0);
     state->has_t_start = false;
     state->t_start = AP_C(0.0);
+    state->has_prev = false;
+    state->prev_t = AP_C(0.0);
+    for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
+        state->prev[i] = AP_C(0.0);
+    }
     state->has_u_ref = false;
     state->u_ref = ap_integ_zero();
     state->has_last_command = false;
@@ -182,6 +189,7 @@ static int32_t envelope_cause(const ap_params_t *params, const ap_state_t *state
         cause = AP_FAILSAFE_PITCH_LIMIT;
     } else if (ap_is_finite(st[AP_U]) && ap_lt(st[AP_U], params->fs_speed_min_m_s) && z_ok &&
                ap_lt(AP_SUBMERGED_M, st[AP_Z]) &&
+               ap_is_finite(t_s) && ap_is_finite(state->t_start) &&
                ap_is_finite(ap_sub(t_s, state->t_start)) &&
                !ap_lt(ap_sub(t_s, state->t_start), params->fs_grace_s)) {
         cause = AP_FAILSAFE_SPEED_LOW;
@@ -189,6 +197,38 @@ static int32_t envelope_cause(const ap_params_t *params, const ap_state_t *state
         /* inside the envelope */
     }
     return cause;
+}
+
+/* autopilot.core.implausible_state: the first state that moved too far in dt_s, or -1 */
+static int32_t implausible_state(const ap_scalar_t *prev, const ap_scalar_t *st,
+                                 ap_scalar_t dt_s)
+{
+    /* autopilot.core.PLAUSIBLE_RATE and PLAUSIBLE_TOL, per state [x y z phi theta psi u v w p q r] */
+    static const ap_scalar_t plausible_rate[AP_N_STATES] = {
+        AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(3.0), AP_C(3.0), AP_C(3.0),
+        AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(20.0), AP_C(20.0), AP_C(20.0)};
+    static const ap_scalar_t plausible_tol[AP_N_STATES] = {
+        AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(0.5), AP_C(0.5), AP_C(0.5),
+        AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0)};
+    int32_t bad = -1;
+    if (ap_is_finite(dt_s) && !ap_lt(dt_s, AP_C(0.0))) {
+        for (uint32_t i = 0U; (i < AP_N_STATES) && (bad < 0); ++i) {
+            if (ap_is_finite(st[i]) && ap_is_finite(prev[i])) {
+                ap_scalar_t d = ap_abs(ap_sub(st[i], prev[i]));
+                if (i == AP_PSI) {
+                    const ap_scalar_t other = ap_sub(AP_C(6.283185307179586), d);
+                    if (ap_lt(other, d)) {
+                        d = other;
+                    }
+                }
+                if (ap_is_finite(d) &&
+                    ap_lt(ap_add(ap_mul(plausible_rate[i], dt_s), plausible_tol[i]), d)) {
+                    bad = (int32_t)i;
+                }
+            }
+        }
+    }
+    return bad;
 }
 
 static void fail_safe_output(ap_state_t *state, ap_output_t *out)
@@ -218,6 +258,23 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
         if (envelope != AP_FAILSAFE_NONE) { /* as ap_enter_failsafe */
             state->mode = AP_MODE_FAILSAFE;
             state->failsafe_cause = envelope;
+        } else {
+            const int32_t bad = (state->has_prev && ap_is_finite(t_s) &&
+                                 ap_is_finite(state->prev_t))
+                                    ? implausible_state(state->prev, in->state,
+                                                        ap_sub(t_s, state->prev_t))
+                                    : -1;
+            state->has_prev = true;
+            state->prev_t = t_s;
+            for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
+                state->prev[i] = in->state[i];
+            }
+            if (bad >= 0) {
+                state->implausible_count = ap_count_up(state->implausible_count);
+                state->implausible_index = bad;
+                state->mode = AP_MODE_FAILSAFE;
+                state->failsafe_cause = AP_FAILSAFE_SENSOR_IMPLAUSIBLE;
+            }
         }
     }
     if (state->mode == AP_MODE_FAILSAFE) {

@@ -17,6 +17,11 @@
  *      t_s - t_start >= fs_grace_s (SPEED_LOW) enters the failsafe with that cause: this tick
  *      already gives the safe setting (ticks does not count it). Only finite values are
  *      compared: a non-finite one never trips it (the controllers count it).
+ *   3a. plausibility (Autopilot.step_values, autopilot.core.implausible_state): a state
+ *      that moved since the previous tick (prev, prev_t; forgotten on reset) further than
+ *      AP_PLAUSIBLE_RATE * (t_s - prev_t) + AP_PLAUSIBLE_TOL (heading the shorter way round;
+ *      finite values, t_s >= prev_t) enters the failsafe with AP_FAILSAFE_SENSOR_IMPLAUSIBLE
+ *      (implausible_count + 1, implausible_index = the state); the safe setting this tick.
  *   3b. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s.
  *   4. surge reference ramp: u_ref starts at the first tick's measured u (0 if non-finite) and
  *      moves toward the schedule's u_d by at most u_ref_step_max = surge_accel_max_m_s2 * dt
@@ -128,6 +133,11 @@ typedef struct {
     ap_scalar_t t_prev;
     bool has_t_start; /* the envelope's grace starts at t_start, the first tick since reset */
     ap_scalar_t t_start;
+    bool has_prev; /* the previous tick's sensed state, for the plausibility check */
+    ap_scalar_t prev_t;
+    ap_scalar_t prev[AP_N_STATES];
+    uint32_t implausible_count;
+    int32_t implausible_index; /* the state that last jumped (AP_X ...), -1: none */
     bool has_u_ref;
     ap_integ_t u_ref; /* m/s, the ramped surge reference */
     bool has_last_command;
