@@ -5,7 +5,9 @@ It owns the sensed state handed to :class:`autopilot.Autopilot`: the latest vali
 each sensor kind of :mod:`protocol.kinds` (sample and hold; a value never received is NaN,
 which the controllers hold against), when each kind last came (in ticks and sim time for
 lockstep, in the caller's clock for real time) and how many of its frames failed their checks;
-the latest actuator feedback; the tick events; and the commands and status it sends. E2E
+the latest actuator feedback (FIN_/THR_Feedback as ``measured`` [X_prop K_prop delta_s delta_r],
+NaN where none came: what :meth:`autopilot.Autopilot.step_values` takes for its anti-windup);
+the tick events; and the commands and status it sends. E2E
 statuses are counted by the adapter; a repeated counter is ignored (a stale duplicate), a
 counter jump is used (frames were lost before it). What the node's owner does with a tick:
 :mod:`autopilot.pilot`; the protocol: protocol/README.md ("Lockstep protocol").
@@ -28,11 +30,13 @@ from protocol.messages import (
     ApStatus,
     DecodeStatus,
     FailsafeCause,
+    FinFeedback,
     ThrusterCommand,
+    ThrusterFeedback,
     Tick,
     tick_echo_of,
 )
-from protocol.mixer import mix
+from protocol.mixer import mix, unmix_angles
 from protocol.packet import LinkAdapter, Packet
 
 __all__ = ["AutopilotNode", "SensorCache", "TickEvent"]
@@ -121,6 +125,10 @@ class AutopilotNode:
         self.invalid: Counter = Counter()  # per sensor kind: frames that failed E2E or range
         self.not_used = 0  # messages decoded that the autopilot has no use for
         self.wrong_version = 0
+        #: [X_prop K_prop delta_s delta_r] the actuators report (NaN: never heard), and the
+        #: tick count (SensorCache.ticks_seen) when the thruster's and the fins' last came
+        self._measured = [NAN] * 4
+        self._fb_seen = [-1, -1]
         dt_ms = 1000.0 / rate_hz
         self.periods = {k.name: max(1, round(link.cycle_ms(k) / dt_ms)) for k in SENSORS}
         self.periods_s = {k: p * dt_ms / 1000.0 for k, p in self.periods.items()}
@@ -153,7 +161,16 @@ class AutopilotNode:
                 cache.last_tick[name] = cache.ticks_seen
                 cache.last_time[name] = now_s
                 continue
-            if type(m) is Tick:
+            t = type(m)
+            if t is ThrusterFeedback:
+                self._measured[0], self._measured[1] = m.x_prop_n, m.k_prop_nm
+                self._fb_seen[0] = cache.ticks_seen
+            elif t is FinFeedback:
+                dr, ds = unmix_angles(m.upper_rudder_rad, m.lower_rudder_rad, m.port_stern_rad,
+                                      m.stbd_stern_rad)
+                self._measured[2], self._measured[3] = ds, dr
+                self._fb_seen[1] = cache.ticks_seen
+            elif t is Tick:
                 if m.version != PROTOCOL_VERSION:
                     self.wrong_version += 1
                     continue
@@ -165,6 +182,20 @@ class AutopilotNode:
             else:
                 self.not_used += 1
         return event
+
+    def measured(self) -> list[float]:
+        """The actuators as their feedback last reported them, [X_prop K_prop delta_s
+        delta_r] (NaN: never heard since the start or the plant's restart)."""
+        return list(self._measured)
+
+    def forget_feedback(self) -> None:
+        """The plant restarted with the latest tick: feedback from before it is forgotten
+        (what came with that tick is kept)."""
+        latest = self.cache.ticks_seen - 1
+        if self._fb_seen[0] != latest:
+            self._measured[0] = self._measured[1] = NAN
+        if self._fb_seen[1] != latest:
+            self._measured[2] = self._measured[3] = NAN
 
     def state(self) -> list[float]:
         """The sensed state [x y z phi theta psi u v w p q r] (NaN: never received)."""

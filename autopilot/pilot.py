@@ -12,6 +12,17 @@ with a tick marker (protocol/README.md, "Lockstep protocol", steps 2, 4, 5 and 7
   SENSOR_TIMEOUT. The failsafe latches until the plant restarts.
 * **Restart**: a tick whose time went back: the controllers are reset, the failsafe cleared,
   what the old run left forgotten.
+* **The other causes**: a step whose commands are not finite fails safe with NONFINITE; a
+  real-time step that ran past deadlines longer than the sensor timeout with OVERRUN; the
+  plant gone silent in lockstep with LOCKSTEP_LOST (:meth:`Pilot.lockstep_lost`, with the
+  last status). The mission's last lockstep answer stops the autopilot: the status sent
+  with it (before the commands) says STOPPED.
+* **Status**: AP_Status carries the mode, the cause and :meth:`Pilot.error_flags` (sensor
+  frames rejected since the last status, a stale sensor kind, fin or thrust feedback far from
+  the command the actuators were given, a unit saturated).
+
+Each step flies on the actuator feedback the node holds (``measured``, NaN where none came):
+the autopilot's integrators hold where the measured actuators cannot follow.
 
 :class:`Pilot` ties an autopilot (:class:`autopilot.Autopilot` or a C build: ``step_values``,
 ``reset``, ``enter_failsafe``, ``clear_failsafe``, ``mode``, ``failsafe_cause``) to its
@@ -27,12 +38,19 @@ from dataclasses import dataclass
 
 from autopilot.node import AutopilotNode, TickEvent
 from protocol.kinds import SENSOR_NAMES
-from protocol.messages import ApMode, FailsafeCause
+from protocol.messages import ApErrorFlags, ApMode, FailsafeCause
 from protocol.packet import Packet
 
-__all__ = ["STATUS_PERIOD_S", "Action", "Answer", "Pilot"]
+__all__ = ["FIN_MISMATCH_RAD", "STATUS_PERIOD_S", "THR_MISMATCH_N", "Action", "Answer",
+           "Pilot"]
 
 STATUS_PERIOD_S = 0.1  # AP_Status / TORK_AP_STATUS every 100 ms of sim time
+#: feedback this far from the command the actuators were executing sets FIN_MISMATCH /
+#: THR_MISMATCH (a status flag only: the controllers' own hold is the autopilot's
+#: fin_lag_max_deg / thrust_lag_max_n). 5 deg: several ticks of servo travel; 5 N: a fifth of
+#: the thruster's range, more than its lag leaves behind a ramp
+FIN_MISMATCH_RAD = math.radians(5.0)
+THR_MISMATCH_N = 5.0
 
 
 class Action(enum.Enum):
@@ -72,6 +90,9 @@ class Pilot:
         self.events: list[dict] = []
         self._invalid_at_valid = dict.fromkeys(SENSOR_NAMES, 0)
         self._last_status_t = -math.inf
+        self._invalid_at_status = 0  # sensor frames rejected up to the last status
+        self._stale: list[str] = []  # the kinds stale at the last check
+        self.stopped = False  # the plant's end marker came: the status says STOPPED
 
     # --- lockstep ---------------------------------------------------------------------------
     def on_tick(self, ev: TickEvent) -> Action:
@@ -79,6 +100,7 @@ class Pilot:
         if ev.restarted:
             self.restart(ev.tick, ev.sim_time_s)
         elif ev.tick >= self.n_ticks:
+            self.stopped = True
             return Action.END
         if self.cached is not None and ev.tick == self.cached.tick:
             self.repeats += 1
@@ -103,11 +125,14 @@ class Pilot:
         the caller's clock (real time). Returns the failsafe event, or None."""
         ap, node = self.ap, self.node
         if ap.mode == ApMode.FAILSAFE:
+            self._stale = node.stale(t_s if now_s is None else now_s, self.sensor_timeout_s,
+                                     "sim" if now_s is None else "wall")
             return None
         if now_s is None:
             stale = node.stale(t_s, self.sensor_timeout_s, "sim")
         else:
             stale = node.stale(now_s, self.sensor_timeout_s, "wall")
+        self._stale = stale
         invalid, base = node.invalid, self._invalid_at_valid
         if not stale:
             if invalid:  # every kind is valid now: its invalid frames so far are forgiven
@@ -124,23 +149,92 @@ class Pilot:
         self.events.append(ev)
         return ev
 
-    def compute(self, t_s: float) -> tuple[list[float], tuple[float, float, float, float]]:
-        """One control step at sim time ``t_s`` on the sensed state: (state, gamma)."""
+    def fail(self, k: int, t_s: float, cause: FailsafeCause, **why) -> dict | None:
+        """Enter FAILSAFE with ``cause`` (unless already in it); the event, or None."""
+        if self.ap.mode == ApMode.FAILSAFE:
+            return None
+        self.ap.enter_failsafe(cause)
+        ev = {"tick": k, "t_s": t_s, "event": "failsafe", "cause": cause.name, **why}
+        self.events.append(ev)
+        return ev
+
+    def compute(self, t_s: float, k: int = -1
+                ) -> tuple[list[float], tuple[float, float, float, float]]:
+        """One control step at sim time ``t_s`` (tick ``k``) on the sensed state and the
+        measured actuators: (state, gamma). Commands that are not finite fail safe
+        (NONFINITE)."""
         state = self.node.state()
-        return state, self.ap.step_values(t_s, state)
+        gamma = self.ap.step_values(t_s, state, self.node.measured())
+        if not all(map(math.isfinite, gamma)):
+            self.fail(k, t_s, FailsafeCause.NONFINITE, gamma=[repr(g) for g in gamma])
+        return state, gamma
+
+    def overran(self, k: int, t_s: float, skipped: int, dt_s: float) -> None:
+        """Real time: a step ran past ``skipped`` deadlines (counted); past more than the
+        sensor timeout the controllers did not run for longer than a sensor may be silent:
+        FAILSAFE, OVERRUN."""
+        self.overruns += skipped
+        if skipped * dt_s > self.sensor_timeout_s:
+            self.fail(k, t_s, FailsafeCause.OVERRUN, skipped=skipped)
+
+    def lockstep_lost(self, k: int, t_s: float, idle_s: float) -> list[Packet]:
+        """Lockstep: the plant fell silent for ``idle_s`` before its end marker: FAILSAFE with
+        LOCKSTEP_LOST, and the status that says so (the last thing the autopilot sends)."""
+        self.fail(k, t_s, FailsafeCause.LOCKSTEP_LOST, idle_s=idle_s)
+        return self.status()
+
+    def error_flags(self) -> ApErrorFlags:
+        """AP_Status.ErrorFlags now (see the module docstring); E2E_REJECT counts since the
+        last status sent."""
+        f = ApErrorFlags.NONE
+        node = self.node
+        if sum(node.invalid.values()) > self._invalid_at_status:
+            f |= ApErrorFlags.E2E_REJECT
+        if self._stale:
+            f |= ApErrorFlags.NAV_STALE
+        if self.cached is not None:  # what the actuators were told last
+            x_m, _, ds_m, dr_m = node.measured()
+            x_c, _, ds_c, dr_c = self.cached.gamma
+            if abs(ds_m - ds_c) > FIN_MISMATCH_RAD or abs(dr_m - dr_c) > FIN_MISMATCH_RAD:
+                f |= ApErrorFlags.FIN_MISMATCH  # (NaN: no feedback, no mismatch)
+            if abs(x_m - x_c) > THR_MISMATCH_N:
+                f |= ApErrorFlags.THR_MISMATCH
+        sat = getattr(getattr(self.ap, "telemetry", None), "saturated", None) or {}
+        if any(sat.values()):
+            f |= ApErrorFlags.CMD_SATURATED
+        return f
+
+    def status(self, flags: ApErrorFlags | None = None) -> list[Packet]:
+        """The AP_Status packets now (mode STOPPED once stopped; ``flags``: the error flags,
+        default :meth:`error_flags` now)."""
+        if flags is None:
+            flags = self.error_flags()
+        self._invalid_at_status = sum(self.node.invalid.values())
+        mode = ApMode.STOPPED if self.stopped else self.ap.mode
+        return self.node.status(int(mode), int(self.ap.failsafe_cause), int(flags),
+                                self.overruns)
 
     def answer(self, k: int, t_s: float, gamma: tuple[float, float, float, float],
                lockstep: bool = True) -> tuple[list[Packet], bool]:
         """The packets answering tick ``k`` with ``gamma`` (cached for a repeat), and the
-        status when it is due (every :data:`STATUS_PERIOD_S` of sim time); the flag says
+        status when it is due (every :data:`STATUS_PERIOD_S` of sim time, and with the last
+        lockstep tick's answer, which stops the autopilot: mode STOPPED); the flag says
         whether it was."""
+        last = lockstep and k == self.n_ticks - 1
+        due = last or t_s - self._last_status_t >= STATUS_PERIOD_S - 1e-9
+        if last:  # the mission's last command: the autopilot stops with it
+            self.stopped = True
+        flags = self.error_flags() if due else None  # against the previous answer
+        # encoded in the order sent (a MAVLink sequence number each): the last status goes
+        # before the answer it stops with, so the plant has it when the answer is complete
+        # (nothing is left on the wire after the end marker); the others after it
+        pkts = self.status(flags) if last else []
         self.cached = Answer(k, t_s, gamma)
-        pkts = self.node.commands(gamma, k, t_s, lockstep)
-        due = t_s - self._last_status_t >= STATUS_PERIOD_S - 1e-9
+        pkts = pkts + self.node.commands(gamma, k, t_s, lockstep)
         if due:
             self._last_status_t = t_s
-            pkts = pkts + self.node.status(int(self.ap.mode), int(self.ap.failsafe_cause), 0,
-                                           self.overruns)
+            if not last:
+                pkts = pkts + self.status(flags)
         return pkts, due
 
     def restart(self, k: int, t_s: float) -> None:
@@ -153,4 +247,8 @@ class Pilot:
         self._last_status_t = -math.inf
         self._invalid_at_valid = {n: self.node.invalid.get(n, 0) for n in SENSOR_NAMES}
         self.node.cache.restart()
+        self.node.forget_feedback()
+        self._invalid_at_status = sum(self.node.invalid.values())
+        self._stale = []
+        self.stopped = False
         self.events.append({"tick": k, "t_s": t_s, "event": "plant restarted"})

@@ -2,7 +2,8 @@
 
     for tick k:  t, seen = link.to_autopilot(k, t_k, plant)
                      (plant.sensors() at t_k, through the link: what the autopilot decodes)
-                 gamma  = autopilot.step(t, seen)
+                 measured = link.measured()          the actuator feedback it holds
+                 gamma  = autopilot.step(t, seen, measured)
                  cmd    = link.to_plant(gamma)          what the actuator nodes decode
                  plant.command(cmd); plant.advance(dt)
 
@@ -25,7 +26,11 @@ from plant_server.plant import Plant
 
 
 class DirectLink:
-    """No bus: floats pass unchanged; both fins of a pair get the paired command."""
+    """No bus: floats pass unchanged; both fins of a pair get the paired command. No bus also
+    means no fin and thruster nodes to report back: the autopilot flies without actuator
+    feedback (``measured`` None, the autopilot as the thesis prints it: what
+    docs/reproduction.md's figures are). A link with nodes (:class:`hil.links.Wire`) feeds
+    what they send, as the processes do."""
 
     name = "none"
 
@@ -78,13 +83,14 @@ def run_inproc(scenario: Scenario, link=None, controllers: str = "py",
     n = int(round(scenario.duration_s / dt))
     tr = Trajectory.allocate(n, dt)
     tr.state[0] = plant.state
+    measured_of = getattr(link, "measured", None)  # a link without nodes: no feedback
     t_wall = time.perf_counter()
     k = 0
     try:
         for k in range(n):
             t_k = k * dt
             t_seen, seen = link.to_autopilot(k, t_k, plant)
-            gamma = ap.step_values(t_seen, seen)
+            gamma = ap.step_values(t_seen, seen, measured_of() if measured_of else None)
             plant.command(link.to_plant(gamma))
             tr.gamma[k] = plant.gamma()
             plant.advance(dt)

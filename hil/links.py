@@ -5,8 +5,8 @@ the link's quantization and sample-and-hold (``hil run --transport inproc --quan
 
 A lockstep run over any transport and the in-process run with that transport's link give the
 same trajectory bit for bit: both call ``plant.sensors()`` once per tick, both put every value
-through the same nodes' encode and decode, and the autopilot sees the sim time of the decoded
-tick.
+through the same nodes' encode and decode (the actuator feedback too: :meth:`Wire.measured`),
+and the autopilot sees the sim time of the decoded tick.
 """
 
 from __future__ import annotations
@@ -57,6 +57,11 @@ class Wire:
             raise LinkError(f"tick {k} did not arrive ({event})")
         self._k, self._t = k, event.sim_time_s
         return event.sim_time_s, self.ap_node.state()
+
+    def measured(self) -> list[float]:
+        """The actuator feedback the autopilot's node holds after the last
+        :meth:`to_autopilot` ([X_prop K_prop delta_s delta_r], NaN: none came yet)."""
+        return self.ap_node.measured()
 
     def to_plant(self, gamma: tuple[float, float, float, float]) -> ActuatorCommand:
         """The answer ``gamma`` across the wire: the command the actuator nodes accept."""

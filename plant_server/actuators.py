@@ -46,8 +46,9 @@ def lag_step(y: float, cmd: float, dt: float, tau_s: float, lo: float, hi: float
 
 
 @dataclass(frozen=True, slots=True)
-class ActuatorState:
-    """Measured actuator outputs: four fins (rad) and propulsion (N, N m)."""
+class ActuatorOutputs:
+    """What the actuators deliver now: four fins (rad) and propulsion (N, N m). (The state a
+    node reports, OK / TIMEOUT_NEUTRAL / FAULT, is :class:`protocol.messages.ActuatorState`.)"""
 
     upper_rudder_rad: float = 0.0
     lower_rudder_rad: float = 0.0
@@ -84,11 +85,11 @@ class ActuatorCommand:
 NEUTRAL = ActuatorCommand()
 
 
-def actuators_step(state: ActuatorState, cmd: ActuatorCommand, dt: float,
-                   p: VehicleParams) -> ActuatorState:
+def actuators_step(state: ActuatorOutputs, cmd: ActuatorCommand, dt: float,
+                   p: VehicleParams) -> ActuatorOutputs:
     """Advance all actuators by ``dt`` toward ``cmd``."""
     fmax, rate = p.fin_max_rad, p.fin_rate_max_rad_s
-    return ActuatorState(
+    return ActuatorOutputs(
         fin_servo_step(state.upper_rudder_rad, cmd.upper_rudder_rad, dt, fmax, rate),
         fin_servo_step(state.lower_rudder_rad, cmd.lower_rudder_rad, dt, fmax, rate),
         fin_servo_step(state.port_stern_rad, cmd.port_stern_rad, dt, fmax, rate),
@@ -100,11 +101,11 @@ def actuators_step(state: ActuatorState, cmd: ActuatorCommand, dt: float,
     )
 
 
-def actuators_follow(state: ActuatorState, cmd: ActuatorCommand) -> ActuatorState:
+def actuators_follow(state: ActuatorOutputs, cmd: ActuatorCommand) -> ActuatorOutputs:
     """Ideal actuators (no dynamics): every output is its command, a non-finite command holds
     the present output."""
     fin = math.isfinite
-    return ActuatorState(*(c if fin(c) else y for c, y in zip(
+    return ActuatorOutputs(*(c if fin(c) else y for c, y in zip(
         (cmd.upper_rudder_rad, cmd.lower_rudder_rad, cmd.port_stern_rad, cmd.stbd_stern_rad,
          cmd.x_prop_n, cmd.k_prop_nm),
         (state.upper_rudder_rad, state.lower_rudder_rad, state.port_stern_rad,

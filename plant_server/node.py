@@ -66,6 +66,16 @@ class CommandState:
     thr_state: ActuatorState = ActuatorState.OK
     rejected_e2e: Counter = field(default_factory=Counter)  # per node: "fin", "thr"
     rejected_range: Counter = field(default_factory=Counter)
+    #: per node: its latest command failed its checks (E2E or range) and no valid one came
+    #: since; its status says FAULT (unless it went neutral: TIMEOUT_NEUTRAL says more)
+    faulted: dict = field(default_factory=lambda: {"fin": False, "thr": False})
+
+    def reported(self, node: str) -> ActuatorState:
+        """The state node ``node`` ("fin", "thr") reports in its status."""
+        st = self.fin_state if node == "fin" else self.thr_state
+        if st is ActuatorState.OK and self.faulted[node]:
+            return ActuatorState.FAULT
+        return st
 
 
 def _one(i: int):
@@ -162,15 +172,16 @@ class PlantNode:
     def _status(self, k: int) -> list[object]:
         c, out, cap = self.cmd, [], 65535
         if self._due("fin_status", k):
-            out.append(FinStatus(c.fin_state, min(cap, c.rejected_e2e["fin"]),
+            out.append(FinStatus(c.reported("fin"), min(cap, c.rejected_e2e["fin"]),
                                  min(cap, c.rejected_range["fin"])))
         if self._due("thruster_status", k):
-            out.append(ThrusterStatus(c.thr_state, min(cap, c.rejected_e2e["thr"]),
+            out.append(ThrusterStatus(c.reported("thr"), min(cap, c.rejected_e2e["thr"]),
                                       min(cap, c.rejected_range["thr"])))
         if self._due("nav_status", k):
-            err = self.tx_errors
-            out.append(NavStatus(NavState.DEGRADED if err else NavState.OK,
-                                 *(not err.get(n) for n in self._nav_names)))
+            err = self.tx_errors  # kinds that could not be sent: some DEGRADED, all FAULT
+            ok = [not err.get(n) for n in self._nav_names]
+            state = NavState.OK if all(ok) else NavState.DEGRADED if any(ok) else NavState.FAULT
+            out.append(NavStatus(state, *ok))
         if self._due("sim_status", k):
             out.append(SimStatus(self.sim_state, min(cap, self.lockstep_timeouts)))
         return out
@@ -189,13 +200,17 @@ class PlantNode:
                 if t is FinCommand:
                     if self.fins_ok(m):
                         c.fins, c.fins_tick, c.fins_time = m, self.tick, now_s
+                        c.faulted["fin"] = False
                     else:
                         c.rejected_range["fin"] += 1
+                        c.faulted["fin"] = True
                 elif t is ThrusterCommand:
                     if self.thrust_ok(m):
                         c.thrust, c.thrust_tick, c.thrust_time = m, self.tick, now_s
+                        c.faulted["thr"] = False
                     else:
                         c.rejected_range["thr"] += 1
+                        c.faulted["thr"] = True
             elif status is not _REPEATED:
                 counts = (self.cmd.rejected_range if status is _OUT_OF_RANGE
                           else self.cmd.rejected_e2e)
@@ -203,6 +218,7 @@ class PlantNode:
                     node = _NODE_OF_COMPONENT.get(comp)
                     if node is not None:
                         counts[node] += 1
+                        self.cmd.faulted[node] = True
 
     def fins_ok(self, f: FinCommand) -> bool:
         """Every fin within the mechanical limit (plus half a wire LSB)."""
@@ -235,6 +251,28 @@ class PlantNode:
         c.fin_state = ActuatorState.OK if fins_on else ActuatorState.TIMEOUT_NEUTRAL
         c.thr_state = ActuatorState.OK if thr_on else ActuatorState.TIMEOUT_NEUTRAL
         return _actuator_command(c, fins_on, thr_on)
+
+    def lockstep_timed_out(self) -> None:
+        """An answer did not come in time: counted, and SIM_Status says WAITING_LOCKSTEP
+        until :meth:`lockstep_answered`."""
+        self.lockstep_timeouts += 1
+        self.sim_state = PlantState.WAITING_LOCKSTEP
+
+    def lockstep_answered(self) -> None:
+        """The awaited answer came: SIM_Status says RUNNING again."""
+        self.sim_state = PlantState.RUNNING
+
+    def fault_status(self) -> list[Packet]:
+        """The simulation failed (its state is not finite): SIM_Status FAULT, alone (no tick
+        follows). [] when the link carries no SIM_Status."""
+        self.sim_state = PlantState.FAULT
+        if not self._period["sim_status"]:
+            return []
+        try:
+            return self.link.encode([SimStatus(PlantState.FAULT,
+                                               min(65535, self.lockstep_timeouts))])
+        except ProtocolError:
+            return []
 
     def stats(self) -> dict:
         c = self.cmd

@@ -24,7 +24,7 @@ import numpy as np
 
 from plant_server.actuators import (
     ActuatorCommand,
-    ActuatorState,
+    ActuatorOutputs,
     actuators_follow,
     actuators_step,
 )
@@ -60,6 +60,12 @@ class PlantOptions:
 
 
 class Plant:
+    """The vehicle: hull state ``state`` (12 values, NED and body frame, SI, radians), the
+    actuators' outputs ``actuators`` and the latest command ``cmd``, at sim time ``t_s``.
+    ``initial_state`` (default at rest at the origin), ``params`` (default the tables),
+    ``options`` (substeps, disturbance, sensor noise, actuator dynamics). No I/O, no clock:
+    the caller advances it (the module docstring says how)."""
+
     def __init__(self, initial_state: np.ndarray | None = None,
                  params: VehicleParams | None = None,
                  options: PlantOptions | None = None) -> None:
@@ -71,7 +77,7 @@ class Plant:
         self.state = [0.0] * 12 if initial_state is None else [float(x) for x in initial_state]
         if len(self.state) != 12 or not all(map(math.isfinite, self.state)):
             raise ValueError("initial state must be 12 finite values")
-        self.actuators = ActuatorState()
+        self.actuators = ActuatorOutputs()
         self.cmd = ActuatorCommand()
         self.t_s = 0.0
         self._rng = np.random.default_rng(self.options.noise.seed)
@@ -93,7 +99,7 @@ class Plant:
         """Gamma of (3.72) the hull feels now (actuator outputs plus the rudder disturbance)."""
         return self.gamma_of(self.actuators, self.t_s)
 
-    def gamma_of(self, actuators: ActuatorState, t_s: float) -> tuple[float, float, float, float]:
+    def gamma_of(self, actuators: ActuatorOutputs, t_s: float) -> tuple[float, float, float, float]:
         """Gamma of (3.72) of actuator outputs ``actuators`` at sim time ``t_s`` (the rudder
         disturbance added): :meth:`gamma` of an earlier moment, from what it was then."""
         x_prop, k_prop, ds, dr = actuators.gamma()

@@ -15,6 +15,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -205,10 +206,26 @@ def _children_of(marker: str) -> list[int]:
 
 def test_a_crashed_child_stops_the_run_and_leaves_nothing_behind(smoke, tmp_path):
     out = tmp_path / "crash"
-    tr, s, crashed = run_processes(_short(smoke, 5.0), "can-server", "lockstep", out,
-                                   progress=False,
-                                   extra_autopilot=["--crash-after-ticks", "100"])
-    assert crashed and s["exit_codes"]["autopilot"] == 17
+    killed = []
+
+    def crash():  # kill the autopilot mid-flight as a crash would, without cleaning up
+        deadline = time.monotonic() + 60
+        while not (out / "autopilot.ready").exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(1.0)
+        for p in _children_of(str(out)):
+            with open(f"/proc/{p}/cmdline", "rb") as f:
+                if b"hil.processes.autopilot" in f.read():
+                    os.kill(p, signal.SIGKILL)
+                    killed.append(p)
+
+    killer = threading.Thread(target=crash, daemon=True)
+    killer.start()  # run_processes stays in the main thread (it installs signal handlers)
+    tr, s, crashed = run_processes(_short(smoke, 5.0), "can-server", "realtime", out,
+                                   progress=False)  # real time: 5 s of wall time to hit
+    killer.join(5)
+    assert len(killed) == 1
+    assert crashed and s["exit_codes"]["autopilot"] == -signal.SIGKILL
     assert not s["acceptance"]["passed"]
     time.sleep(0.2)
     assert _children_of(str(out)) == []
@@ -381,22 +398,25 @@ def test_actuator_nodes_go_neutral_when_commands_stop(smoke, tmp_path):
 
 def test_mavlink_faults_hit_only_the_message_they_name(smoke, tmp_path):
     """On MAVLink the status and the actuator feedback travel in datagrams of their own: losing
-    every AP status and every feedback costs the lockstep nothing (no retransmit) and leaves
-    the trajectory that of the fault-free link."""
+    every AP status costs the lockstep nothing (no retransmit) and leaves the trajectory that
+    of the fault-free link; losing every fin feedback costs the lockstep nothing either, but
+    the autopilot then flies without the fins' feedback (its anti-windup uses it): another
+    trajectory."""
     sc = _short(smoke, 3.0)
     ref = build_summary(run_inproc(sc, make_quantizing_link("mavlink", sc)), sc,
                         "inproc")["trajectory_sha256"]
-    # a lockstep timeout ten times the default: a retransmit then means a missing answer, not
-    # a busy machine that held a process up for half a second
-    _, s, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path, progress=False,
-                                  faults=["drop:ap_status", "drop:fin_feedback"],
-                                  extra_plant=["--lockstep-timeout-s", "5"])
-    assert not crashed
-    pj = json.loads((tmp_path / "plant.json").read_text())
-    aj = json.loads((tmp_path / "autopilot.json").read_text())
-    assert pj["node"]["lockstep_timeouts"] == 0
-    assert pj["faults"]["drop:fin_feedback"] > 0 and aj["faults"]["drop:ap_status"] > 0
-    assert s["trajectory_sha256"] == ref
+    for fault, same in (("drop:ap_status", True), ("drop:fin_feedback", False)):
+        out = tmp_path / fault.split(":")[1]
+        # a lockstep timeout ten times the default: a retransmit then means a missing answer,
+        # not a busy machine that held a process up for half a second
+        _, s, crashed = run_processes(sc, "mavlink", "lockstep", out, progress=False,
+                                      faults=[fault], extra_plant=["--lockstep-timeout-s", "5"])
+        assert not crashed
+        pj = json.loads((out / "plant.json").read_text())
+        aj = json.loads((out / "autopilot.json").read_text())
+        assert pj["node"]["lockstep_timeouts"] == 0
+        assert (pj["faults"] if fault.endswith("feedback") else aj["faults"])[fault] > 0
+        assert (s["trajectory_sha256"] == ref) is same, fault
 
 
 def test_realtime_at_150_hz_ends_on_the_plants_last_tick(smoke, tmp_path):

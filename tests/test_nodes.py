@@ -10,7 +10,7 @@ import pytest
 
 from autopilot.node import AutopilotNode
 from hil.links import link_adapters
-from plant_server.actuators import ActuatorState
+from plant_server.actuators import ActuatorOutputs
 from plant_server.node import PlantNode
 from plant_server.params import default_params
 from protocol import can_codec as cc
@@ -44,15 +44,15 @@ def _bad(p: Packet, byte: int = 0) -> Packet:
 
 def test_can_publish_follows_the_dbc_cycle_times(can_pair):
     plant, _ = can_pair
-    k0 = _names(plant, plant.publish(0, 0.0, SENSED, ActuatorState()))
-    k1 = _names(plant, plant.publish(1, 0.01, SENSED, ActuatorState()))
+    k0 = _names(plant, plant.publish(0, 0.0, SENSED, ActuatorOutputs()))
+    k1 = _names(plant, plant.publish(1, 0.01, SENSED, ActuatorOutputs()))
     assert k0[-1] == k1[-1] == "SIM_Tick"  # the tick closes every tick
     assert "NAV_Position" in k0 and "NAV_Position" not in k1  # 100 ms
     assert "FIN_Feedback" in k0 and "FIN_Feedback" not in k1  # 20 ms
     assert "NAV_Depth" in k0 and "NAV_Depth" in k1  # 10 ms
     counts = {}
     for k in range(100):  # one second
-        for n in _names(plant, plant.publish(k, k * 0.01, SENSED, ActuatorState())):
+        for n in _names(plant, plant.publish(k, k * 0.01, SENSED, ActuatorOutputs())):
             counts[n] = counts.get(n, 0) + 1
     assert counts["NAV_Attitude"] == 100 and counts["NAV_Position"] == 10
     assert counts["FIN_Feedback"] == 50 and counts["SIM_Status"] == 10
@@ -61,7 +61,7 @@ def test_can_publish_follows_the_dbc_cycle_times(can_pair):
 def test_can_round_trip_state_and_tick(can_pair):
     plant, ap = can_pair
     ev = None
-    for p in plant.publish(0, 0.0, SENSED, ActuatorState()):
+    for p in plant.publish(0, 0.0, SENSED, ActuatorOutputs()):
         ev = ap.receive(p) or ev
     assert ev.tick == 0 and not ev.restarted
     got = ap.state()
@@ -76,7 +76,7 @@ def test_autopilot_state_is_nan_until_received():
 
 def test_can_commands_answer_the_tick(can_pair):
     plant, ap = can_pair
-    plant.publish(7, 0.07, SENSED, ActuatorState())
+    plant.publish(7, 0.07, SENSED, ActuatorOutputs())
     assert not plant.command_ready(7)
     for p in ap.commands((5.0, 0.1, 0.05, -0.02), 7, 0.07):
         plant.receive(p)
@@ -86,13 +86,13 @@ def test_can_commands_answer_the_tick(can_pair):
     assert cmd.x_prop_n == pytest.approx(5.0)
     assert cmd.port_stern_rad == pytest.approx(0.05, abs=fin_lsb / 2)
     assert cmd.upper_rudder_rad == pytest.approx(-0.02, abs=fin_lsb / 2)
-    plant.publish(8, 0.08, SENSED, ActuatorState())
+    plant.publish(8, 0.08, SENSED, ActuatorOutputs())
     assert not plant.command_ready(8)  # stale answer for the previous tick
 
 
 def test_fin_node_rejects_commands_beyond_its_limit(can_pair):
     plant, ap = can_pair
-    plant.publish(0, 0.0, SENSED, ActuatorState())
+    plant.publish(0, 0.0, SENSED, ActuatorOutputs())
     (p,) = ap.link.encode([mix(math.radians(20.0), 0.0)])  # 20 deg: wire ok, fin not
     plant.receive(p)
     assert plant.cmd.rejected_range["fin"] == 1 and plant.cmd.fins is None
@@ -100,7 +100,7 @@ def test_fin_node_rejects_commands_beyond_its_limit(can_pair):
 
 def test_bad_crc_is_counted_and_ignored(can_pair):
     plant, ap = can_pair
-    plant.publish(0, 0.0, SENSED, ActuatorState())
+    plant.publish(0, 0.0, SENSED, ActuatorOutputs())
     fins, _ = ap.commands((1.0, 0.0, 0.0, 0.0), 0, 0.0)
     plant.receive(_bad(fins))
     assert plant.cmd.rejected_e2e["fin"] == 1 and plant.cmd.fins is None
@@ -119,7 +119,7 @@ def test_actuator_timeout_goes_neutral(can_pair):
 def test_staleness_in_ticks(can_pair):
     plant, ap = can_pair
     for k in range(3):
-        for p in plant.publish(k, k * 0.01, SENSED, ActuatorState()):
+        for p in plant.publish(k, k * 0.01, SENSED, ActuatorOutputs()):
             if _names(plant, [p])[0] == "NAV_Depth" and k > 0:
                 continue  # depth stops after tick 0
             ap.receive(p)
@@ -133,7 +133,7 @@ def test_restart_is_seen(can_pair):
     plant, ap = can_pair
     evs = []
     for k, t in ((0, 0.0), (1, 0.01), (0, 0.0)):
-        for p in plant.publish(k, t, SENSED, ActuatorState()):
+        for p in plant.publish(k, t, SENSED, ActuatorOutputs()):
             e = ap.receive(p)
             if e:
                 evs.append(e)
@@ -142,7 +142,7 @@ def test_restart_is_seen(can_pair):
 
 def test_repeated_counter_is_ignored(can_pair):
     plant, ap = can_pair
-    frames = plant.publish(0, 0.0, SENSED, ActuatorState())
+    frames = plant.publish(0, 0.0, SENSED, ActuatorOutputs())
     for p in frames:
         ap.receive(p)
     before = ap.state()
@@ -152,14 +152,14 @@ def test_repeated_counter_is_ignored(can_pair):
     assert ap.link.counts[cc.DecodeStatus.REPEATED_COUNTER] == len(frames)
     assert ap.state()[2] == -1.0 and ap.cache.ticks_seen == 1
     assert before[2] == pytest.approx(SENSED[2], abs=1e-3)
-    # the feedback and the other nodes' status frames are decoded, of no use to it here
-    assert ap.not_used == 6
+    # the other nodes' status frames are decoded, of no use to it; the feedback is used
+    assert ap.not_used == 4 and ap.measured()[0] == pytest.approx(0.0, abs=1e-3)
 
 
 def test_mavlink_pair_round_trip():
     plant, ap = _pair("mavlink")
     ev = None
-    for d in plant.publish(3, 0.03, SENSED, ActuatorState()):
+    for d in plant.publish(3, 0.03, SENSED, ActuatorOutputs()):
         ev = ap.receive(d) or ev
     assert ev.tick == 3 and ev.sim_time_s == pytest.approx(0.03)
     for a, b in zip(ap.state(), SENSED):
@@ -183,13 +183,13 @@ def test_a_failed_thruster_frame_does_not_cost_the_fin_frame_a_counter(can_pair)
     answer and every frame's alive counter advances exactly once (no false COUNTER_JUMP)."""
     plant, ap = can_pair
     fin_t, thr_t = cc.FinCommand, cc.ThrusterCommand
-    plant.publish(0, 0.0, SENSED, ActuatorState())
+    plant.publish(0, 0.0, SENSED, ActuatorOutputs())
     for p in ap.commands((math.nan, 0.0, 0.0, 0.0), 0, 0.0):
         plant.receive(p)
     assert ap.tx_errors == 1
     sender = ap.link.sender
     assert sender.next_counter(fin_t) == 1 and sender.next_counter(thr_t) == 1
-    plant.publish(1, 0.01, SENSED, ActuatorState())
+    plant.publish(1, 0.01, SENSED, ActuatorOutputs())
     for p in ap.commands((1.0, 0.0, 0.0, 0.0), 1, 0.01):
         plant.receive(p)
     assert plant.link.counts[cc.DecodeStatus.COUNTER_JUMP] == 0
@@ -209,9 +209,9 @@ def test_a_restart_forgets_what_the_old_run_left(can_pair):
     received (NaN, stale), so a sensor dead after the restart fails safe at once."""
     plant, ap = can_pair
     for k in range(50):
-        for p in plant.publish(k, k * 0.01, SENSED, ActuatorState()):
+        for p in plant.publish(k, k * 0.01, SENSED, ActuatorOutputs()):
             ap.receive(p)
-    for p in plant.publish(0, 0.0, SENSED, ActuatorState()):
+    for p in plant.publish(0, 0.0, SENSED, ActuatorOutputs()):
         if _names(plant, [p])[0] != "NAV_Depth":  # depth dead in the new run
             ev = ap.receive(p) or None
     assert ev.restarted
@@ -224,7 +224,7 @@ def test_a_bad_mavlink_datagram_counts_against_every_sensor_kind():
     """One datagram carries every kind: a corrupt one makes each kind's data invalid (the
     failsafe then says SENSOR_INVALID, not SENSOR_TIMEOUT)."""
     plant, ap = _pair("mavlink")
-    (d,) = plant.publish(1, 0.01, SENSED, ActuatorState())  # no feedback on odd ticks
+    (d,) = plant.publish(1, 0.01, SENSED, ActuatorOutputs())  # no feedback on odd ticks
     ap.receive(_bad(d, 12))  # a payload bit of the first packet: its CRC fails
     assert set(ap.invalid) == {"attitude", "rates", "velocity", "depth", "position"}
 
@@ -234,7 +234,7 @@ def test_mavlink_feedback_travels_in_its_own_datagram():
     from protocol import mavlink_codec as mc
 
     plant, ap = _pair("mavlink")
-    fb, sample = plant.publish(0, 0.0, SENSED, ActuatorState())
+    fb, sample = plant.publish(0, 0.0, SENSED, ActuatorOutputs())
     assert mc.message_ids(fb.data) == [mc.mavlink.MAVLINK_MSG_ID_TORK_HIL_ACTUATOR_FEEDBACK]
     assert mc.message_ids(sample.data)[-1] == mc.mavlink.MAVLINK_MSG_ID_TORK_HIL_TICK
     assert ap.receive(sample).tick == 0  # the sample alone is a whole tick
@@ -244,12 +244,12 @@ def test_mavlink_data_after_a_lost_datagram_is_used():
     """A sequence jump means packets were lost before this one, not that it is bad: the sample
     and the command after a loss are used (and the jump counted)."""
     plant, ap = _pair("mavlink")
-    for d in plant.publish(0, 0.0, SENSED, ActuatorState()):
+    for d in plant.publish(0, 0.0, SENSED, ActuatorOutputs()):
         ap.receive(d)
     for c in ap.commands((1.0, 0.0, 0.0, 0.0), 0, 0.0):
         plant.receive(c)
-    plant.publish(1, 0.01, SENSED, ActuatorState())  # lost
-    ev = [ap.receive(d) for d in plant.publish(2, 0.02, SENSED, ActuatorState())][-1]
+    plant.publish(1, 0.01, SENSED, ActuatorOutputs())  # lost
+    ev = [ap.receive(d) for d in plant.publish(2, 0.02, SENSED, ActuatorOutputs())][-1]
     jump = cc.DecodeStatus.COUNTER_JUMP
     assert ev is not None and ev.tick == 2 and ap.link.counts[jump] == 1
     ap.commands((1.0, 0.0, 0.0, 0.0), 2, 0.02)  # lost

@@ -10,7 +10,7 @@ import pytest
 from autopilot.node import AutopilotNode
 from autopilot.pilot import Action, Pilot
 from hil.links import link_adapters
-from plant_server.actuators import ActuatorState
+from plant_server.actuators import ActuatorOutputs
 from plant_server.node import PlantNode
 from plant_server.params import default_params
 from protocol import kinds
@@ -27,7 +27,7 @@ class CountingAutopilot:
         self.mode, self.failsafe_cause = ApMode.INIT, FailsafeCause.NONE
         self.steps = self.resets = 0
 
-    def step_values(self, t_s, state):
+    def step_values(self, t_s, state, measured=None):
         self.steps += 1
         self.mode = ApMode.RUNNING if self.mode != ApMode.FAILSAFE else self.mode
         return (t_s, float(self.steps), 0.0, 0.0)
@@ -59,7 +59,7 @@ class Bench:
         ``corrupt`` arrive with a bit flipped. Returns the tick event."""
         ev = None
         t = k * DT if t_s is None else t_s
-        for p in self.plant.publish(k, t, SENSED, ActuatorState()):
+        for p in self.plant.publish(k, t, SENSED, ActuatorOutputs()):
             comps = set(self.plant.link.components(p))
             if comps & set(drop):
                 continue
@@ -136,7 +136,7 @@ def test_frames_that_fail_their_checks_fail_safe_with_sensor_invalid():
 def test_staleness_on_the_callers_clock_in_real_time():
     b = Bench()
     for k in (0, 1):
-        for p in b.plant.publish(k, k * DT, SENSED, ActuatorState()):
+        for p in b.plant.publish(k, k * DT, SENSED, ActuatorOutputs()):
             b.pilot.node.receive(p, now_s=50.0)  # every kind heard at wall time 50 s
     assert b.pilot.check_sensors(1, 0.01, now_s=50.2) is None
     ev = b.pilot.check_sensors(2, 0.02, now_s=50.3)

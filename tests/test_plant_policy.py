@@ -11,7 +11,7 @@ import pytest
 
 from autopilot.node import AutopilotNode
 from hil.links import link_adapters
-from plant_server.actuators import ActuatorState
+from plant_server.actuators import ActuatorOutputs
 from plant_server.lockstep import WAIT_TIMED_EVERY, AnswerWait, PlantLockstep
 from plant_server.node import PlantNode
 from plant_server.params import default_params
@@ -161,7 +161,7 @@ def test_only_the_complete_answer_to_the_tick_just_published_is_ready(link):
     plant_link, ap_link = link_adapters(link)
     plant = PlantNode(plant_link, default_params(), 100.0)
     ap = AutopilotNode(ap_link, 100.0)
-    for p in plant.publish(4, 0.04, SENSED, ActuatorState()):
+    for p in plant.publish(4, 0.04, SENSED, ActuatorOutputs()):
         ap.receive(p)
     late = ap.commands((1.0, 0.0, 0.0, 0.0), 3, 0.03)  # an answer to the tick before
     fins, *rest = ap.commands((2.0, 0.0, 0.01, 0.0), 4, 0.04)
@@ -174,5 +174,5 @@ def test_only_the_complete_answer_to_the_tick_just_published_is_ready(link):
     for p in ([fins] if link == "mavlink" else []) + rest:
         plant.receive(p)
     assert plant.command_ready(4) and plant.command_now().x_prop_n == pytest.approx(2.0)
-    plant.publish(5, 0.05, SENSED, ActuatorState())
+    plant.publish(5, 0.05, SENSED, ActuatorOutputs())
     assert not plant.command_ready(5)  # the next tick needs its own answer

@@ -10,7 +10,7 @@ import math
 import pytest
 
 from autopilot.node import AutopilotNode
-from plant_server.actuators import ActuatorState
+from plant_server.actuators import ActuatorOutputs
 from plant_server.node import PlantNode
 from plant_server.params import default_params
 from protocol import kinds
@@ -92,7 +92,7 @@ def test_the_nodes_send_the_bytes_of_the_nodes_before_them(name):
     for k in range(25):
         sensed = [1.0 + k, 2.0 - k, 3.0 + 0.01 * k, 0.1, -0.05, 3.5 + 0.1 * k, 1.5, 0.01,
                   -0.02, 0.001, 0.002, -0.003]
-        a = ActuatorState(0.01 * k, 0.012 * k, -0.02 * k, -0.021 * k, 3.0 * k, -0.1 * k)
+        a = ActuatorOutputs(0.01 * k, 0.012 * k, -0.02 * k, -0.021 * k, 3.0 * k, -0.1 * k)
         for x in plant.publish(k, k * 0.01, sensed, a):
             h.update(enc(x).encode())
         for x in ap.commands((5.0 + k, 0.1, 0.05 - 0.001 * k, -0.02), k, k * 0.01):
@@ -108,9 +108,9 @@ def test_can_link_sends_the_plant_nodes_bytes():
     byte the plant node's (tick 1: no position, feedback or heartbeats are due)."""
     node = PlantNode(CanLink(), default_params(), 100.0)
     link = CanLink()
-    node.publish(0, 0.0, SENSED, ActuatorState())
+    node.publish(0, 0.0, SENSED, ActuatorOutputs())
     link.encode(_sensors_and_tick(0, 0.0))  # same counters as the node's after tick 0
-    sent = node.publish(1, 0.01, SENSED, ActuatorState())
+    sent = node.publish(1, 0.01, SENSED, ActuatorOutputs())
     msgs = [m for m in _sensors_and_tick(1, 0.01) if kinds.kind(type(m)).name != "position"]
     assert link.encode(msgs) == sent
 
@@ -160,7 +160,7 @@ def test_can_link_encodes_all_or_none():
 def test_mavlink_link_sends_the_plant_nodes_datagrams():
     node = PlantNode(MavlinkLink(PLANT_ID), default_params(), 100.0)
     link = MavlinkLink(PLANT_ID)
-    a = ActuatorState(0.1, 0.12, -0.2, -0.21, 30.0, -1.5)
+    a = ActuatorOutputs(0.1, 0.12, -0.2, -0.21, 30.0, -1.5)
     sent = node.publish(0, 0.0, SENSED, a)
     fb = [FinFeedback(a.upper_rudder_rad, a.lower_rudder_rad, a.port_stern_rad,
                       a.stbd_stern_rad), ThrusterFeedback(a.x_prop_n, a.k_prop_nm)]

@@ -105,3 +105,27 @@ def test_udp_and_virtual_can_take_the_tick_and_hand_out_packets():
     with CanTransport("virtual", chan) as x, CanTransport("virtual", chan) as y:
         x.send([_frame("depth", 3)], 0.0, 0)
         assert y.recv(2.0) == _frame("depth", 3)
+
+
+def test_the_hub_clients_flush_tx_buffer_discards_as_python_can_says():
+    import socket
+
+    from hil.transports.canhub_client import CanHubBus
+
+    lsock = socket.create_server(("127.0.0.1", 0))
+    try:
+        bus = CanHubBus(channel=f"127.0.0.1:{lsock.getsockname()[1]}", local=False)
+        conn, _ = lsock.accept()
+        conn.settimeout(0.3)
+        with bus.batch():
+            bus.send_raw([(0x100, bytes(8))])
+            bus.flush_tx_buffer()  # discarded: nothing goes out
+            bus.send_raw([(0x101, bytes(8))])
+        data = conn.recv(1 << 16)
+        from hil.transports.canhub import RECORD, RECORD_SIZE
+
+        assert len(data) == RECORD_SIZE and RECORD.unpack(data)[1] == 0x101
+        bus.shutdown()
+        conn.close()
+    finally:
+        lsock.close()

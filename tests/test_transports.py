@@ -215,7 +215,7 @@ def test_hub_drops_a_client_that_stops_reading_and_serves_the_others(caplog):
 
 
 def test_client_send_gives_up_on_a_hub_that_does_not_read():
-    """flush_tx_buffer waits at most tx_timeout_s, then raises CanOperationError, and the
+    """write_queued waits at most tx_timeout_s, then raises CanOperationError, and the
     bus stays failed (a write cut off mid-record leaves the stream unusable)."""
     lsock = socket.create_server(("127.0.0.1", 0))
     lsock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)

@@ -101,7 +101,6 @@ def build_parser() -> argparse.ArgumentParser:
     add_gcs_arguments(ap)  # --gcs URL, --gcs-port, --gcs-params (hil/gcs/)
     ap.add_argument("--out", required=True)
     ap.add_argument("--run-id", default="run")
-    ap.add_argument("--crash-after-ticks", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--ready-file", help=argparse.SUPPRESS)  # written once on the bus
     ap.add_argument("--no-rerun", action="store_true")
     return ap
@@ -170,16 +169,12 @@ class AutopilotProcess:
 
     # --- one control step ----------------------------------------------------------------------
     def _step(self, k: int, t_s: float, lockstep: bool, jitter: float = 0.0) -> None:
-        if self.args.crash_after_ticks is not None and self.count >= self.args.crash_after_ticks:
-            import os
-
-            os._exit(17)  # a test aid: die like a crashed process, without cleaning up
         if self.gcs is not None:  # commands and parameter sets take effect at this step
             self.gcs.poll(time.monotonic(), not self.node.stale(t_s, self.args.sensor_timeout_s))
         timed = not lockstep or self.rec.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
         pilot = self.pilot
-        state, gamma = pilot.compute(t_s)
+        state, gamma = pilot.compute(t_s, k)
         if self.faults:
             gamma = tuple(self.faults.apply_values(t_s, list(gamma), sensors=False))
         pkts, _ = pilot.answer(k, t_s, gamma, lockstep)
@@ -220,6 +215,10 @@ class AutopilotProcess:
                     return EXIT_OK
                 if now - last_rx > idle:
                     self.pilot.events.append({"event": "plant gone", "idle_s": now - last_rx})
+                    if not finished:  # mid-run: the last word says why it stops
+                        last = self.node.last_tick
+                        k, t_s = (last.tick, last.sim_time_s) if last else (0, 0.0)
+                        self._last_word(self.pilot.lockstep_lost(k, t_s, now - last_rx), k, t_s)
                     return EXIT_PLANT_GONE
                 continue
             heard = True
@@ -241,6 +240,11 @@ class AutopilotProcess:
             a = self.pilot.cached
             self._send(self.pilot.repeat(), a.tick, a.t_s)
         return act is Action.END
+
+    def _last_word(self, pkts: list, k: int, t_s: float) -> None:
+        """The status the autopilot ends a failed run with (the plant may be gone)."""
+        with contextlib.suppress(TransportError, OSError):
+            self._send(pkts, k, t_s)
 
     def run_realtime(self) -> int:
         """Deadlines at t0 + n dt with t0 half a period after the plant's first tick (its
@@ -287,7 +291,7 @@ class AutopilotProcess:
             n_step += 1
             if end > t0 + n_step * self.dt:  # ran into the next period: skip what it passed
                 n_next = int((end - t0) / self.dt)
-                self.pilot.overruns += n_next - n_step + 1
+                self.pilot.overran(tick, t_sim, n_next - n_step + 1, self.dt)
                 n_step = n_next
         return EXIT_OK
 

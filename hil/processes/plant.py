@@ -21,6 +21,7 @@ Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
@@ -173,11 +174,12 @@ class PlantServer:
         return self.node.command_ready(k)
 
     def advance(self, k: int, wait_s: float) -> None:
+        self.node.lockstep_answered()
         self.core.wait_s[k] = wait_s
         self.core.apply_and_advance(k, self.node.command_now(), record=False)
 
     def timed_out(self, k: int) -> None:
-        self.node.lockstep_timeouts += 1
+        self.node.lockstep_timed_out()
 
     def progress(self, t_s: float) -> None:
         print(f"progress {t_s:.3f}", flush=True)
@@ -295,6 +297,9 @@ def main(argv: list[str] | None = None) -> int:
     except ArithmeticError as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_SIM_ERROR
+        with contextlib.suppress(TransportError, OSError):  # SIM_Status FAULT, the last word
+            server.transport.send(server.node.fault_status(), server.k_done * server.dt,
+                                  server.k_done)
     except (TransportError, OSError, ProtocolError) as exc:
         server.error = f"{type(exc).__name__}: {exc}"
         rc = EXIT_TRANSPORT

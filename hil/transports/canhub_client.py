@@ -4,8 +4,9 @@
 ``can.Bus(interface="torkhub", channel="127.0.0.1:PORT")`` (registered as an entry point; also
 CAN_INTERFACE/CAN_CHANNEL and can.rc) connects to the hub's local socket when it has one, else
 to 127.0.0.1:PORT over TCP. ``send`` queues the frame and writes immediately unless the caller
-groups frames with ``with bus.batch(): ...``; ``flush_tx_buffer()`` writes what is queued,
-waiting at most ``tx_timeout_s`` (5 s) for a hub that does not read. Every failure of the
+groups frames with ``with bus.batch(): ...``; :meth:`CanHubBus.write_queued` writes what is
+queued, waiting at most ``tx_timeout_s`` (5 s) for a hub that does not read, and
+``flush_tx_buffer()`` discards it unsent (python-can's contract for that name). Every failure of the
 connection (the hub gone, reset, or not reading within that time) is a
 ``can.CanOperationError``, and so is every later call on that bus: a write cut off mid-record
 leaves the stream unusable. ``send_raw`` / ``drain_raw`` move (id, data) pairs without
@@ -97,14 +98,14 @@ class CanHubBus(can.BusABC):
         finally:
             self._batch -= 1
             if self._batch == 0:
-                self.flush_tx_buffer()
+                self.write_queued()
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         """Queue ``msg`` and, outside a batch, write it (``timeout``: at most that long
         waiting for the hub, default ``tx_timeout_s``)."""
         self._tx.append(pack(msg))
         if not self._batch:
-            self.flush_tx_buffer(timeout)
+            self.write_queued(timeout)
 
     # --- the raw path (no can.Message objects): what CanTransport uses on this backend ------
 
@@ -114,7 +115,7 @@ class CanHubBus(can.BusABC):
         rec = RECORD.pack
         self._tx.extend([rec(timestamp, f[-2] & ID_MASK, len(f[-1]), f[-1]) for f in frames])
         if not self._batch:
-            self.flush_tx_buffer()
+            self.write_queued()
 
     def recv_raw(self, timeout: float | None) -> tuple[int, bytes] | None:
         """The next standard-id data frame as (id, data), or None after ``timeout``; extended
@@ -132,7 +133,7 @@ class CanHubBus(can.BusABC):
         without waiting (one ``recv``), and whether more may be queued (the read filled its
         buffer). Extended and remote frames are passed over."""
         if self._tx:
-            self.flush_tx_buffer()
+            self.write_queued()
         elif self._lost is not None:
             raise can.CanOperationError(self._lost)
         try:
@@ -162,7 +163,7 @@ class CanHubBus(can.BusABC):
     def _fill(self, timeout: float | None) -> bool:
         """Read what the hub sent (after flushing ours), polling ``spin_s`` first; False on
         timeout or a partial record."""
-        self.flush_tx_buffer()
+        self.write_queued()
         chunk = None
         sock = self._sock
         try:
@@ -196,7 +197,12 @@ class CanHubBus(can.BusABC):
         self._tx.clear()
         return can.CanOperationError(why)
 
-    def flush_tx_buffer(self, timeout: float | None = None) -> None:
+    def flush_tx_buffer(self) -> None:
+        """Discard the frames queued and not yet written (python-can's ``BusABC`` contract:
+        nothing is sent)."""
+        self._tx.clear()
+
+    def write_queued(self, timeout: float | None = None) -> None:
         """Write what is queued; wait at most ``timeout`` (default ``tx_timeout_s``) while
         the hub does not take it, then raise ``can.CanOperationError``."""
         if self._lost is not None:
@@ -232,7 +238,7 @@ class CanHubBus(can.BusABC):
 
     def shutdown(self) -> None:
         with contextlib.suppress(OSError, can.CanError):
-            self.flush_tx_buffer(min(self.tx_timeout_s, 1.0))
+            self.write_queued(min(self.tx_timeout_s, 1.0))
         with contextlib.suppress(OSError):
             self._sock.close()
         super().shutdown()

@@ -31,12 +31,12 @@ void ap_heading_sims_step(const ap_heading_sims_params_t *params, ap_heading_sim
         const ap_scalar_t sigma = ap_add(ap_add(ap_mul(params->h_v, v), ap_mul(params->h_r, r)),
                                          ap_mul(params->h_psi, e_psi));
         const ap_lateral_model_t *m = &params->model;
-        const ap_scalar_t v_abs_v = ap_abs(v);
-        const ap_scalar_t r_abs_r = ap_abs(r);
-        const ap_scalar_t fv_hat = ap_add(ap_mul(ap_mul(m->fv_vv, v), v_abs_v),
-                                          ap_mul(ap_mul(m->fv_rr, r), r_abs_r));
-        const ap_scalar_t fr_hat = ap_add(ap_mul(ap_mul(m->fr_vv, v), v_abs_v),
-                                          ap_mul(ap_mul(m->fr_rr, r), r_abs_r));
+        const ap_scalar_t abs_v = ap_abs(v);
+        const ap_scalar_t abs_r = ap_abs(r);
+        const ap_scalar_t fv_hat = ap_add(ap_mul(ap_mul(m->fv_vv, v), abs_v),
+                                          ap_mul(ap_mul(m->fv_rr, r), abs_r));
+        const ap_scalar_t fr_hat = ap_add(ap_mul(ap_mul(m->fr_vv, v), abs_v),
+                                          ap_mul(ap_mul(m->fr_rr, r), abs_r));
         const ap_scalar_t h_f = ap_add(ap_mul(params->h_v, fv_hat), ap_mul(params->h_r, fr_hat));
         const ap_scalar_t h_xd_dot = ap_mul(params->h_psi, inp->psi_d_dot);
         const ap_scalar_t u_hat = ap_neg(ap_add(ap_add(ap_mul(params->k_v, v),
