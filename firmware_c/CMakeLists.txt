@@ -89,6 +89,9 @@ if(CMAKE_CROSSCOMPILING)
       -Wl,--gc-sections -Wl,-Map=ap_pil_${v}.map)
     set_target_properties(ap_pil_${v} PROPERTIES LINK_DEPENDS ${AP_ARM_LD})
   endforeach()
+  # the fixed library has no C library either: its loops stay loops (GCC would turn a zeroing
+  # loop into a call of memset, which the fixed images do not have)
+  target_compile_options(ap_fixed PRIVATE -fno-tree-loop-distribute-patterns)
   # the fixed image links without any C library or libm: only libgcc's integer helpers
   # the float image: nano libc, no libm (sin, cos, tanh and fmod are src/ap_math.c); the PIL
   # images link as their flight image
