@@ -80,7 +80,7 @@ def test_an_uploaded_table_7_2_flies_bit_for_bit_as_the_toml():
 def test_refusals_retries_and_out_of_sequence():
     sc, v, s = vehicle()
     g = Gcs()
-    bad = table_items()[:2] + [Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, x=100)]
+    bad = table_items()[:2] + [Item(M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_FRAME_MISSION)]
     got = upload(s, g, bad)
     assert got[-2].type == M.MAV_MISSION_UNSUPPORTED and "not flown" in got[-1].text
     assert v.ap.schedule == sc.schedule  # unchanged

@@ -15,8 +15,9 @@ position, a MAV_CMD_NAV_WAYPOINT in MAV_FRAME_GLOBAL). Each schedule segment
 The first segment starts at t = 0 (the mission clock). Numbers are float32 on the wire and read
 back as the shortest decimal float32 rounds to, so a schedule written by hand (Table 7.2)
 uploads and downloads bit for bit: the schedule flown from an uploaded mission is the
-scenario's. Other items (waypoints after the home, return-to-launch) are refused with
-MAV_MISSION_UNSUPPORTED: waypoint following (line-of-sight guidance) is not built.
+scenario's. A mission with NAV_WAYPOINT items after the home is a waypoint mission instead
+(:mod:`autopilot.gcs.waypoints`: line-of-sight guidance, Python controllers only). Other items
+(return-to-launch, ...) are refused with MAV_MISSION_UNSUPPORTED.
 
 Transfers (:class:`MissionServer`): an upload (MISSION_COUNT, then MISSION_REQUEST_INT for each
 item, MISSION_ACK at the end) is accepted only as a whole: an item out of sequence is asked for
@@ -32,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.gcs.paramproto import decimal32
+from autopilot.gcs.waypoints import is_waypoint_mission, waypoints_from_items
 from autopilot.reference import Schedule, ScheduleError, Segment
 from protocol.generated import mavlink_tork as M
 
@@ -92,8 +94,9 @@ def qgc_wpl(items: list[Item]) -> str:
     format): x, y in degrees for a global frame."""
     lines = ["QGC WPL 110"]
     for i, it in enumerate(items):
-        glob = it.frame == M.MAV_FRAME_GLOBAL
-        x, y = (it.x / 1e7, it.y / 1e7) if glob else (it.x, it.y)
+        glob = it.frame in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT,
+                            M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+        x, y = (it.x / 1e7, it.y / 1e7) if glob else (it.x / 1e4, it.y / 1e4)
         lines.append("\t".join(str(v) for v in (i, int(i == 0), it.frame, it.command, it.param1,
                                                 it.param2, it.param3, it.param4, x, y, it.z,
                                                 1)))
@@ -150,10 +153,12 @@ def item_message(seq: int, it: Item, current: int, target: tuple[int, int]):
 
 
 def item_of(msg) -> Item:
-    """The Item of a MISSION_ITEM_INT (or a MISSION_ITEM: x, y as floats, scaled)."""
+    """The Item of a MISSION_ITEM_INT (or a MISSION_ITEM: x, y as floats, scaled as
+    MISSION_ITEM_INT's: degrees * 1e7 in a global frame, m * 1e4 in a local one)."""
     x, y = msg.x, msg.y
     if msg.get_type() == "MISSION_ITEM":
-        x, y = round(x * 1e7), round(y * 1e7)
+        scale = 1e4 if msg.frame == M.MAV_FRAME_LOCAL_NED else 1e7
+        x, y = round(x * scale), round(y * scale)
     return Item(int(msg.command), int(msg.frame), float(msg.param1), float(msg.param2),
                 float(msg.param3), float(msg.param4), int(x), int(y), float(msg.z))
 
@@ -211,12 +216,16 @@ class MissionServer:
             out = [(True, m) for m in replies]
             if items is not None:
                 try:
-                    sched = schedule_from_items(items)
+                    if not is_waypoint_mission(items):
+                        v.set_mission(schedule_from_items(items), items)
+                    elif not v.python:
+                        raise MissionError("waypoints: Python controllers only")
+                    else:
+                        v.set_waypoints(waypoints_from_items(items, v.gcs), items)
                 except MissionError as exc:
                     text = M.MAVLink_statustext_message(M.MAV_SEVERITY_WARNING,
                                                         f"Mission: {exc}"[:50].encode(), 0, 0)
                     return out + [(True, self.ack(partner, exc.result)), (True, text)]
-                v.set_mission(sched, items)
                 out.append((True, self.ack(partner, M.MAV_MISSION_ACCEPTED)))
             return out
         if kind == "MISSION_REQUEST_LIST":

@@ -3,7 +3,8 @@
 Declared like the controllers' (:func:`autopilot.params.param`: GCS name <= 16 characters,
 unit, range, default, source), checked when made, and served by the parameter protocol after
 the controllers' table. They shape only what a ground station drives (arming, the GCS-loss and
-pilot-input failsafes, manual control, the surfacing action, the home position): a run without
+pilot-input failsafes, manual control, the surfacing action, waypoint following
+(:mod:`autopilot.guidance`), the home position): a run without
 a ground station flies exactly as before.
 
 Home position: the vehicle's NED origin (x north, y east, z down, the plant's frame) is placed
@@ -56,6 +57,15 @@ class GcsConfig:
     manual_fin_max_deg: float = param(
         20.0, "MAN_FIN_MAX", "deg", 0.0, 40.0, f"{_C}: the controllers' 20 deg fin limit",
         "MANUAL: rudder at r = 1000, stern plane at z = 1000", si="deg")
+    wp_lookahead_m: float = param(
+        8.0, "WP_LOOKAHEAD", "m", 0.5, 200.0,
+        "Fossen 2011 Ch. 10, lookahead-based LOS: Delta; value: implementation choice (five "
+        "REMUS lengths of 1.6 m: a short one turns hard onto the line, a long one slowly)",
+        "waypoints: line-of-sight lookahead distance")
+    wp_radius_m: float = param(
+        2.0, "WP_RADIUS", "m", 0.1, 100.0,
+        "Fossen 2011 Ch. 10, circle of acceptance; ArduSub WPNAV_RADIUS (2 m)",
+        "waypoints: circle of acceptance (MISSION_ITEM_REACHED inside it)")
     home_lat_deg: float = param(40.9, "HOME_LAT", "deg", -90.0, 90.0, f"{_C}: module docstring",
                                 "latitude of the NED origin", in_flight=False)
     home_lon_deg: float = param(29.1, "HOME_LON", "deg", -180.0, 180.0,

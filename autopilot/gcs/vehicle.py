@@ -10,7 +10,8 @@ the process shell and :class:`autopilot.pilot.Pilot` drive it unchanged. What it
 * AUTO: the autopilot on its schedule at mission time ``t - t_start`` (``t_start`` = 0 when
   armed at the first tick, as every run without a ground station: bit for bit the same);
   MISSION_START, or arming in AUTO before the mission ran, starts the mission clock at the
-  next tick;
+  next tick; a waypoint mission (:mod:`autopilot.gcs.waypoints`, Python controllers) sets the
+  schedule each tick from the line-of-sight guidance, its legs being the "segments";
 * ALT_HOLD: the autopilot on a one-segment schedule holding the depth and heading of mode
   entry at the current speed reference (Python controllers only);
 * MANUAL: x (-1000..1000) * MAN_THR_MAX thrust, r * MAN_FIN_MAX rudder, z (0..1000, 500
@@ -39,6 +40,7 @@ from autopilot.core import SAFE_INPUTS, Autopilot, Mode
 from autopilot.gcs.mission import MissionError, home_item, items_from_schedule, segment_items
 from autopilot.gcs.modes import FlightMode
 from autopilot.gcs.settings import GcsConfig
+from autopilot.gcs.waypoints import WaypointFlight, WaypointMission
 from autopilot.reference import Schedule, Segment
 
 __all__ = ["Vehicle", "redesign"]
@@ -107,6 +109,7 @@ class Vehicle:
         except MissionError:  # a schedule not starting at 0: flown, not downloadable
             self.mission_items, self.segment_seq = [self.home], []
         self.has_mission = True
+        self.waypoints: WaypointFlight | None = None
 
     # --- the autopilot's surface -----------------------------------------------------------
     def __getattr__(self, name: str):  # telemetry, config, schedule, nan_count, rate_hz, ...
@@ -182,6 +185,8 @@ class Vehicle:
     def change_speed(self, u_m_s: float) -> None:
         """DO_CHANGE_SPEED: every segment of the mission at ``u_m_s`` (Python controllers)."""
         self._mission = Schedule(tuple(replace(s, u_m_s=u_m_s) for s in self._mission.segments))
+        if self.waypoints is not None:
+            self.waypoints.set_speed(u_m_s)
         if self.flight_mode is FlightMode.ALT_HOLD:
             self._hold_here()
         else:
@@ -193,23 +198,47 @@ class Vehicle:
         self._mission = schedule
         self.mission_items, self.segment_seq = list(items), segment_items(items)
         self.has_mission = True
+        self.waypoints = None
         if not self.python:
             self.ap = self.rebuild(self.ap.config, schedule)
         elif self.flight_mode is not FlightMode.ALT_HOLD:
             self.ap.schedule = schedule
         self._event("mission uploaded", segments=len(schedule.segments))
 
+    def set_waypoints(self, mission: WaypointMission, items: list) -> None:
+        """An uploaded waypoint mission (Python controllers): flown from the next tick in AUTO,
+        the first leg from where the vehicle is when it starts."""
+        flight = WaypointFlight(mission, self.gcs)
+        st = self.last_state
+        psi = st[5] if st and math.isfinite(st[5]) else self.ap.telemetry.psi_ref
+        self.waypoints = flight
+        self._mission = flight.hold(psi)
+        self.mission_items, self.segment_seq = list(items), list(mission.seqs)
+        self.has_mission = True
+        if self.flight_mode is not FlightMode.ALT_HOLD:
+            self.ap.schedule = self._mission
+        self._event("mission uploaded", waypoints=len(mission.points))
+
     def clear_mission(self) -> None:
         self.mission_items, self.segment_seq = [self.home], []
         self.has_mission = False
+        self.waypoints = None
         self._event("mission cleared")
 
     def segment(self) -> int:
-        """The index of the segment the mission clock is in."""
+        """The index of the segment the mission clock is in (of a waypoint mission: the leg)."""
+        if self.waypoints is not None:
+            return self.waypoints.leg
         return self._mission.index(self.mission_time())
 
     def jump(self, segment: int) -> None:
         """MISSION_SET_CURRENT: the mission clock to the start of ``segment``."""
+        if self.waypoints is not None:
+            st = self.last_state
+            x, y = (st[0], st[1]) if st else (0.0, 0.0)
+            self.waypoints.jump(segment, x, y)
+            self._event("mission current", segment=segment)
+            return
         t = self.last_t or 0.0
         self.mission_t0 = t - self._mission.segments[segment].t0_s
         self._event("mission current", segment=segment)
@@ -255,6 +284,8 @@ class Vehicle:
         elif not self.armed:
             out = SAFE_INPUTS
         elif fm is FlightMode.AUTO or fm is FlightMode.ALT_HOLD:
+            if fm is FlightMode.AUTO and self.waypoints is not None and self.mission_started:
+                self._mission = ap.schedule = self.waypoints.step(st[0], st[1], ap.dt)
             out = ap.step_values(t_s - self.mission_t0, st, measured)
         elif fm is FlightMode.MANUAL:
             g = self.gcs
