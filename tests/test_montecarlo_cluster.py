@@ -150,3 +150,21 @@ def test_scheduler_campaign_equals_local_cluster_and_survives_a_killed_worker(
     for i in (0, 5):
         here = run_batch(slow, i, i + 1)["rows"][0]
         assert rows[i] == {k: v for k, v in here.items() if k != "wall_s"}
+
+
+def test_the_default_local_cluster_binds_loopback_only():
+    import psutil
+
+    from hil.montecarlo.campaign import _client
+
+    client, cluster = _client(None, 1)
+    try:
+        assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+        pids = {os.getpid()} | {p.pid for p in psutil.Process().children(recursive=True)}
+        listening = [c.laddr for c in psutil.net_connections("inet")
+                     if c.status == psutil.CONN_LISTEN and c.pid in pids]
+        assert listening, "the cluster listens nowhere?"
+        assert all(a.ip == "127.0.0.1" for a in listening), listening
+    finally:
+        client.close()
+        cluster.close()
