@@ -24,7 +24,8 @@ TOOLS := \
   candump:can-utils \
   unshare:util-linux \
   ip:iproute2 \
-  valgrind:valgrind
+  valgrind:valgrind \
+  chromium:chromium
 
 .PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench \
         summary clean mavproxy-venv

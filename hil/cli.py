@@ -53,9 +53,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from hil.view import view_command
+    from hil.view import serve_web, view_command, web_command
 
-    cmd = view_command(Path(args.dir))
+    if args.web and not args.dry_run:
+        return serve_web(Path(args.dir), args.web_port, args.grpc_port)
+    cmd = (web_command(Path(args.dir), args.web_port, args.grpc_port) if args.web
+           else view_command(Path(args.dir)))
     if args.dry_run:
         print(" ".join(cmd))
         return 0
@@ -100,8 +103,64 @@ def _cmd_vcan_shell(args: argparse.Namespace) -> int:
     return vcan_shell(args.argv, args.timeout)
 
 
+EXIT_CODES = """exit codes (hil run; the processes: hil/processes/exitcodes.py):
+  0    the run went to its end and the acceptance passed (other commands: done)
+  1    the run ended but its acceptance failed
+  2    bad input: scenario, parameters, option or fault spec (one line on stderr)
+  3    a process crashed or the run did not finish
+  130  interrupted (SIGINT or SIGTERM)"""
+
+RUN_EXAMPLES = """examples:
+  hil run hil/scenarios/table_7_2.toml                    in process (a few s)
+  hil run hil/scenarios/table_7_2.toml --transport can-server --mode lockstep
+  hil run hil/scenarios/table_7_2.toml --transport mavlink --mode realtime   (180 s)
+  hil run hil/scenarios/table_7_2.toml --transport can-server --depth cascaded_pid \\
+      --fault drop:nav_depth:p=0.1                        an alternative law, a lossy bus
+  hil run hil/scenarios/table_7_2.toml --controllers c-fixed   the C build, Q16.16
+
+"""
+
+
+def version() -> str:
+    """The installed distribution's version (the source tree's pyproject when not installed)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("tork-auv")
+    except PackageNotFoundError:
+        import tomllib
+        from pathlib import Path
+
+        pp = Path(__file__).resolve().parent.parent / "pyproject.toml"
+        return tomllib.loads(pp.read_text())["project"]["version"]
+
+
+def add_common(ap: argparse.ArgumentParser, prog: str) -> None:
+    """``--version``, ``-v``/``-q`` (shared by hil, plant-server and autopilot)."""
+    ap.add_argument("--version", action="version", version=f"{prog} (tork-auv) {version()}")
+    ap.add_argument("-v", "--verbose", action="count", default=0,
+                    help="more log lines on stderr (-v: info, -vv: debug; default: warnings)")
+    ap.add_argument("-q", "--quiet", action="count", default=0,
+                    help="fewer log lines on stderr (-q: errors only)")
+
+
+def setup_logging(verbose: int = 0, quiet: int = 0) -> int:
+    """One logging set-up for the command line: stderr, WARNING by default, -v INFO, -vv
+    DEBUG, -q ERROR; the level set."""
+    import logging
+
+    level = max(logging.DEBUG, min(logging.CRITICAL,
+                                   logging.WARNING - 10 * int(verbose) + 10 * int(quiet)))
+    logging.basicConfig(level=level, stream=sys.stderr, format="%(name)s: %(message)s",
+                        force=True)
+    return level
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hil", description=__doc__)
+    ap = argparse.ArgumentParser(prog="hil", description=__doc__, epilog=EXIT_CODES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_common(ap, "hil")
     sub = ap.add_subparsers(dest="command", required=True)
 
     rp = sub.add_parser("reproduce", help="recompute the thesis's numbers and compare")
@@ -112,10 +171,22 @@ def build_parser() -> argparse.ArgumentParser:
     import hil.pil  # noqa: F401  (registers --controllers pil-float, pil-fixed)
     from hil.run import CONTROLLERS, MODES, TRANSPORTS
 
-    rn = sub.add_parser("run", help="fly a scenario and write the run folder")
+    rn = sub.add_parser("run", help="fly a scenario and write the run folder",
+                        description="Fly a scenario (in process, or plant-server and autopilot "
+                        "as processes over a bus) and write the run folder: summary.json/.md, "
+                        "plots, trajectory.npz, .rrd recordings, bus capture, logs.",
+                        epilog=RUN_EXAMPLES + EXIT_CODES,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
     rn.add_argument("scenario", help="scenario file, e.g. hil/scenarios/table_7_2.toml")
-    rn.add_argument("--transport", choices=TRANSPORTS, default="inproc")
-    rn.add_argument("--mode", choices=MODES, default="lockstep")
+    rn.add_argument("--transport", choices=TRANSPORTS, default="inproc",
+                    help="inproc: one process, no bus (default); can-server: the CAN hub on "
+                         "127.0.0.1; socketcan: a vcan0; udp-multicast: CAN over UDP in a "
+                         "private network namespace; mavlink: MAVLink 2 over UDP on 127.0.0.1; "
+                         "auto: socketcan where vcan0 exists, else can-server")
+    rn.add_argument("--mode", choices=MODES, default="lockstep",
+                    help="lockstep: the plant waits for each tick's command, as fast as the "
+                         "machine goes (default); realtime: ticks on the wall clock (a 180 s "
+                         "mission takes 180 s)")
     rn.add_argument("--out", metavar="DIR", help="run folder (default runs/NAME-TRANSPORT)")
     rn.add_argument("--controllers", choices=CONTROLLERS, default="py",
                     help="controller implementation: the Python mirror, a C build, or "
@@ -125,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     from autopilot import registry
 
     for axis in registry.selector_axes():  # --surge, --depth, --heading
-        rn.add_argument(f"--{axis}", choices=registry.choices(axis))
+        rn.add_argument(f"--{axis}", choices=registry.choices(axis),
+                        help=f"the {axis} controller (default: the scenario's [autopilot] "
+                             f"{axis})")
     rn.add_argument("--fault", action="append", metavar="SPEC",
                     help="inject a fault, e.g. drop:nav_attitude:p=0.1 (repeatable)")
     rn.add_argument("--can-server", choices=("hub", "python-can-remote"), default="hub",
@@ -135,8 +208,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a ground station (MAVLink 2, ArduSub modes; MAVProxy/QGC: "
                          "udpout:127.0.0.1:14550), repeatable; the host is the one place to "
                          "widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
-    rn.add_argument("--no-plots", action="store_true")
-    rn.add_argument("--no-progress", action="store_true")
+    rn.add_argument("--no-plots", action="store_true",
+                    help="write no PNG plots (saves a few seconds)")
+    rn.add_argument("--no-progress", action="store_true",
+                    help="print no progress lines while the run goes")
     rn.set_defaults(fn=_cmd_run)
 
     cp = sub.add_parser("compare", help="the thesis's comparisons, Fig 5.7 and Fig 6.6")
@@ -144,9 +219,18 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--which", choices=("all", "fig5.7", "fig6.6"), default="all")
     cp.set_defaults(fn=_cmd_compare)
 
-    vw = sub.add_parser("view", help="open the rerun viewer on a run folder")
+    vw = sub.add_parser("view", help="open the rerun viewer on a run folder (--web: in a "
+                        "browser)")
     vw.add_argument("dir", help="run folder (holds plant.rrd, autopilot.rrd)")
     vw.add_argument("--dry-run", action="store_true", help="print the viewer command only")
+    vw.add_argument("--web", action="store_true",
+                    help="serve rerun's web viewer on 127.0.0.1 (no display needed) and print "
+                         "the URL to open; Ctrl-C stops it")
+    vw.add_argument("--web-port", type=int, default=0, metavar="PORT",
+                    help="--web: HTTP port of the web viewer (default 0: a free port)")
+    vw.add_argument("--grpc-port", type=int, default=0, metavar="PORT",
+                    help="--web: port of the gRPC server the page reads the recordings from "
+                         "(default 0: a free port)")
     vw.set_defaults(fn=_cmd_view)
 
     ex = sub.add_parser("export", help="a run folder's records as MATLAB .mat, CSV or MCAP",
@@ -216,6 +300,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    setup_logging(args.verbose, args.quiet)
     from autopilot.config import ConfigError
 
     try:

@@ -30,6 +30,35 @@ from hil.capture_time import run_epoch
 
 APP_ID = "tork_auv_hil"
 
+#: entity paths the processes log under a bare name, sent with the unit in the path
+UNIT_PATHS = {
+    "/plant/state/x": "/plant/state/x_m", "/plant/state/y": "/plant/state/y_m",
+    "/plant/state/z": "/plant/state/z_m", "/plant/state/u": "/plant/state/u_m_s",
+    "/plant/state/v": "/plant/state/v_m_s", "/plant/state/w": "/plant/state/w_m_s",
+    "/plant/actuators/x_prop": "/plant/actuators/x_prop_n",
+    "/plant/actuators/k_prop": "/plant/actuators/k_prop_nm",
+    "/autopilot/cmd/x_prop": "/autopilot/cmd/x_prop_n",
+    "/autopilot/cmd/k_prop": "/autopilot/cmd/k_prop_nm",
+    "/autopilot/ref/u": "/autopilot/ref/u_m_s", "/autopilot/ref/depth": "/autopilot/ref/depth_m",
+}
+#: depth also sent negated (up = -z), so that deeper plots lower (Fig 7.5 as the thesis draws)
+UP_PATHS = {"/plant/state/z_m": "/plant/state/minus_z_m",
+            "/autopilot/ref/depth_m": "/autopilot/ref/minus_depth_m"}
+#: the attitude series the vehicle pose is made from (degrees, as the processes log them)
+_ATTITUDE = ("/plant/state/phi_deg", "/plant/state/theta_deg", "/plant/state/psi_deg")
+#: the REMUS 100 hull as a box: length 1.33 m, diameter 0.19 m (body x forward)
+HULL_HALF_SIZES_M = (1.33 / 2, 0.19 / 2, 0.19 / 2)
+#: command vs delivered: one hue per quantity, command solid and bright, delivered dark
+COLOURS = {
+    "/autopilot/cmd/delta_s_deg": (31, 119, 180), "/plant/actuators/delta_s_deg": (255, 127, 14),
+    "/autopilot/cmd/delta_r_deg": (44, 160, 44), "/plant/actuators/delta_r_deg": (214, 39, 40),
+    "/autopilot/cmd/x_prop_n": (31, 119, 180), "/plant/actuators/x_prop_n": (255, 127, 14),
+    "/autopilot/cmd/k_prop_nm": (148, 103, 189), "/plant/actuators/k_prop_nm": (140, 86, 75),
+    "/plant/state/u_m_s": (31, 119, 180), "/autopilot/ref/u_m_s": (127, 127, 127),
+    "/plant/state/minus_z_m": (31, 119, 180), "/autopilot/ref/minus_depth_m": (127, 127, 127),
+    "/plant/state/psi_deg": (31, 119, 180), "/autopilot/ref/psi_deg": (127, 127, 127),
+}
+
 
 class Timeline:
     """A process's rerun recording: columns from arrays, sent in slices."""
@@ -39,6 +68,7 @@ class Timeline:
         self.rec = None
         self.path = path
         self._sent: dict[str, int] = {}
+        self._attitude: dict[str, np.ndarray] = {}  # degrees, for the pose of every tick
         if not enabled:
             return
         # rerun takes ~0.3 s to import: load it beside the process's own start-up (the
@@ -72,16 +102,50 @@ class Timeline:
 
     def scalars(self, entity: str, ticks: np.ndarray, t_s: np.ndarray,
                 values: np.ndarray) -> None:
-        """Send the rows of one scalar series not sent yet."""
-        if self.enabled:
-            self._columns(entity, ticks, t_s,
-                          lambda a: self.rr.Scalars.columns(scalars=a), values)
+        """Send the rows of one scalar series not sent yet (under its path with the unit,
+        :data:`UNIT_PATHS`; depth also negated, :data:`UP_PATHS`)."""
+        if not self.enabled:
+            return
+        entity = UNIT_PATHS.get(entity, entity)
+        if entity in _ATTITUDE:
+            self._attitude[entity] = np.asarray(values, dtype=np.float64)
+        make = lambda a: self.rr.Scalars.columns(scalars=a)  # noqa: E731
+        self._columns(entity, ticks, t_s, make, values)
+        if entity in UP_PATHS:
+            self._columns(UP_PATHS[entity], ticks, t_s, make, -np.asarray(values))
 
     def points(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, xyz: np.ndarray) -> None:
-        """Send the rows of one 3D point series (the vehicle's path) not sent yet."""
-        if self.enabled:
-            self._columns(entity, ticks, t_s,
-                          lambda a: self.rr.Points3D.columns(positions=a), xyz)
+        """Send the rows of one 3D point series (the vehicle's path) not sent yet; with the
+        attitude sent before (phi, theta, psi of the same ticks), the vehicle's pose of every
+        tick too (``/world/vehicle_pose``, the hull box under it)."""
+        if not self.enabled:
+            return
+        start = self._sent.get(entity, 0)
+        self._columns(entity, ticks, t_s, lambda a: self.rr.Points3D.columns(positions=a), xyz)
+        att = [self._attitude.get(k) for k in _ATTITUDE]
+        if all(a is not None and len(a) == len(ticks) for a in att):
+            self._poses("/world/vehicle_pose", ticks, t_s, xyz, np.radians(np.column_stack(att)),
+                        start)
+
+    def _poses(self, entity: str, ticks, t_s, xyz, rpy, start: int) -> None:
+        from scipy.spatial.transform import Rotation
+
+        n = len(ticks)
+        if n <= start:
+            return
+        rr = self.rr
+        # NED body attitude: yaw, pitch, roll about z, y', x'' (intrinsic ZYX)
+        quat = Rotation.from_euler("ZYX", rpy[start:n, ::-1]).as_quat()  # x, y, z, w
+        rr.send_columns(
+            entity,
+            indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[start:n], dtype=np.int64)),
+                     rr.TimeColumn("sim_time", duration=np.asarray(t_s[start:n]))],
+            columns=rr.Transform3D.columns(translation=np.asarray(xyz[start:n], dtype=float),
+                                           quaternion=quat),
+            recording=self.rec)
+        rr.log(f"{entity}/hull", rr.Boxes3D(half_sizes=[HULL_HALF_SIZES_M],
+                                            colors=[(255, 200, 0)]),
+               static=True, recording=self.rec)
 
     def _columns(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, make, values) -> None:
         start = self._sent.get(entity, 0)
@@ -123,8 +187,17 @@ class Timeline:
                recording=self.rec)
 
     def blueprint(self) -> None:
-        if self.enabled:
-            self.rr.send_blueprint(thesis_blueprint(), recording=self.rec)
+        """The layout (:func:`thesis_blueprint`) and the series' colours and names."""
+        if not self.enabled:
+            return
+        rr = self.rr
+        for path, rgb in COLOURS.items():
+            name = path.rsplit("/", 1)[1]
+            kind = "command" if "/cmd/" in path else "reference" if "/ref/" in path else \
+                "delivered" if "/actuators/" in path else "state"
+            rr.log(path, rr.SeriesLines(colors=[rgb], names=[f"{name} ({kind})"]), static=True,
+                   recording=self.rec)
+        rr.send_blueprint(thesis_blueprint(), recording=self.rec)
 
     def close(self) -> None:
         if self.enabled:
@@ -136,34 +209,51 @@ class Timeline:
 
 
 def thesis_blueprint():
-    """The viewer layout of the thesis's figures: Figs 7.2-7.5 as time series, Fig 7.6 in 3D,
-    then fins, thrust, bus and events."""
+    """The viewer layout of the thesis's figures: one panel each for Figs 7.2-7.5 (time series,
+    units in the panel names and the paths, depth drawn as -z so deeper is lower), Fig 7.6 in
+    3D (path and the hull box posed every tick), then fins and thrust (command vs delivered),
+    bus counters, compute and wait times, and events. The time panel opens on ``sim_time`` and
+    every series shows the whole mission (not the last seconds)."""
     import rerun.blueprint as rrb
 
+    whole = rrb.VisibleTimeRange("sim_time", start=rrb.TimeRangeBoundary.infinite(),
+                                 end=rrb.TimeRangeBoundary.infinite())
+
     def ts(name: str, *paths: str):
-        return rrb.TimeSeriesView(name=name, origin="/", contents=list(paths))
+        return rrb.TimeSeriesView(name=name, origin="/", contents=list(paths),
+                                  time_ranges=[whole])
 
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                ts("Fig 7.2 speed (m/s)", "/plant/state/u", "/autopilot/ref/u"),
-                ts("Fig 7.3 roll (deg)", "/plant/state/phi_deg"),
-                ts("Fig 7.4 heading (deg)", "/plant/state/psi_deg", "/autopilot/ref/psi_deg"),
-                ts("Fig 7.5 depth (m)", "/plant/state/z", "/autopilot/ref/depth"),
+                ts("Fig 7.2 speed u (m/s)", "/plant/state/u_m_s", "/autopilot/ref/u_m_s"),
+                ts("Fig 7.3 roll phi (deg)", "/plant/state/phi_deg"),
+                ts("Fig 7.3 roll rate p (deg/s)", "/plant/state/p_deg_s"),
+                ts("Fig 7.4 heading psi (deg)", "/plant/state/psi_deg",
+                   "/autopilot/ref/psi_deg"),
+                ts("Fig 7.5 depth: -z (m, up; deeper is lower)", "/plant/state/minus_z_m",
+                   "/autopilot/ref/minus_depth_m"),
+                ts("Fig 7.5 pitch theta (deg)", "/plant/state/theta_deg"),
             ),
             rrb.Vertical(
-                rrb.Spatial3DView(name="Fig 7.6 path", origin="/world"),
+                rrb.Spatial3DView(name="Fig 7.6 path and vehicle (m, NED)", origin="/world",
+                                  time_ranges=[whole]),
                 ts("fins (deg): command vs delivered", "/autopilot/cmd/delta_s_deg",
-                   "/autopilot/cmd/delta_r_deg", "/plant/actuators/delta_s_deg",
+                   "/plant/actuators/delta_s_deg", "/autopilot/cmd/delta_r_deg",
                    "/plant/actuators/delta_r_deg"),
-                ts("thrust (N): command vs delivered", "/autopilot/cmd/x_prop",
-                   "/plant/actuators/x_prop"),
-                ts("bus", "/plant/bus/**", "/autopilot/bus/**", "/autopilot/loop/**"),
+                ts("thrust X_prop (N): command vs delivered", "/autopilot/cmd/x_prop_n",
+                   "/plant/actuators/x_prop_n"),
+                ts("bus counters (frames)", "/plant/bus/frames_received",
+                   "/plant/bus/commands_rejected", "/autopilot/bus/**"),
+                ts("autopilot compute time (us)", "/autopilot/loop/**"),
+                ts("plant lockstep wait (ms)", "/plant/bus/lockstep_wait_ms"),
                 rrb.TextLogView(name="events", origin="/", contents=["/autopilot/events",
                                                                      "/plant/events"]),
             ),
         ),
-        collapse_panels=True,
+        rrb.TimePanel(timeline="sim_time", state="expanded"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 

@@ -1,23 +1,102 @@
-"""`hil view DIR`: the rerun viewer on a run folder (every process's .rrd, one recording).
+"""`hil view DIR`: the rerun viewer on a run folder (every process's .rrd, one recording);
+`hil view DIR --web`: rerun's web viewer served on 127.0.0.1 for a browser (no display needed).
 
 The viewer also serves gRPC for SDKs to connect to; rerun binds that to 0.0.0.0 unless told
 otherwise, so it is started with ``--bind 127.0.0.1`` (rerun-cli 0.41, the pinned version, has
 the option; a rerun without it refuses to start instead of listening on every interface).
+``--web`` runs ``rerun --serve-web`` (an HTTP server with the web viewer and a gRPC server that
+serves the recordings), both on loopback, on the ports asked for (0: free ports chosen by
+rerun), and prints the URL to open once rerun says it is listening.
 """
 
 from __future__ import annotations
 
+import re
 import shutil
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 #: where the viewer's gRPC server listens: loopback only
 BIND = "127.0.0.1"
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_URL = re.compile(r"connect at (http://\S+)")
 
 
-def view_command(run_dir: Path) -> list[str]:
+def _files(run_dir: Path) -> list[str]:
     files = sorted(str(p) for p in run_dir.glob("*.rrd"))
     if not files:
         raise FileNotFoundError(f"{run_dir}: no .rrd recordings (was the run made with rerun?)")
-    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
-    return [exe, "--bind", BIND, *files]
+    return files
+
+
+def rerun_exe() -> str:
+    return shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+
+
+def view_command(run_dir: Path) -> list[str]:
+    return [rerun_exe(), "--bind", BIND, *_files(run_dir)]
+
+
+def web_command(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> list[str]:
+    """``rerun --serve-web`` on loopback: the web viewer on ``web_port``, gRPC on
+    ``grpc_port`` (0: any free port)."""
+    for name, p in (("--web-port", web_port), ("--grpc-port", grpc_port)):
+        if not 0 <= int(p) <= 65535:
+            raise ValueError(f"{name} must be in 0..65535, got {p}")
+    return [rerun_exe(), "--bind", BIND, "--serve-web", "--web-viewer-port", str(int(web_port)),
+            "--port", str(int(grpc_port)), *_files(run_dir)]
+
+
+def web_url(line: str) -> str | None:
+    """The URL to open from a line of rerun's log ("... connect at http://...")."""
+    m = _URL.search(_ANSI.sub("", line))
+    if not m:
+        return None
+    # rerun names the gRPC server "localhost"; it listens on 127.0.0.1 only
+    return m.group(1).replace("localhost", BIND)
+
+
+def start_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0,
+              timeout_s: float = 60.0, env: dict | None = None) -> tuple[subprocess.Popen, str]:
+    """Start the web viewer; returns the process and the URL once rerun is listening (a
+    RuntimeError, the process stopped, when it does not say so within ``timeout_s``)."""
+    proc = subprocess.Popen(web_command(run_dir, web_port, grpc_port), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env)
+    deadline = time.monotonic() + timeout_s
+    seen: list[str] = []
+    assert proc.stdout is not None
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break  # rerun exited
+        seen.append(line)
+        url = web_url(line)
+        if url:
+            return proc, url
+    proc.terminate()
+    try:
+        proc.wait(5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    tail = _ANSI.sub("", "".join(seen[-10:]))
+    raise RuntimeError(f"rerun's web viewer did not start within {timeout_s:g} s:\n{tail}")
+
+
+def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
+    """`hil view DIR --web`: print the URL, serve until Ctrl-C (exit 0) or rerun exits."""
+    proc, url = start_web(run_dir, web_port, grpc_port)
+    print(f"web viewer: {url}  (Ctrl-C to stop)", flush=True)
+    try:
+        assert proc.stdout is not None
+        for _ in proc.stdout:  # keep reading so rerun never blocks on its log
+            pass
+        return proc.wait()
+    except KeyboardInterrupt:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        return 0

@@ -55,3 +55,195 @@ def test_the_viewer_listens_on_127_0_0_1(tmp_path):
     m = re.search(r"Listening for gRPC connections on (\S+):\d+", out)
     assert m, out[-2000:]
     assert m.group(1) == "127.0.0.1"
+
+
+# --- the recording's layout and entities (hil/recording.py), the web viewer (hil/view.py) ------
+
+CHUNK = re.compile(r"with (\d+) rows .*? - (/\S*) - data columns: \[([^\]]*)\]")
+
+
+def _timeline_run(tmp_path, n=200):
+    """A plant recording written the way the plant process writes it."""
+    import numpy as np
+
+    from hil.recording import Timeline
+
+    tl = Timeline("rec-test", tmp_path / "plant.rrd")
+    ticks = np.arange(n + 1)
+    t = ticks * 0.01
+    for name, v in (("u", 1.54 + 0 * t), ("z", 0.01 * ticks), ("phi_deg", 0 * t),
+                    ("theta_deg", np.sin(t)), ("psi_deg", 20 * t)):
+        tl.scalars(f"/plant/state/{name}", ticks, t, v)
+    tl.scalars("/plant/actuators/x_prop", ticks[:-1], t[:-1], 5 + 0 * t[:-1])
+    tl.points("/world/vehicle", ticks, t, np.column_stack([1.54 * t, 0 * t, 0.01 * ticks]))
+    tl.blueprint()
+    tl.close()
+    return n
+
+
+def _chunks(path):
+    exe = view_command(path.parent)[0]
+    if not Path(exe).exists():
+        pytest.skip(f"no rerun executable at {exe}")
+    r = subprocess.run([exe, "rrd", "print", str(path)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = ANSI.sub("", r.stdout + r.stderr)
+    rows: dict[str, int] = {}
+    cols: dict[str, set] = {}
+    for m in CHUNK.finditer(out):
+        rows[m.group(2)] = rows.get(m.group(2), 0) + int(m.group(1))
+        cols.setdefault(m.group(2), set()).update(c.strip() for c in m.group(3).split())
+    return out, rows, cols
+
+
+def test_recording_units_depth_up_pose_every_tick_and_colours(tmp_path):
+    n = _timeline_run(tmp_path)
+    out, rows, cols = _chunks(tmp_path / "plant.rrd")
+    # units in the paths; bare names gone
+    for p in ("/plant/state/u_m_s", "/plant/state/z_m", "/plant/actuators/x_prop_n"):
+        assert "Scalars:scalars" in cols[p], p
+    assert "/plant/state/u" not in rows and "/plant/state/z" not in rows
+    assert rows["/plant/state/minus_z_m"] >= n + 1  # depth drawn up = -z
+    # the pose on every tick, the hull a box of the REMUS's size
+    assert rows["/world/vehicle_pose"] == n + 1
+    assert "Transform3D:quaternion" in cols["/world/vehicle_pose"]
+    assert "Boxes3D:half_sizes" in cols["/world/vehicle_pose/hull"]
+    # command vs delivered styled apart; the blueprint stored beside the data
+    assert "SeriesLines:colors" in cols["/plant/actuators/x_prop_n"]
+    assert "Blueprint" in out
+
+
+def test_blueprint_panels_whole_mission_on_sim_time():
+    from hil.recording import COLOURS, HULL_HALF_SIZES_M, thesis_blueprint
+
+    bp = thesis_blueprint()
+    views = []
+
+    def walk(c):
+        for x in getattr(c, "contents", None) or []:
+            if hasattr(x, "class_identifier"):
+                views.append(x)
+            else:
+                walk(x)
+
+    walk(bp.root_container)
+    names = [str(v.name) for v in views]
+    for name in ("Fig 7.2 speed u (m/s)", "Fig 7.3 roll phi (deg)", "Fig 7.3 roll rate p (deg/s)",
+                 "Fig 7.4 heading psi (deg)", "Fig 7.5 depth: -z (m, up; deeper is lower)",
+                 "Fig 7.6 path and vehicle (m, NED)", "bus counters (frames)",
+                 "autopilot compute time (us)", "plant lockstep wait (ms)"):
+        assert name in names, name
+    # every plot and the 3D view show the whole mission on sim_time
+    for v in views:
+        if str(v.class_identifier) in ("TimeSeries", "3D"):
+            assert "VisibleTimeRanges" in v.properties, v.name
+    assert str(bp.time_panel.timeline) == "sim_time"
+    assert HULL_HALF_SIZES_M == pytest.approx((0.665, 0.095, 0.095))
+    for q in ("delta_s_deg", "delta_r_deg", "x_prop_n"):
+        assert COLOURS[f"/autopilot/cmd/{q}"] != COLOURS[f"/plant/actuators/{q}"]
+
+
+def _listeners(ports: set[int]) -> set[tuple[str, int]]:
+    """Every (address, port) listening on one of ``ports``."""
+    r = subprocess.run(["ss", "-ltnH"], capture_output=True, text=True, timeout=10)
+    got = set()
+    for line in r.stdout.splitlines():
+        host, _, port = line.split()[3].rpartition(":")
+        if int(port) in ports:
+            got.add((host, int(port)))
+    return got
+
+
+@pytest.fixture
+def web(tmp_path):
+    from hil.view import start_web
+
+    _timeline_run(tmp_path)
+    home = tmp_path / "home"
+    env = {**os.environ, "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
+           "XDG_DATA_HOME": str(home / ".local" / "share")}
+    exe = view_command(tmp_path)[0]
+    if not Path(exe).exists():
+        pytest.skip(f"no rerun executable at {exe}")
+    proc, url = start_web(tmp_path, env=env)
+    import threading
+
+    threading.Thread(target=lambda: proc.stdout.read(), daemon=True).start()  # drain its log
+    yield proc, url
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def test_web_viewer_serves_on_loopback_and_prints_the_url(web):
+    import shutil
+    import urllib.request
+
+    proc, url = web
+    assert url.startswith("http://127.0.0.1:") and "rerun%2Bhttp%3A%2F%2F127.0.0.1" in url
+    with urllib.request.urlopen(url, timeout=30) as r:
+        page = r.read().decode("utf-8", "replace")
+    assert r.status == 200 and "<html" in page.lower()
+    if shutil.which("ss"):  # the web server and the gRPC server: loopback only
+        from urllib.parse import unquote
+
+        ports = {int(p) for p in re.findall(r"127\.0\.0\.1:(\d+)", unquote(url))}
+        assert len(ports) == 2, url
+        seen = _listeners(ports)
+        assert {p for _, p in seen} == ports and all(h == "127.0.0.1" for h, _ in seen), seen
+
+
+@pytest.mark.slow
+def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
+    """The page under headless Chromium, screenshot after the viewer has loaded (a wrapper
+    page holds the load event back WAIT_S seconds), is not blank."""
+    import http.server
+    import shutil
+    import threading
+    import time
+
+    import numpy as np
+    from PIL import Image
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        pytest.skip("chromium absent (apt-get install chromium)")
+    _, url = web
+    wait_s = 25.0
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *a):
+            pass
+
+        def do_GET(self):
+            if self.path == "/hold":
+                time.sleep(wait_s)
+                body, kind = b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", "image/gif"
+            else:
+                body = (f'<html><body style="margin:0"><iframe src="{url}" style="border:0;'
+                        'width:100vw;height:100vh"></iframe><img src="/hold" '
+                        'style="display:none"></body></html>').encode()
+                kind = "text/html"
+            self.send_response(200)
+            self.send_header("Content-Type", kind)
+            self.end_headers()
+            self.wfile.write(body)
+
+    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    shot = tmp_path / "shot.png"
+    try:
+        subprocess.run([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                        "--enable-unsafe-swiftshader", f"--screenshot={shot}",
+                        "--window-size=1280,800", f"--user-data-dir={tmp_path / 'chrome'}",
+                        f"http://127.0.0.1:{srv.server_address[1]}/"],
+                       capture_output=True, timeout=150)
+    finally:
+        srv.shutdown()
+    img = np.asarray(Image.open(shot).convert("L"), dtype=float)
+    # the loaded viewer: panels and text, not the blank or "Loading" page
+    assert img.std() > 12.0, img.std()  # measured: blank 1.1, loading 6.1, loaded 20.8
+    assert len(np.unique(img)) > 16
