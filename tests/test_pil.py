@@ -261,28 +261,41 @@ def _fly(controllers: str) -> dict:
     return build_summary(tr, sc, "inproc")
 
 
-def test_table_7_2_closed_loop_fixed_has_the_c_fixed_trajectory(images):
-    pil = _fly("pil-fixed")
-    host = _fly("c-fixed")
+@pytest.fixture(scope="module")
+def flown(images):
+    """Table 7.2 in process on pil-fixed, c-fixed and pil-float: their summaries."""
+    return {c: _fly(c) for c in ("pil-fixed", "c-fixed", "pil-float")}
+
+
+def test_table_7_2_closed_loop_fixed_has_the_c_fixed_trajectory(images, flown):
+    pil, host = flown["pil-fixed"], flown["c-fixed"]
     assert pil["acceptance"]["passed"]
     assert pil["trajectory_sha256"] == host["trajectory_sha256"]
     t = pil["target"]
-    print("fixed", t["instructions_per_step"], t["time_per_step_us"])
     assert t["machine"] == "netduinoplus2" and t["variant"] == "fixed" and t["steps"] == 18000
     assert t["image_sha256"] == pt.sha256(images["fixed"])
     per = t["instructions_per_step"]
-    assert 0 < per["mean"] <= per["p99"] <= per["max"] <= BUDGET["fixed"]
-    assert t["within_budget"] and t["cpi_range"] == [1.0, 1.5]
+    assert 0 < per["mean"] <= per["p99"] <= per["max"]
+    assert t["cpi_range"] == [1.0, 1.5]
+    assert t["within_budget"] == (per["max"] <= BUDGET["fixed"])
     assert "target" not in host
 
 
-def test_table_7_2_closed_loop_float_passes(images):
-    s = _fly("pil-float")
+def test_table_7_2_closed_loop_float_passes(images, flown):
+    s = flown["pil-float"]
     assert s["acceptance"]["passed"], s["acceptance"]
     t = s["target"]
-    print("float", t["instructions_per_step"], t["time_per_step_us"])
     assert t["variant"] == "float" and t["image_sha256"] == pt.sha256(images["float"])
-    assert 0 < t["instructions_per_step"]["max"] <= BUDGET["float"]
+    assert 0 < t["instructions_per_step"]["mean"] <= t["instructions_per_step"]["max"]
+
+
+@pytest.mark.parametrize("variant", ("fixed", "float"))
+def test_instructions_per_step_within_the_target_budget(variant, flown):
+    """The budget of issue 10, max over the Table 7.2 mission on the target: fixed <= 3000,
+    float <= 1200 instructions per ap_step."""
+    t = flown[f"pil-{variant}"]["target"]
+    print(variant, t["instructions_per_step"], t["time_per_step_us"])
+    assert t["instructions_per_step"]["max"] <= BUDGET[variant], t["instructions_per_step"]
 
 
 # --- the target stops answering -------------------------------------------------------------
