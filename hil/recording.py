@@ -192,6 +192,8 @@ class Timeline:
             return
         rr = self.rr
         for path, rgb in COLOURS.items():
+            if path not in self._sent:  # each process styles its own series
+                continue
             name = path.rsplit("/", 1)[1]
             kind = "command" if "/cmd/" in path else "reference" if "/ref/" in path else \
                 "delivered" if "/actuators/" in path else "state"

@@ -279,14 +279,17 @@ def test_recordings_read_back_with_rerun(table, tmp_path):
         rec_ids.add(entry.recording_id)
         rows[name] = {}
         for ch in r.stream().to_chunks():
+            if not ch.timeline_names and ch.entity_path != "/world/path":
+                continue  # static styling (series colours and names), the hull box
             rows[name][ch.entity_path] = rows[name].get(ch.entity_path, 0) + ch.num_rows
             timelines.setdefault(ch.entity_path, set()).update(ch.timeline_names)
     assert len(rec_ids) == 1  # one recording, viewable together
     plant, ap = rows["plant.rrd"], rows["autopilot.rrd"]
-    assert plant["/plant/state/u"] == 501 and {"sim_time", "tick"} <= timelines["/plant/state/u"]
+    assert plant["/plant/state/u_m_s"] == 501
+    assert {"sim_time", "tick"} <= timelines["/plant/state/u_m_s"]
     assert plant["/world/vehicle"] == 501 and plant["/world/path"] == 1
     assert plant["/plant/actuators/delta_s_deg"] == 500
-    assert ap["/autopilot/cmd/delta_s_deg"] == 500 and ap["/autopilot/ref/depth"] == 500
+    assert ap["/autopilot/cmd/delta_s_deg"] == 500 and ap["/autopilot/ref/depth_m"] == 500
     assert ap["/autopilot/events"] >= 1  # the failsafe event
     assert RrdReader(tmp_path / "plant.rrd").blueprints()  # the thesis layout
 
