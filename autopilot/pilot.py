@@ -19,7 +19,8 @@ with a tick marker (protocol/README.md, "Lockstep protocol", steps 2, 4, 5 and 7
   with it (before the commands) says STOPPED.
 * **Status**: AP_Status carries the mode, the cause and :meth:`Pilot.error_flags` (sensor
   frames rejected since the last status, a stale sensor kind, fin or thrust feedback far from
-  the command the actuators were given, a unit saturated).
+  the command the actuators were given, a unit saturated, a sensed state refused as
+  implausible).
 
 Each step flies on the actuator feedback the node holds (``measured``, NaN where none came):
 the autopilot's integrators hold where the measured actuators cannot follow.
@@ -91,6 +92,7 @@ class Pilot:
         self._invalid_at_valid = dict.fromkeys(SENSOR_NAMES, 0)
         self._last_status_t = -math.inf
         self._invalid_at_status = 0  # sensor frames rejected up to the last status
+        self._implausible_at_status = 0  # states the autopilot refused, up to it
         self._stale: list[str] = []  # the kinds stale at the last check
         self.stopped = False  # the plant's end marker came: the status says STOPPED
 
@@ -202,6 +204,8 @@ class Pilot:
         sat = getattr(getattr(self.ap, "telemetry", None), "saturated", None) or {}
         if any(sat.values()):
             f |= ApErrorFlags.CMD_SATURATED
+        if getattr(self.ap, "implausible_count", 0) > self._implausible_at_status:
+            f |= ApErrorFlags.SENSOR_IMPLAUSIBLE
         return f
 
     def status(self, flags: ApErrorFlags | None = None) -> list[Packet]:
@@ -210,6 +214,7 @@ class Pilot:
         if flags is None:
             flags = self.error_flags()
         self._invalid_at_status = sum(self.node.invalid.values())
+        self._implausible_at_status = getattr(self.ap, "implausible_count", 0)
         mode = ApMode.STOPPED if self.stopped else self.ap.mode
         return self.node.status(int(mode), int(self.ap.failsafe_cause), int(flags),
                                 self.overruns)
@@ -249,6 +254,7 @@ class Pilot:
         self.node.cache.restart()
         self.node.forget_feedback()
         self._invalid_at_status = sum(self.node.invalid.values())
+        self._implausible_at_status = getattr(self.ap, "implausible_count", 0)
         self._stale = []
         self.stopped = False
         self.events.append({"tick": k, "t_s": t_s, "event": "plant restarted"})

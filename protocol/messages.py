@@ -71,14 +71,15 @@ class FailsafeCause(enum.IntEnum):
 
 
 class ApErrorFlags(enum.IntFlag):
-    """AP_Status.ErrorFlags bits (the DBC comment of the signal); bits 7..15 are reserved."""
+    """AP_Status.ErrorFlags bits (the DBC comment of the signal); bit 5 and bits 7..15 are
+    reserved."""
     NONE = 0
     E2E_REJECT = 1 << 0
     NAV_STALE = 1 << 1
     FIN_MISMATCH = 1 << 2
     THR_MISMATCH = 1 << 3
     CMD_SATURATED = 1 << 4
-    PARAM_ERROR = 1 << 5
+    # 1 << 5 reserved (was PARAM_ERROR: no in-flight parameter check sets it)
     SENSOR_IMPLAUSIBLE = 1 << 6  # a sensed value jumped beyond the vehicle's physics
 
 
@@ -92,17 +93,17 @@ class ActuatorState(enum.IntEnum):
 class NavState(enum.IntEnum):
     """NAV_Status.State."""
     OK = 0
-    INITIALIZING = 1
-    DEGRADED = 2
-    FAULT = 3
+    # 1 reserved (was INITIALIZING: the simulated navigation has no start-up phase)
+    DEGRADED = 2  # some sensor kind could not be sent
+    FAULT = 3  # none could
 
 
 class PlantState(enum.IntEnum):
     """SIM_Status.State."""
     RUNNING = 0
-    WAITING_LOCKSTEP = 1
-    PAUSED = 2
-    FAULT = 3
+    WAITING_LOCKSTEP = 1  # an answer timed out: the tick went out again
+    # 2 reserved (was PAUSED: the plant does not pause)
+    FAULT = 3  # the plant's state went non-finite
 
 
 # --- the CAN frames, SI units and radians ------------------------------------------------------

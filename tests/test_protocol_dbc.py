@@ -185,8 +185,8 @@ ENUMS = [
                                     "SPEED_LOW", "SENSOR_IMPLAUSIBLE"]),
     ("FIN_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
     ("THR_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
-    ("SIM_Status", "State", ["RUNNING", "WAITING_LOCKSTEP", "PAUSED", "FAULT"]),
-    ("NAV_Status", "State", ["OK", "INITIALIZING", "DEGRADED", "FAULT"]),
+    ("SIM_Status", "State", ["RUNNING", "WAITING_LOCKSTEP", "FAULT"]),
+    ("NAV_Status", "State", ["OK", "DEGRADED", "FAULT"]),
 ]
 
 
@@ -194,8 +194,8 @@ ENUMS = [
 def test_enum_value_tables(db, frame, signal, names):
     s = db.get_message_by_name(frame).get_signal_by_name(signal)
     assert [str(s.choices[k]) for k in sorted(s.choices)] == names
-    assert sorted(s.choices) == list(range(len(names)))
-    assert (s.minimum, s.maximum) == (0, len(names) - 1)
+    # values keep their numbers: one nothing sends is a reserved hole, not a renumbering
+    assert sorted(s.choices)[0] == 0 and (s.minimum, s.maximum) == (0, max(s.choices))
 
 
 def test_counts_and_flags_present(db):

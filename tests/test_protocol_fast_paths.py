@@ -387,7 +387,7 @@ def _random_status(rng: random.Random, hostile: bool) -> ApStatus:
         cause = rng.choice([0, 9, FailsafeCause.NONE, None])
     else:
         mode, cause = rng.choice(list(ApMode)), rng.choice(list(FailsafeCause))
-    flags = rng.choice([0, 0xFFFF, ApErrorFlags.E2E_REJECT | ApErrorFlags.PARAM_ERROR,
+    flags = rng.choice([0, 0xFFFF, ApErrorFlags.E2E_REJECT | ApErrorFlags.SENSOR_IMPLAUSIBLE,
                         rng.randrange(0x10000)] + ([0x10000, -1, True, 1.0] if hostile else []))
     return ApStatus(mode, cause, flags, _int(rng, 0xFFFF, hostile))
 

@@ -78,8 +78,9 @@ def _random_message(rng: random.Random, info):
             values[s.bind.field] = raw
         elif kind is Conversion.BOOL:
             values[s.bind.field] = bool(raw)
-        elif kind is Conversion.ENUM:
-            values[s.bind.field] = s.bind.enum_type(raw)
+        elif kind is Conversion.ENUM:  # a defined value (a reserved one is not a message)
+            valid = sorted(m.value for m in s.bind.enum_type)
+            values[s.bind.field] = s.bind.enum_type(raw if raw in valid else rng.choice(valid))
         else:
             tie = _tie(s, raw) if rng.random() < 0.2 and raw < s.raw_max else None
             if tie is not None:

@@ -1,5 +1,6 @@
 """The wire keeps its promises (issue 13 step 6): every mode, failsafe cause, state and error
-flag the DBC and the dialect define is produced by a code path, reached here without sockets
+flag the DBC and the dialect define is produced by a code path (the envelope's causes: its own
+tests; the values nothing could send are gone from DBC and enums), reached here without sockets
 (the pilot's and the plant node's own code, real packets through the CAN link), and the
 autopilot flies on the actuator feedback the plant's nodes send."""
 
@@ -148,6 +149,9 @@ def test_error_flags_say_what_went_wrong_since_the_last_status():
     assert _status(b.pilot).error_flags & ApErrorFlags.NAV_STALE
     b.ap.telemetry.saturated = {"surge": True}
     assert _status(b.pilot).error_flags & ApErrorFlags.CMD_SATURATED
+    b.ap.implausible_count = 1  # the autopilot refused a sensed state
+    assert _status(b.pilot).error_flags & ApErrorFlags.SENSOR_IMPLAUSIBLE
+    assert not _status(b.pilot).error_flags & ApErrorFlags.SENSOR_IMPLAUSIBLE  # once
 
 
 def test_feedback_far_from_the_command_sets_the_mismatch_flags():
@@ -235,3 +239,13 @@ def test_the_in_process_run_feeds_what_the_links_nodes_send_and_without_a_bus_no
     wire = Wire("can", 1 / DT)
     wire.to_autopilot(0, 0.0, plant)
     assert wire.measured() == pytest.approx([3.0, 0.0, 0.15, 0.0], abs=1e-4)
+
+
+def test_the_values_nothing_sends_are_gone_from_the_enums_and_the_dbc():
+    from protocol.can import dbc
+
+    assert [s.name for s in NavState] == ["OK", "DEGRADED", "FAULT"]
+    assert [s.name for s in PlantState] == ["RUNNING", "WAITING_LOCKSTEP", "FAULT"]
+    assert 1 << 5 not in [f.value for f in ApErrorFlags]  # reserved
+    body = dbc.DBC_PATH.read_text()
+    assert "INITIALIZING" not in body and "PAUSED" not in body and "PARAM_ERROR" not in body

@@ -138,13 +138,11 @@ extern "C" {
 #define TORK_THR_STATUS_STATE_FAULT_CHOICE (2u)
 
 #define TORK_NAV_STATUS_STATE_OK_CHOICE (0u)
-#define TORK_NAV_STATUS_STATE_INITIALIZING_CHOICE (1u)
 #define TORK_NAV_STATUS_STATE_DEGRADED_CHOICE (2u)
 #define TORK_NAV_STATUS_STATE_FAULT_CHOICE (3u)
 
 #define TORK_SIM_STATUS_STATE_RUNNING_CHOICE (0u)
 #define TORK_SIM_STATUS_STATE_WAITING_LOCKSTEP_CHOICE (1u)
-#define TORK_SIM_STATUS_STATE_PAUSED_CHOICE (2u)
 #define TORK_SIM_STATUS_STATE_FAULT_CHOICE (3u)
 
 /* Frame Names. */
@@ -809,7 +807,7 @@ struct tork_ap_status_t {
     uint8_t failsafe_cause;
 
     /**
-     * Bit set: bit0 E2E_REJECT (a received frame failed E2E since the last status), bit1 NAV_STALE, bit2 FIN_MISMATCH (feedback far from command), bit3 THR_MISMATCH, bit4 CMD_SATURATED, bit5 PARAM_ERROR, bit6 SENSOR_IMPLAUSIBLE (a sensed value jumped beyond the vehicle's physics since the last status); bits 7..15 reserved, 0.
+     * Bit set: bit0 E2E_REJECT (a received frame failed E2E since the last status), bit1 NAV_STALE, bit2 FIN_MISMATCH (feedback far from command), bit3 THR_MISMATCH, bit4 CMD_SATURATED, bit6 SENSOR_IMPLAUSIBLE (a sensed value jumped beyond the vehicle's physics since the last status); bit 5 and bits 7..15 reserved, 0.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
