@@ -68,6 +68,7 @@ CDEF_HEADERS = ("ap_reference.h", "ap_mixer.h", "control/ap_models.h", "control/
                 "host/ap_host.h")
 #: read for the cdef of the float and double builds only (ap_math_sin ... on ap_real_t)
 MATH_HEADER = "ap_math.h"
+GUIDANCE_HEADER = "ap_guidance.h"  # the double and float builds' (autopilot/guidance.py)
 #: the library's sources (the target builds all but host/)
 LIB_SOURCES = ("ap_fix.c", "ap_reference.c", "ap_mixer.c", "ap_autopilot.c",
                "control/ap_common.c", "control/ap_models.c", "control/ap_surge.c",
@@ -77,7 +78,7 @@ LIB_SOURCES = ("ap_fix.c", "ap_reference.c", "ap_mixer.c", "ap_autopilot.c",
 #: generated/ sources of the library (the defaults are added by load)
 GENERATED_SOURCES = ("ap_registry.c",)
 #: the double and float builds' sin, cos, tanh and fmod (+ - * / only; fixed has ap_fix.c)
-MATH_SOURCES = ("ap_math.c",)
+MATH_SOURCES = ("ap_math.c", "ap_guidance.c")  # and their waypoint guidance
 HOST_SOURCES = ("host/ap_host.c",)
 #: compile flags shared with firmware_c/CMakeLists.txt (AP_HOST_FLAGS there)
 COMPILE_FLAGS = ("-std=c11", "-O2", "-ffp-contract=off")
@@ -102,7 +103,7 @@ def cdef_text(variant: str) -> str:
     scalar, integ = SCALAR_TYPES[variant]
     out = [f"typedef {scalar} ap_scalar_t;", f"typedef {integ} ap_integ_t;",
            "typedef int32_t ap_fix_t;", "typedef int64_t ap_fix_acc_t;"]
-    math = () if variant == "c-fixed" else (MATH_HEADER,)
+    math = () if variant == "c-fixed" else (MATH_HEADER, GUIDANCE_HEADER)
     if math:
         out.append(f"typedef {scalar} ap_real_t;")
     sizes: dict[str, str] = {}
@@ -170,7 +171,7 @@ def load(variant: str) -> ModuleType:
     ffi.set_source(
         name,
         '#include "ap_autopilot.h"\n#include "host/ap_host.h"\n#include "ap_fix.h"\n'
-        '#include "ap_math.h"\n'
+        '#include "ap_math.h"\n#include "ap_guidance.h"\n'
         f'#include "{DEFAULTS}.h"\n',
         sources=[str(SRC_DIR / s) for s in LIB_SOURCES + HOST_SOURCES
                  + (() if variant == "c-fixed" else MATH_SOURCES)]

@@ -37,8 +37,9 @@ set(AP_LIB_SOURCES
   src/control/ap_roll.c src/control/ap_depth_cascaded.c src/control/ap_depth_switched.c
   src/control/ap_heading_cascaded.c src/control/ap_heading_sims.c
   generated/ap_registry.c generated/ap_defaults_table_7_2.c)
-# sin, cos, tanh and fmod of the double and float builds (+ - * / only; fixed has ap_fix.c)
-set(AP_MATH_SOURCES src/ap_math.c)
+# sin, cos, tanh and fmod of the double and float builds (+ - * / only; fixed has ap_fix.c),
+# and their line-of-sight waypoint guidance (the fixed build has none)
+set(AP_MATH_SOURCES src/ap_math.c src/ap_guidance.c)
 set(AP_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/src/control
     ${CMAKE_CURRENT_SOURCE_DIR}/generated)
 set(AP_VECTORS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors)
@@ -155,6 +156,10 @@ foreach(v double float fixed)
     target_compile_options(test_math_${v} PRIVATE ${AP_WARNINGS})
     target_link_libraries(test_math_${v} PRIVATE ap_testlib_${v})
     add_test(NAME ${v}.math COMMAND test_math_${v})
+    add_executable(test_guidance_${v} tests/test_guidance.c)
+    target_compile_options(test_guidance_${v} PRIVATE ${AP_WARNINGS})
+    target_link_libraries(test_guidance_${v} PRIVATE ap_testlib_${v})
+    add_test(NAME ${v}.guidance COMMAND test_guidance_${v})
   endif()
 
   add_executable(ap_bench_${v} bench/ap_bench.c)
