@@ -32,9 +32,12 @@
 #define LN2_Q30 ((int64_t)744261118)    /* ln(2) */
 #define TANH_ONE_FROM ((ap_fix_t)425984) /* 6.5: 1 - tanh(6.5) = 4.5e-6 < 0.5 LSB */
 
+/* a b in Q30, rounded; both |a|, |b| < 2^31 (every caller: Q30 values of magnitude <= 1
+ * and the coefficients), so the product is one 32 x 32 -> 64-bit multiply (SMULL on the
+ * target instead of a 64 x 64 one): the same value */
 static int64_t q30_mul(int64_t a, int64_t b)
 {
-    return ap_fix_round_shift(a * b, 30U);
+    return ap_fix_round_shift((int64_t)(int32_t)a * (int64_t)(int32_t)b, 30U);
 }
 
 /* sin and cos of r (Q30, |r| <= 0.8) in Q30 */
