@@ -25,9 +25,10 @@ TOOLS := \
   unshare:util-linux \
   ip:iproute2 \
   valgrind:valgrind \
-  chromium:chromium
+  chromium:chromium \
+  clang:clang,libclang-rt-14-dev
 
-.PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench \
+.PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench fuzz \
         summary clean mavproxy-venv
 
 $(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
@@ -116,6 +117,11 @@ mavproxy-venv: $(MAVPROXY_VENV)/bin/mavproxy.py
 $(MAVPROXY_VENV)/bin/mavproxy.py:
 	$(PYTHON) -m venv $(MAVPROXY_VENV)
 	$(MAVPROXY_VENV)/bin/pip install --quiet MAVProxy==1.8.75 pymavlink==2.4.50
+
+## fuzz: libFuzzer with ASan/UBSan on the C decoders and ap_step, 10^6 executions each
+## (firmware_c/fuzz/run.py; make test runs a two-second smoke of each in tests/test_fuzz.py)
+fuzz: setup
+	$(PY) firmware_c/fuzz/run.py --runs 1000000
 
 ## bench: speed and memory targets (measured, never asserted in tests); BASELINE=REV times REV beside
 bench: setup firmware-host

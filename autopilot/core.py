@@ -44,6 +44,10 @@ deeper than :data:`SUBMERGED_M` (SPEED_LOW; FS_SPEED_MIN = 0: off) enters the fa
 that cause; that tick already returns the safe setting (ticks does not count it). A
 non-finite value never trips it (the comparisons are false; the controllers count it).
 
+A command that comes out non-finite (finite but absurd inputs overflowing inside a
+controller, e.g. w = -1e156) enters the failsafe with NONFINITE and returns the safe setting:
+no non-finite command leaves ``step``.
+
 Plausibility (issue 14), checked next: a sensed state that moved further since the previous
 tick than the vehicle can (:data:`PLAUSIBLE_RATE` times the time between them plus
 :data:`PLAUSIBLE_TOL`; heading by the shorter way round; finite values only) enters the
@@ -330,6 +334,13 @@ class Autopilot:
         do = d_step(d_p, d_s, di, dt)
         ho = h_step(h_p, h_s, HeadingInput(psi, ref.psi_d, 0.0, v, r), dt)
         out = (so.x_prop_n, ro.k_prop_nm, do.delta_s, ho.delta_r)
+        fin = math.isfinite
+        if not (fin(out[0]) and fin(out[1]) and fin(out[2]) and fin(out[3])):
+            # finite but absurd inputs overflowed inside a controller (found by fuzzing):
+            # no non-finite command leaves the autopilot
+            self.enter_failsafe(FailsafeCause.NONFINITE)
+            self.telemetry.inputs = SAFE_INPUTS
+            return SAFE_INPUTS
         tm = self.telemetry
         tm.t_s, tm.u_ref, tm.u_ref_dot = t_s, self._u_ref, u_ref_dot
         tm.depth_ref, tm.psi_ref, tm.segment = ref.depth_d, ref.psi_d, ref.segment

@@ -322,37 +322,44 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
         run_depth(params, state, &di, &dout);
         run_heading(params, state, &hi, &ho);
 
-        out->x_prop_n = so.x_prop_n;
-        out->k_prop_nm = ro.k_prop_nm;
-        out->delta_s = dout.delta_s;
-        out->delta_r = ho.delta_r;
-        ap_mix(ho.delta_r, dout.delta_s, &out->fins);
-
-        ap_telemetry_t *tm = &state->telemetry;
-        tm->t_s = t_s;
-        tm->u_ref = u_ref;
-        tm->u_ref_dot = u_ref_dot;
-        tm->depth_ref = ref.depth_d;
-        tm->psi_ref = ref.psi_d;
-        tm->segment = ref.segment;
-        tm->theta_d = dout.theta_d;
-        tm->depth_mode = dout.mode;
-        tm->sigma = ho.sigma;
-        tm->saturated_surge = so.saturated;
-        tm->saturated_roll = ro.saturated;
-        tm->saturated_depth = dout.saturated;
-        tm->saturated_heading = ho.saturated;
-        tm->limited_x_prop_up = lim_x.up;
-        tm->limited_x_prop_down = lim_x.down;
-        tm->limited_delta_s_up = lim_ds.up;
-        tm->limited_delta_s_down = lim_ds.down;
-        tm->inputs[0] = out->x_prop_n;
-        tm->inputs[1] = out->k_prop_nm;
-        tm->inputs[2] = out->delta_s;
-        tm->inputs[3] = out->delta_r;
-        state->has_last_command = true;
-        for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-            state->last_command[i] = tm->inputs[i];
+        if (!(ap_is_finite(so.x_prop_n) && ap_is_finite(ro.k_prop_nm) &&
+              ap_is_finite(dout.delta_s) && ap_is_finite(ho.delta_r))) {
+            /* absurd finite inputs overflowed inside a controller: no non-finite command */
+            state->mode = AP_MODE_FAILSAFE;
+            state->failsafe_cause = AP_FAILSAFE_NONFINITE;
+            fail_safe_output(state, out);
+        } else {
+            out->x_prop_n = so.x_prop_n;
+            out->k_prop_nm = ro.k_prop_nm;
+            out->delta_s = dout.delta_s;
+            out->delta_r = ho.delta_r;
+            ap_mix(ho.delta_r, dout.delta_s, &out->fins);
+            ap_telemetry_t *tm = &state->telemetry;
+            tm->t_s = t_s;
+            tm->u_ref = u_ref;
+            tm->u_ref_dot = u_ref_dot;
+            tm->depth_ref = ref.depth_d;
+            tm->psi_ref = ref.psi_d;
+            tm->segment = ref.segment;
+            tm->theta_d = dout.theta_d;
+            tm->depth_mode = dout.mode;
+            tm->sigma = ho.sigma;
+            tm->saturated_surge = so.saturated;
+            tm->saturated_roll = ro.saturated;
+            tm->saturated_depth = dout.saturated;
+            tm->saturated_heading = ho.saturated;
+            tm->limited_x_prop_up = lim_x.up;
+            tm->limited_x_prop_down = lim_x.down;
+            tm->limited_delta_s_up = lim_ds.up;
+            tm->limited_delta_s_down = lim_ds.down;
+            tm->inputs[0] = out->x_prop_n;
+            tm->inputs[1] = out->k_prop_nm;
+            tm->inputs[2] = out->delta_s;
+            tm->inputs[3] = out->delta_r;
+            state->has_last_command = true;
+            for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+                state->last_command[i] = tm->inputs[i];
+            }
         }
     }
 }

@@ -40,7 +40,10 @@
  *      roll(phi, p), depth(z, depth_d, theta, q, w, u, delta_s limited up/down),
  *      heading(psi, psi_d, 0, v, r). Each saturates at its limit and handles non-finite input
  *      itself (last output held, its nan_count + 1).
- *   7. the fin mixer (ap_mixer.h), the telemetry, and the command kept for step 5.
+ *   7. a command that came out non-finite (absurd finite inputs overflowing in a
+ *      controller, e.g. w = -1e156; found by fuzzing) enters the failsafe with
+ *      AP_FAILSAFE_NONFINITE and gives the safe setting (telemetry other than inputs kept);
+ *      else the fin mixer (ap_mixer.h), the telemetry, and the command kept for step 5.
  *
  * Gains are designed in Python (autopilot/design.py) and arrive in ap_params_t (the binding
  * fills it; firmware_c/generated/ap_defaults_table_7_2.c is the target's copy). ap_params_t,
