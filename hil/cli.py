@@ -41,7 +41,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        args.quantize, {"surge": args.surge, "depth": args.depth,
                                        "heading": args.heading}, not args.no_plots,
                        args.fault, None if not args.no_progress else False, args.can_server,
-                       gcs=args.gcs)
+                       gcs=args.gcs, gcs_key=args.gcs_key)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -208,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a ground station (MAVLink 2, ArduSub modes; MAVProxy/QGC: "
                          "udpout:127.0.0.1:14550), repeatable; the host is the one place to "
                          "widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
+    rn.add_argument("--gcs-key", metavar="FILE",
+                    help="MAVLink 2 signing on the --gcs link: the key (64 hex digits) is read "
+                         "from FILE when it exists, and SETUP_SIGNING writes it there")
     rn.add_argument("--no-plots", action="store_true",
                     help="write no PNG plots (saves a few seconds)")
     rn.add_argument("--no-progress", action="store_true",

@@ -58,7 +58,8 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 out: str | None = None, controllers: str = "py", quantize: str | None = None,
                 choices: dict[str, str | None] | None = None, plots: bool = True,
                 faults: list[str] | None = None, progress: bool | None = None,
-                can_server: str = "hub", gcs: list[str] | None = None) -> int:
+                can_server: str = "hub", gcs: list[str] | None = None,
+                gcs_key: str | None = None) -> int:
     scenario = load_scenario(scenario_path).with_controllers(**(choices or {}))
     if transport == "auto":
         transport = best_transport()
@@ -73,6 +74,9 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
         except ValueError as exc:
             print(f"hil run: {exc}", file=sys.stderr)
             return 2
+    if gcs_key and not gcs:
+        print("hil run: --gcs-key signs a --gcs link: give --gcs too", file=sys.stderr)
+        return 2
     if transport == "inproc":
         if faults:
             print("hil run: faults act on the bus between processes: use --transport "
@@ -86,7 +90,7 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
             from hil.gcs import inproc_autopilot
 
             ap = inproc_autopilot(gcs, scenario, scenario_path, controllers, out_dir,
-                                  paced=mode == "realtime")
+                                  paced=mode == "realtime", key_file=gcs_key)
         try:
             tr = run_inproc(scenario, make_link(quantize, scenario), controllers, prog,
                             autopilot=ap)
@@ -108,7 +112,7 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
             if gcs:  # to the autopilot process (hil/gcs/runs.py)
                 from hil.gcs import process_args
 
-                extra = process_args(gcs, scenario, scenario_path, out_dir)
+                extra = process_args(gcs, scenario, scenario_path, out_dir, gcs_key)
             tr, summary, crashed = run_processes(scenario, transport, mode, out_dir,
                                                  controllers, faults or [], progress,
                                                  extra_autopilot=extra,

@@ -156,3 +156,40 @@ def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
     info = json.loads((tmp_path / "autopilot.json").read_text())
     assert info["gcs"]["urls"] == [url]
     assert mavutil.mode_string_v10(gcs.of("HEARTBEAT")[0]) == "AUTO"
+
+
+def test_hil_run_gcs_key_signs_the_link(tmp_path):
+    """``hil run --gcs-key FILE``: in process the endpoint signs with the key in FILE (every
+    heartbeat signed); across processes the autopilot gets ``--gcs-key``; without --gcs the
+    option is refused."""
+    from hil.cli import build_parser
+    from hil.gcs import process_args
+    from hil.run import run_command
+
+    key = bytes(range(7, 39))
+    key_file = tmp_path / "gcs.key"
+    key_file.write_text(key.hex() + "\n")
+    scen = str(SCEN / "smoke_10s.toml")
+    (port,) = free_udp_ports(1)
+    gcs = Listener(port)
+    gcs.c.setup_signing(key, sign_outgoing=True, link_id=3)
+    gcs.start()
+    try:
+        rc = run_command(scen, "inproc", out=str(tmp_path / "signed"), plots=False,
+                         progress=False, gcs=[f"udpout:127.0.0.1:{port}"],
+                         gcs_key=str(key_file))
+    finally:
+        gcs.stop.set()
+        gcs.join(5)
+        gcs.c.close()
+    assert rc == 0
+    hbs = gcs.of("HEARTBEAT")
+    assert hbs and all(m.get_signed() for m in hbs)
+    assert len(gcs.of("PARAM_VALUE")) == len(parameters()) + len(gcs_parameters())  # answered
+    args = build_parser().parse_args(["run", scen, "--gcs", "udpout:127.0.0.1:14550",
+                                      "--gcs-key", str(key_file)])
+    assert args.gcs_key == str(key_file)
+    extra = process_args(args.gcs, load_scenario(scen), scen, tmp_path / "p", args.gcs_key)
+    assert extra[-2:] == ["--gcs-key", str(key_file.resolve())]
+    assert run_command(scen, "inproc", out=str(tmp_path / "nogcs"), plots=False,
+                       progress=False, gcs_key=str(key_file)) == 2

@@ -239,12 +239,13 @@ def attach(urls: list[str], ap, gcs: GcsConfig, save_path: str | Path | None, ma
     return vehicle, GcsEndpoint(urls, GcsSession(vehicle, params), key_file=key_file)
 
 
-def attach_saved(urls: list[str], cfg: AutopilotConfig, schedule, path: str | Path, make
-                 ) -> tuple[Vehicle, GcsEndpoint]:
+def attach_saved(urls: list[str], cfg: AutopilotConfig, schedule, path: str | Path, make,
+                 key_file: str | Path | None = None) -> tuple[Vehicle, GcsEndpoint]:
     """:func:`attach` to an autopilot ``make`` builds from ``cfg`` with the parameters saved
-    in ``path`` over it (``[gcs]`` from there too); sets are saved back to ``path``."""
+    in ``path`` over it (``[gcs]`` from there too); sets are saved back to ``path``;
+    ``key_file``: signing as ``--gcs-key``."""
     cfg, gcs = load_saved(path, cfg, GcsConfig())
-    return attach(urls, make(cfg, schedule), gcs, path, make)
+    return attach(urls, make(cfg, schedule), gcs, path, make, key_file)
 
 
 def seed(path: str | Path, cfg: AutopilotConfig, gcs_table) -> Path:

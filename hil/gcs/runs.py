@@ -5,7 +5,8 @@ run folder's ``gcs_params.toml``, seeded from the scenario (its ``[autopilot]`` 
 its ``[gcs]`` table: the effective scenario the processes read has no ``[gcs]``); a set lands
 there. In process the same endpoint polls before every step of the in-process loop; with
 ``--mode realtime`` the loop is paced to the wall clock (a ground station then sees the
-mission at its own speed), else it runs as fast as it computes.
+mission at its own speed), else it runs as fast as it computes. ``--gcs-key FILE`` signs the
+link (the autopilot process's ``--gcs-key``; in process the same endpoint option).
 """
 
 from __future__ import annotations
@@ -50,19 +51,22 @@ def _seed(urls: list[str], scenario, scenario_path: str, out_dir: Path) -> Path:
                 load_scenario_doc(scenario_path).get("gcs"))
 
 
-def process_args(urls: list[str], scenario, scenario_path: str, out_dir: Path) -> list[str]:
+def process_args(urls: list[str], scenario, scenario_path: str, out_dir: Path,
+                 key_file: str | Path | None = None) -> list[str]:
     """The autopilot process's arguments for ``urls`` (module docstring)."""
     path = _seed(urls, scenario, scenario_path, out_dir)
-    return [x for u in urls for x in ("--gcs", u)] + ["--gcs-params", str(path)]
+    key = ["--gcs-key", str(Path(key_file).resolve())] if key_file else []
+    return [x for u in urls for x in ("--gcs", u)] + ["--gcs-params", str(path)] + key
 
 
 def inproc_autopilot(urls: list[str], scenario, scenario_path: str, controllers: str,
-                     out_dir: Path, paced: bool = False) -> Polled:
+                     out_dir: Path, paced: bool = False,
+                     key_file: str | Path | None = None) -> Polled:
     """The in-process runner's autopilot with the GCS endpoint on ``urls`` (close it with
     ``.endpoint.close()``)."""
     from autopilot.factory import make_autopilot
 
     path = _seed(urls, scenario, scenario_path, out_dir)
     vehicle, endpoint = attach_saved(urls, scenario.autopilot, scenario.schedule, path,
-                                     lambda c, s: make_autopilot(c, s, controllers))
+                                     lambda c, s: make_autopilot(c, s, controllers), key_file)
     return Polled(vehicle, endpoint, paced)
