@@ -14,7 +14,7 @@ import sys
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from hil.reports.reproduce import main_reproduce
 
-    return main_reproduce(args.json, doc=not args.no_doc)
+    return main_reproduce(args.json, doc=args.write_doc)
 
 
 def check_out_dir(out: str | None) -> str | None:
@@ -165,7 +165,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("reproduce", help="recompute the thesis's numbers and compare")
     rp.add_argument("--json", metavar="FILE", help="also write the records as JSON")
-    rp.add_argument("--no-doc", action="store_true", help="do not rewrite docs/reproduction.md")
+    rp.add_argument("--write-doc", action="store_true",
+                    help="also rewrite the tracked docs/reproduction.md (default: print only)")
+    rp.add_argument("--no-doc", action="store_true",
+                    help="print only, do not rewrite docs/reproduction.md (the default now; "
+                         "kept for old scripts)")
     rp.set_defaults(fn=_cmd_reproduce)
 
     import hil.pil  # noqa: F401  (registers --controllers pil-float, pil-fixed)
@@ -219,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     cp = sub.add_parser("compare", help="the thesis's comparisons, Fig 5.7 and Fig 6.6")
     cp.add_argument("--out", metavar="DIR", help="output folder (default runs/compare)")
-    cp.add_argument("--which", choices=("all", "fig5.7", "fig6.6"), default="all")
+    cp.add_argument("--which", choices=("all", "fig5.7", "fig6.6"), default="all",
+                    help="which comparison to fly and plot (default all)")
     cp.set_defaults(fn=_cmd_compare)
 
     vw = sub.add_parser("view", help="open the rerun viewer on a run folder (--web: in a "
@@ -266,17 +271,20 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("scenario", help="scenario file, e.g. hil/scenarios/table_7_2.toml")
     mc.add_argument("--uncertainty", required=True, metavar="FILE",
                     help="uncertainty file, e.g. hil/uncertainty/remus_default.toml")
-    mc.add_argument("--runs", type=int, default=100, metavar="N")
+    mc.add_argument("--runs", type=int, default=100, metavar="N",
+                    help="missions to fly (default 100)")
     mc.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler "
                     "(tcp://HOST:PORT); default: a LocalCluster of one worker per core")
     mc.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers "
                     "(default: one per core)")
-    mc.add_argument("--controllers", choices=CONTROLLERS, default="c-double")
+    mc.add_argument("--controllers", choices=CONTROLLERS, default="c-double",
+                    help="controller implementation (default c-double)")
     mc.add_argument("--engine", choices=("auto", "sil", "python"), default="auto",
                     help="sil: the whole mission in C (hil/sil); python: the in-process "
                     "loop (hil/inproc.py); auto: sil for C controllers")
     for axis in registry.selector_axes():
-        mc.add_argument(f"--{axis}", choices=registry.choices(axis))
+        mc.add_argument(f"--{axis}", choices=registry.choices(axis),
+                        help=f"the base {axis} controller (default: the scenario's)")
     mc.add_argument("--pair", action="append", metavar="AXIS=CHOICE", help="an alternative "
                     "flown on the same draws (repeatable; default depth=cascaded_pid and "
                     "heading=cascaded)")
@@ -285,7 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default 10; a resumed campaign keeps its own)")
     mc.add_argument("--out", metavar="DIR", help="output folder (default runs/mc-NAME); "
                     "the same folder resumes")
-    mc.add_argument("--no-progress", action="store_true")
+    mc.add_argument("--no-progress", action="store_true",
+                    help="print no progress lines")
     mc.set_defaults(fn=_cmd_montecarlo)
 
     vs = sub.add_parser("vcan-shell", help="run a command in a user-mode Linux guest whose "
@@ -296,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "its status (124: timeout, 125: the guest failed, e.g. no vcan0).")
     vs.add_argument("--timeout", type=float, default=3600.0, metavar="S",
                     help="kill the guest after S seconds, boot included (default 3600)")
-    vs.add_argument("argv", nargs=argparse.REMAINDER, metavar="-- COMMAND...")
+    vs.add_argument("argv", nargs=argparse.REMAINDER, metavar="-- COMMAND...",
+                    help="the command to run in the guest, after --")
     vs.set_defaults(fn=_cmd_vcan_shell)
     return ap
 

@@ -62,7 +62,9 @@ def acceptance(tr: Trajectory, scenario: Scenario, rows: list[dict]) -> dict[str
 
     def check(name: str, value: float, limit: float) -> None:
         ok = bool(math.isfinite(value) and abs(value) <= limit)
-        checks.append({"name": name, "value": float(value), "limit": float(limit), "passed": ok})
+        # the names say |x|: the value is the magnitude (the signed errors: "segments")
+        checks.append({"name": name, "value": float(abs(value)), "limit": float(limit),
+                       "passed": ok})
 
     n_segments = len(scenario.schedule.segments)
     for i, r in enumerate(rows):
@@ -135,7 +137,7 @@ def summary_markdown(s: dict[str, Any]) -> str:
         f"Trajectory sha256 `{s['trajectory_sha256']}`",
         "",
         "| segment | depth ref (m) | heading ref (deg) | depth err (m) | heading err (deg) | "
-        "roll (deg) | u err (m/s) | depth overshoot (m) |",
+        "\\|roll\\| (deg) | u err (m/s) | depth overshoot (m) |",
         "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in s["segments"]:
@@ -146,7 +148,8 @@ def summary_markdown(s: dict[str, Any]) -> str:
             f"{r['depth_overshoot_m']:.3f} |")
     lines += ["", "| check | value | limit | passed |", "|---|---:|---:|---|"]
     for c in acc["checks"]:
-        lines.append(f"| {c['name']} | {c['value']:.4g} | {c['limit']:.4g} | "
+        name = c["name"].replace("|", "\\|")  # |x| inside a table cell
+        lines.append(f"| {name} | {c['value']:.4g} | {c['limit']:.4g} | "
                      f"{'yes' if c['passed'] else '**no**'} |")
     if "error" in s:
         lines += ["", f"Run ended early: {s['error']}"]
@@ -163,13 +166,14 @@ def format_console(s: dict[str, Any]) -> str:
            f"{s['sim_time_s']:.0f} s sim in {s['wall_time_s']:.2f} s "
            f"(x{s['real_time_factor'] or 0:.0f}), acceptance "
            f"{'PASSED' if acc['passed'] else 'FAILED'}",
-           f"{'segment':>12s} {'z_ref':>6s} {'psi_ref':>7s} {'dz_end':>8s} {'dpsi_end':>8s} "
-           f"{'roll':>7s} {'du_end':>8s} {'overshoot':>9s}"]
+           f"{'segment (s)':>12s} {'z_ref m':>8s} {'psi_ref deg':>11s} {'dz_end m':>9s} "
+           f"{'dpsi_end deg':>12s} {'|roll| deg':>10s} {'du_end m/s':>10s} "
+           f"{'overshoot m':>11s}"]
     for r in s["segments"]:
-        out.append(f"{r['t0']:5g}-{r['t1']:<5g}s {r['depth_ref_m']:6g} {r['heading_ref_deg']:7g} "
-                   f"{r['depth_error_end_m']:+8.4f} {r['heading_error_end_deg']:+8.4f} "
-                   f"{r['roll_abs_end_deg']:7.4f} {r['surge_error_end_m_s']:+8.4f} "
-                   f"{r['depth_overshoot_m']:9.3f}")
+        out.append(f"{r['t0']:5g}-{r['t1']:<5g}s {r['depth_ref_m']:8g} "
+                   f"{r['heading_ref_deg']:11g} {r['depth_error_end_m']:+9.4f} "
+                   f"{r['heading_error_end_deg']:+12.4f} {r['roll_abs_end_deg']:10.4f} "
+                   f"{r['surge_error_end_m_s']:+10.4f} {r['depth_overshoot_m']:11.3f}")
     for c in acc["checks"]:
         if not c["passed"]:
             out.append(f"  FAILED: {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
