@@ -180,3 +180,37 @@ def test_a_flooder_is_throttled_and_dropped_never_the_reader():
     finally:
         for s in (plant, autopilot, flooder):
             s.close()
+
+
+def test_dropping_a_sender_keeps_a_half_sent_record_whole():
+    """A dropped sender's frames leave the others' queues, except the piece at the head,
+    which may be half on the wire: cutting it would shift every later record."""
+    from hil.transports.canhub import _Client
+
+    srv = HubServer(0, silent_timeout_s=None)
+    pairs = [socket.socketpair() for _ in range(2)]
+    try:
+        clients = []
+        for hub_side, _peer in pairs:
+            hub_side.setblocking(False)
+            c = _Client(f"pair:{hub_side.fileno()}", time.monotonic())
+            srv.clients[hub_side] = c
+            srv._conn_of[c] = hub_side
+            srv._by_fd[hub_side.fileno()] = hub_side
+            srv.poller.register(hub_side.fileno(), 0)
+            clients.append(c)
+        reader, sender = clients
+        recs = b"".join(_record(i) for i in range(5))
+        srv._add(reader, sender, memoryview(recs[:72])[5:])  # 5 bytes already sent
+        srv._add(reader, sender, recs[72:])
+        srv._drop(pairs[1][0])
+        assert reader.tx_len == 72 - 5 and reader.tx_by_src == {sender: 67}
+        srv._flush(pairs[0][0])
+        pairs[0][1].settimeout(2.0)
+        assert pairs[0][1].recv(4096) == recs[5:72]  # the record completed, nothing after
+        assert not reader.tx and not reader.tx_by_src
+    finally:
+        srv.close()
+        for a, b in pairs:
+            a.close()
+            b.close()

@@ -244,10 +244,16 @@ class HubServer:
             self._conn_of.pop(c, None)
             with contextlib.suppress(OSError, ValueError):
                 self.poller.unregister(fd)
-            for other in self.clients.values():  # its frames waiting for others go too
-                if other.tx_by_src.pop(c, None) is not None:
-                    kept = deque(p for p in other.tx if p[0] is not c)
+            for other in self.clients.values():  # its frames waiting for others go too,
+                if c in other.tx_by_src:  # but the head piece, which may be half sent
+                    head = other.tx[0]
+                    kept = deque(p for p in other.tx if p[0] is not c or p is head)
                     other.tx, other.tx_len = kept, sum(len(p[1]) for p in kept)
+                    left = sum(len(p[1]) for p in kept if p[0] is c)
+                    if left:
+                        other.tx_by_src[c] = left
+                    else:
+                        del other.tx_by_src[c]
                 self._unpause(other, c)
             for src in list(self.clients.values()):
                 self._unpause(src, c)
@@ -309,7 +315,7 @@ class HubServer:
         if time.monotonic() - max(c.drained_at, c.backlog_since) > DRAIN_WINDOW_S:
             return  # it does not read: nobody is paused for it (the bound or the time-out)
         top = max(c.tx_by_src, key=c.tx_by_src.__getitem__)
-        if c in top.paused_by:
+        if c in top.paused_by or top not in self._conn_of:  # (a dropped sender's last piece)
             return
         if not top.paused_by:
             top.pauses += 1
