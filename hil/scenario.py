@@ -27,6 +27,7 @@ from autopilot.config import (
     parse_autopilot,
     parse_references,
 )
+from autopilot.gcs.settings import parse_gcs
 from autopilot.params import values
 from autopilot.reference import Schedule
 from autopilot.vehicle_model import load_design_model
@@ -166,7 +167,8 @@ def load_scenario(path: str | Path) -> Scenario:
     where = str(path)
     doc = load_scenario_doc(path)
     _check_keys(doc, {"scenario", "autopilot", "references", "initial_state", "plant",
-                      "acceptance"}, "top level", where)
+                      "acceptance", "gcs"}, "top level", where)
+    parse_gcs(doc.get("gcs"), where)  # the ground station's own (autopilot/gcs/settings.py)
     sc = doc.get("scenario", {})
     _check_keys(sc, {"name", "duration_s"}, "scenario", where)
     name = sc.get("name", path.stem)

@@ -189,6 +189,9 @@ def test_in_process_polling_and_pacing():
         def poll(self, now_s):
             self.polls.append(now_s)
 
+        def hold_for_arm(self):
+            self.polls.append("hold")
+
     class Vehicle:
         telemetry = "tm"
 
@@ -201,7 +204,8 @@ def test_in_process_polling_and_pacing():
     out = [ap.step_values(k * 0.05, [0.0] * 12) for k in range(5)]
     wall = time.monotonic() - t0
     assert [o[0] for o in out] == [k * 0.05 for k in range(5)] and ap.telemetry == "tm"
-    assert len(ep.polls) == 5 and wall >= 0.2 - 1e-3  # paced: sim time on the wall clock
+    assert ep.polls[0] == "hold" and ep.polls.count("hold") == 1  # the first step only
+    assert len(ep.polls) == 6 and wall >= 0.2 - 1e-3  # paced: sim time on the wall clock
     fast = Polled(Vehicle(), Endpoint())
     t0 = time.monotonic()
     for k in range(5):

@@ -32,6 +32,12 @@ class GcsConfig:
         True, "GCS_ARM_START", "", None, None,
         f"{_C}: a scenario flies its mission as it always did; false waits for an arm command",
         "armed in AUTO at the first tick", in_flight=False)
+    arm_wait_s: float = param(
+        0.0, "GCS_ARM_WAIT", "s", 0.0, 18.0,
+        f"{_C}: below the plant's 20 s start timeout (plant-server --start-timeout-s)",
+        "lockstep, GCS_ARM_START off: the first tick waits this long for an arm "
+        "(a mission uploaded and started by commands then flies from t = 0; 0: no wait)",
+        in_flight=False)
     gcs_loss_s: float = param(
         5.0, "FS_GCS_TIMEOUT", "s", 0.0, 120.0,
         "ArduSub FS_GCS_ENABLE / FS_GCS_TIMEOUT (5 s)",

@@ -164,6 +164,23 @@ class GcsEndpoint:
         for out in self.session.poll(now_s, sensors_fresh):
             self._send(self.conns, out)
 
+    def hold_for_arm(self, sensors_fresh: bool = True, poll_s: float = 0.005) -> bool:
+        """Before a lockstep run's first step, with GCS_ARM_START false and GCS_ARM_WAIT > 0:
+        poll the link until the vehicle is armed (a GCS uploads a mission, arms it, sets AUTO)
+        or GCS_ARM_WAIT passes; the plant waits for that first answer (its start timeout
+        must be longer), so a mission started by commands flies from t = 0 as the scenario's
+        would. True when it waited and the vehicle was armed."""
+        v = self.session.vehicle
+        wait_s = v.gcs.arm_wait_s
+        if v.armed or v.gcs.arm_at_start or wait_s <= 0.0:
+            return False
+        t_end = time.monotonic() + wait_s
+        while not v.armed and (now := time.monotonic()) < t_end:
+            self.poll(now, sensors_fresh)
+            time.sleep(poll_s)
+        self.counts["arm_waits"] += 1
+        return v.armed
+
     def close(self, events: list | None = None, final: bool = True) -> None:
         """The final heartbeat and text to every GCS, then the sockets; the vehicle's events
         (arming, modes, parameter sets) appended to ``events``."""

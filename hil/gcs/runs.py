@@ -27,11 +27,15 @@ class Polled:
     def __init__(self, vehicle, endpoint, paced: bool = False) -> None:
         self.vehicle, self.endpoint, self.paced = vehicle, endpoint, paced
         self._t0: float | None = None
+        self._first = True
 
     def __getattr__(self, name: str):  # telemetry, nan_count, mode, ...
         return getattr(self.__dict__["vehicle"], name)
 
     def step_values(self, t_s: float, st, measured=None):
+        if self._first:  # GCS_ARM_WAIT: the first step waits for an arm (GcsEndpoint)
+            self._first = False
+            self.endpoint.hold_for_arm()
         now = time.monotonic()
         if self.paced:
             if self._t0 is None:
@@ -64,6 +68,7 @@ def inproc_autopilot(urls: list[str], scenario, scenario_path: str, controllers:
                      key_file: str | Path | None = None) -> Polled:
     """The in-process runner's autopilot with the GCS endpoint on ``urls`` (close it with
     ``.endpoint.close()``)."""
+    import hil.cbinding  # noqa: F401  (registers the C variants)
     from autopilot.factory import make_autopilot
 
     path = _seed(urls, scenario, scenario_path, out_dir)

@@ -170,7 +170,10 @@ class AutopilotProcess:
     # --- one control step ----------------------------------------------------------------------
     def _step(self, k: int, t_s: float, lockstep: bool, jitter: float = 0.0) -> None:
         if self.gcs is not None:  # commands and parameter sets take effect at this step
-            self.gcs.poll(time.monotonic(), not self.node.stale(t_s, self.args.sensor_timeout_s))
+            fresh = not self.node.stale(t_s, self.args.sensor_timeout_s)
+            if lockstep and self.rec.count == 0:  # GCS_ARM_WAIT (hil/gcs/endpoint.py)
+                self.gcs.hold_for_arm(fresh)
+            self.gcs.poll(time.monotonic(), fresh)
         timed = not lockstep or self.rec.count % COMPUTE_TIMED_EVERY == 0
         c0 = time.perf_counter() if timed else 0.0
         pilot = self.pilot
