@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from test_gcs_mission import upload, vehicle
 from test_gcs_protocol import Gcs, fly, replies
@@ -103,6 +104,16 @@ def test_square_of_four_waypoints_at_5_m_each_reached_within_the_radius():
         assert abs(st[2] - depth) < 0.2, (seq, st[:3])
     assert current[0] == 2 and current[-1] == 0 and sorted(set(current) - {0}) == [2, 3, 4, 5]
     assert v.waypoints.done
+    # downloaded after the flight: the items as uploaded
+    (count,) = replies(s.handle(g(g.mav.mission_request_list_encode(1, 1, 0)), 101.0))
+    back = []
+    for i in range(count.count):
+        (m,) = replies(s.handle(g(g.mav.mission_request_int_encode(1, 1, i, 0)), 101.0))
+        back.append(Item(m.command, m.frame, m.param1, m.param2, m.param3, m.param4, m.x, m.y,
+                         m.z))
+    f32 = [(b.command, b.frame, float(np.float32(b.param2)), b.x, b.y, b.z) for b in back]
+    assert f32[1:] == [(a.command, a.frame, float(np.float32(a.param2)), a.x, a.y, a.z)
+                       for a in items[1:]]
 
 
 def test_global_frames_about_the_documented_home():

@@ -233,7 +233,8 @@ class MissionServer:
         if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             if not 0 <= msg.seq < len(v.mission_items):
                 return [(True, self.ack(partner, M.MAV_MISSION_INVALID_SEQUENCE))]
-            current = v.segment_seq[v.segment()] if v.segment_seq else 0
+            seg = v.segment()
+            current = v.segment_seq[seg] if seg < len(v.segment_seq) else 0
             return [(True, item_message(msg.seq, v.mission_items[msg.seq], current, partner))]
         if kind == "MISSION_CLEAR_ALL":
             if v.armed:

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot import guidance
+from autopilot.gcs.paramproto import decimal32
 from autopilot.gcs.settings import GcsConfig
 from autopilot.reference import Schedule, Segment
 from protocol.generated import mavlink_tork as M
@@ -59,13 +60,14 @@ def ned_of(it, gcs: GcsConfig) -> tuple[float, float, float]:
     """The NED position (m) of a NAV_WAYPOINT item (module docstring)."""
     from autopilot.gcs.mission import MissionError  # mission imports this module
     if it.frame == M.MAV_FRAME_LOCAL_NED:
-        return it.x / _LOCAL_SCALE, it.y / _LOCAL_SCALE, float(it.z)
+        return it.x / _LOCAL_SCALE, it.y / _LOCAL_SCALE, decimal32(it.z)
     if it.frame in _GLOBAL_AMSL or it.frame in _GLOBAL_REL:
         lat0 = math.radians(gcs.home_lat_deg)
         north = math.radians(it.x / 1e7 - gcs.home_lat_deg) * EARTH_RADIUS_M
         east = math.radians(it.y / 1e7 - gcs.home_lon_deg) * EARTH_RADIUS_M * \
             max(math.cos(lat0), 1e-6)
-        depth = gcs.home_alt_m - it.z if it.frame in _GLOBAL_AMSL else -it.z
+        z = decimal32(it.z)
+        depth = gcs.home_alt_m - z if it.frame in _GLOBAL_AMSL else -z
         return north, east, float(depth)
     raise MissionError(f"NAV_WAYPOINT frame {it.frame} not flown (LOCAL_NED or GLOBAL)",
                        M.MAV_MISSION_UNSUPPORTED_FRAME)
@@ -82,7 +84,7 @@ def waypoints_from_items(items: list, gcs: GcsConfig) -> WaypointMission:
         if not all(map(math.isfinite, (it.param1, it.param2, it.param3, it.param4, it.z))):
             raise MissionError(f"item {i}: non-finite value", M.MAV_MISSION_ERROR)
         if it.command == M.MAV_CMD_DO_CHANGE_SPEED:
-            u = float(it.param2)
+            u = decimal32(it.param2)  # 1.54 as written, not its float32 (as a schedule's)
             if not 0.0 <= u <= 3.0:
                 raise MissionError(f"item {i}: speed {u} m/s outside [0, 3]",
                                    M.MAV_MISSION_INVALID_PARAM2)
