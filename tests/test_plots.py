@@ -123,3 +123,24 @@ def test_path_3d_to_scale_with_start_and_end(figures):
     xs, ys, zs = line.get_data_3d()
     ranges = np.array([np.ptp(xs), np.ptp(ys), np.ptp(zs)])
     np.testing.assert_allclose(aspect / aspect.max(), ranges / ranges.max(), rtol=1e-6)
+
+
+def test_compare_legend_names_the_speed_unit_outside_the_axes(tmp_path, monkeypatch):
+    from hil.reports import compare
+
+    tr = Trajectory.allocate(100, 0.1)
+    tr.state[:, 2] = np.linspace(0, 1, 101)
+    rows = [{"trajectory": tr, "metrics": {"label": "switched, u0 = 1.54"}},
+            {"trajectory": tr, "metrics": {"label": "cascaded PD/P, u0 = 2.5"}}]
+    kept = []
+    monkeypatch.setattr(plt, "close", lambda fig: kept.append(fig))
+    compare._plot(rows, "depth", 1.0, tmp_path / "c.png", "t")
+    (fig,) = kept
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "switched, u0 = 1.54 m/s" in texts and "cascaded PD/P, u0 = 2.5 m/s" in texts
+    r = fig.canvas.get_renderer()
+    assert ax.get_legend().get_window_extent(r).x0 >= ax.get_window_extent(r).x1
+    assert Image.open(tmp_path / "c.png").size == (1440, 720)
+    plt.close(fig)

@@ -179,21 +179,25 @@ def _plot(rows: list[dict], axis: str, ref: float, path: Path, title: str) -> No
     import matplotlib
 
     matplotlib.use("Agg")
+    import re
+
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4), dpi=110)
+    fig, ax = plt.subplots(figsize=(12, 6), dpi=120)  # as hil/plots.py: reads on a laptop
     for r in rows:
         tr: Trajectory = r["trajectory"]
         y = tr.state[:, 2] if axis == "depth" else np.degrees(np.unwrap(tr.state[:, 5]))
-        ax.plot(tr.t, y, label=r["metrics"]["label"])
-    ax.axhline(ref, color="k", ls="--", lw=0.8)
+        # the unit in the legend ("u0 = 1.54 m/s"); the label itself stays the docs' key
+        ax.plot(tr.t, y, label=re.sub(r"u0 = ([0-9.]+)", r"u0 = \1 m/s", r["metrics"]["label"]))
+    ax.axhline(ref, color="k", ls="--", lw=0.8,
+               label=f"reference ({'m' if axis == 'depth' else 'deg'})")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("z (m, down)" if axis == "depth" else "psi (deg)")
     if axis == "depth":
         ax.invert_yaxis()
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
