@@ -1,5 +1,6 @@
-"""Build the autopilot implementation a run asks for: the Python mirror, a C build, or one
-registered by a package above (``hil.pil`` registers its processor-in-the-loop builds).
+"""Build the autopilot implementation a run asks for: the Python mirror, or one registered by
+a package above (``hil.cbinding`` registers the C builds c-double, c-float and c-fixed,
+``hil.pil`` its processor-in-the-loop builds: autopilot compiles nothing itself).
 
 :data:`IMPLEMENTATIONS` is the one table of choices (name -> maker(config, schedule)); the
 command lines read it when they parse, so a registered name is a valid ``--controllers``.
@@ -23,19 +24,8 @@ def _python(config: AutopilotConfig, schedule: Schedule):
     return Autopilot(config, schedule)
 
 
-def _c(variant: str) -> Maker:
-    def make(config: AutopilotConfig, schedule: Schedule):
-        from autopilot.c_binding import CAutopilot
-
-        return CAutopilot(config, schedule, variant=variant)
-
-    make.__name__ = f"make_{variant.replace('-', '_')}"
-    return make
-
-
 #: name -> maker; iterating gives the names in registration order
-IMPLEMENTATIONS: dict[str, Maker] = {"py": _python, **{v: _c(v) for v in
-                                                       ("c-double", "c-float", "c-fixed")}}
+IMPLEMENTATIONS: dict[str, Maker] = {"py": _python}
 
 
 def register(name: str, maker: Maker) -> None:

@@ -26,7 +26,7 @@ set(CMAKE_C_FLAGS_RELEASE "-O2")
 option(AP_SANITIZE "build and test under AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 # -ffp-contract=off: no fused multiply-add, so the double build rounds as CPython does
-# (autopilot/c_binding.py COMPILE_FLAGS uses the same).
+# (hil/cbinding/build.py COMPILE_FLAGS uses the same).
 set(AP_WARNINGS -Wall -Wextra -Werror -pedantic -Wshadow -Wconversion -Wdouble-promotion
     -Wstrict-prototypes -Wmissing-prototypes -Wcast-qual -Wundef)
 set(AP_FLAGS -ffp-contract=off)

@@ -270,7 +270,7 @@ def bench_firmware(quick: bool = False) -> list[Row]:
     from pathlib import Path
 
     from autopilot import Autopilot
-    from autopilot.c_binding import CAutopilot
+    from hil.cbinding import CAutopilot
     from hil.scenario import load_scenario
 
     rows: list[Row] = []

@@ -43,6 +43,7 @@ class DirectLink:
 
 def make_autopilot(scenario: Scenario, controllers: str = "py"):
     """The autopilot implementation ``controllers`` (py, or a C variant) for ``scenario``."""
+    import hil.cbinding  # noqa: F401  (registers the C variants)
     from autopilot.factory import make_autopilot as make
 
     return make(scenario.autopilot, scenario.schedule, controllers)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import hil.cbinding  # noqa: F401  (registers --controllers c-double, c-float, c-fixed)
 from autopilot.factory import IMPLEMENTATIONS
 from hil.inproc import Progress, run_inproc
 from hil.scenario import Scenario, load_scenario
@@ -77,6 +78,22 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
     if gcs_key and not gcs:
         print("hil run: --gcs-key signs a --gcs link: give --gcs too", file=sys.stderr)
         return 2
+    from hil.runfolder import RunFolderBusy, claim
+
+    try:  # the folder is this run's alone, and an earlier run's results are gone first
+        with claim(out_dir):
+            return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
+                        quantize, plots, faults, progress, can_server, gcs, gcs_key)
+    except RunFolderBusy as exc:
+        print(f"hil run: {exc}", file=sys.stderr)
+        return 2
+
+
+def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_dir: Path,
+         controllers: str, quantize: str | None, plots: bool, faults: list[str] | None,
+         progress: bool | None, can_server: str, gcs: list[str] | None,
+         gcs_key: str | None) -> int:
+    """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if transport == "inproc":
         if faults:
             print("hil run: faults act on the bus between processes: use --transport "

@@ -11,8 +11,8 @@ import random
 
 import pytest
 
-from autopilot import c_binding
 from autopilot import guidance as G
+from hil import cbinding as c_binding
 
 SQUARE = [(30.0, 0.0, 5.0), (30.0, 30.0, 5.0), (0.0, 30.0, 6.5), (0.0, 0.0, 5.0)]
 

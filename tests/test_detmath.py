@@ -277,7 +277,7 @@ def _same(a: float, b: float) -> bool:
 
 
 def test_the_c_double_build_gives_the_same_bits():
-    from autopilot import c_binding
+    from hil import cbinding as c_binding
 
     lib = c_binding.load("c-double").lib
     xs = _c_arguments()
@@ -290,7 +290,7 @@ def test_the_c_double_build_gives_the_same_bits():
 
 def test_the_c_double_fmod_is_libms():
     """C's fmod (ap_math_fmod, exact) is what Python's float % uses."""
-    from autopilot import c_binding
+    from hil import cbinding as c_binding
 
     lib = c_binding.load("c-double").lib
     rng = random.Random(17)

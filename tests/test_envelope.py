@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot import c_binding as cb
 from autopilot.config import AutopilotConfig, load_autopilot_config, parameters
+from hil import cbinding as cb
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"

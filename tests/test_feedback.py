@@ -26,9 +26,9 @@ sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
 import gen_vectors  # noqa: E402
 
 from autopilot import Autopilot  # noqa: E402
-from autopilot.c_binding import CAutopilot  # noqa: E402
 from autopilot.config import parameters  # noqa: E402
 from autopilot.controllers.common import actuator_limited  # noqa: E402
+from hil.cbinding import CAutopilot  # noqa: E402
 from hil.scenario import load_scenario  # noqa: E402
 
 NAN = math.nan

@@ -1,4 +1,4 @@
-"""`autopilot.c_binding.CAutopilot`: the API the runners use, the names mirrored between Python
+"""`hil.cbinding.CAutopilot`: the API the runners use, the names mirrored between Python
 and C, the conversions, and the build cache."""
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot import c_binding as cb
 from autopilot.config import load_autopilot_config
 from autopilot.controllers import (
     depth_cascaded,
@@ -25,6 +24,7 @@ from autopilot.controllers import (
 )
 from autopilot.core import Telemetry
 from autopilot.reference import Segment
+from hil import cbinding as cb
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"
@@ -234,9 +234,9 @@ def test_conversion_to_fixed_is_the_documented_rule(x):
 
 def test_the_build_is_cached_by_content(tmp_path):
     mod = cb.load("c-fixed")
-    digest = cb._content_hash("c-fixed")
+    digest = cb.content_hash("c-fixed")
     target = cb.BUILD_DIR / f"c-fixed-{digest}"
     assert target.is_dir() and list(target.glob("*.so"))
     assert Path(mod.__file__).parent == target
     assert cb.load("c-fixed") is mod
-    assert digest != cb._content_hash("c-float")
+    assert digest != cb.content_hash("c-float")

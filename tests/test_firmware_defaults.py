@@ -16,8 +16,8 @@ sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
 
 import gen_defaults  # noqa: E402
 
-from autopilot import c_binding as cb  # noqa: E402
 from autopilot.config import load_autopilot_config  # noqa: E402
+from hil import cbinding as cb  # noqa: E402
 from hil import generated  # noqa: E402
 
 

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot import c_binding as cb
+from hil import cbinding as cb
 
 LSB = 2.0**-16
 MAX = 2**31 - 1

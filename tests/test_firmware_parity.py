@@ -31,9 +31,9 @@ import fwbuild  # noqa: E402
 import gen_vectors  # noqa: E402
 
 from autopilot import Autopilot  # noqa: E402
-from autopilot import c_binding as cb  # noqa: E402
-from autopilot.c_binding import CAutopilot  # noqa: E402
+from hil import cbinding as cb  # noqa: E402
 from hil import generated  # noqa: E402
+from hil.cbinding import CAutopilot  # noqa: E402
 from hil.inproc import run_inproc  # noqa: E402
 from hil.summary import build_summary  # noqa: E402
 

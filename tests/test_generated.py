@@ -122,7 +122,7 @@ KERNEL_PROBE = """
 import hashlib
 from plant_server import kernel
 from plant_server.params import default_params
-from autopilot import c_binding
+from hil import cbinding as c_binding
 from autopilot.config import load_autopilot_config
 from autopilot.vehicle_model import load_design_model
 cfg, _ = load_autopilot_config("hil/scenarios/table_7_2.toml")
@@ -189,7 +189,7 @@ import hashlib, sys
 import numpy as np
 sys.path.insert(0, "firmware_c/tools")
 import gen_vectors as gv
-from autopilot.c_binding import CAutopilot
+from hil.cbinding import CAutopilot
 out = []
 for name in gv.SETS:
     head, data = gv.load(name)

@@ -184,8 +184,8 @@ def test_designs_use_no_lapack(monkeypatch):
     np.poly removed."""
     from pathlib import Path
 
-    from autopilot import c_binding
     from autopilot.config import load_autopilot_config
+    from hil import cbinding as c_binding
 
     def refuse(*a, **k):
         raise AssertionError("numpy.linalg called by a design")

@@ -33,8 +33,8 @@ sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
 import fwbuild  # noqa: E402
 import gen_vectors  # noqa: E402
 
-from autopilot.c_binding import TELEMETRY_FIELDS, CAutopilot  # noqa: E402
 from autopilot.config import load_autopilot_config  # noqa: E402
+from hil.cbinding import TELEMETRY_FIELDS, CAutopilot  # noqa: E402
 from hil.pil import frame  # noqa: E402
 from hil.pil import target as pt  # noqa: E402
 
@@ -143,7 +143,7 @@ def test_missing_qemu_or_image_is_a_clear_error(tmp_path, monkeypatch):
 def test_the_targets_64_by_32_division_is_exact():
     """ap_fix_udiv_cap (the Cortex-M4's ap_fix_div and ap_fix_acc_div; a 64-bit host divides
     in hardware) against Python's integer division: edges and 200,000 random pairs."""
-    from autopilot.c_binding import load
+    from hil.cbinding import load
 
     lib = load("c-fixed").lib
     rng = np.random.default_rng(20261217)

@@ -149,7 +149,7 @@ def mission_bounds(name: str) -> dict[str, float]:
 def tick_bounds(name: str) -> dict[str, np.ndarray]:
     """Per output and telemetry value: the bound at every tick of vector set ``name``."""
     from autopilot import Autopilot
-    from autopilot.c_binding import design_all
+    from hil.cbinding import design_all
 
     head, data = gen_vectors.load(name)
     sc = gen_vectors.scenario_for(name)

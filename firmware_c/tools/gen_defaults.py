@@ -6,7 +6,7 @@ schedule, the rate), as AP_C() constants that compile for every numeric variant.
     .venv/bin/python firmware_c/tools/gen_defaults.py --check  # exit 1 if stale
 
 tests/test_firmware_defaults.py checks the files are current, and that the compiled struct is
-byte-identical to what autopilot/c_binding.py fills for the same scenario in every variant.
+byte-identical to what hil/cbinding/ fills for the same scenario in every variant.
 """
 
 from __future__ import annotations
@@ -21,9 +21,10 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from autopilot import c_binding, registry  # noqa: E402
+from autopilot import registry  # noqa: E402
 from autopilot.config import load_autopilot_config  # noqa: E402
 from autopilot.vehicle_model import load_design_model  # noqa: E402
+from hil import cbinding as c_binding  # noqa: E402
 
 SCENARIO = ROOT / "hil" / "scenarios" / "table_7_2.toml"
 OUT_DIR = ROOT / "firmware_c" / "generated"

@@ -14,6 +14,7 @@ the image are needed only when such an autopilot is made.
 
 from __future__ import annotations
 
+import hil.cbinding  # noqa: F401  (the C variants first: PIL builds on their params)
 from autopilot import factory
 
 

@@ -1,12 +1,12 @@
 """`PilAutopilot`: the firmware's PIL image on QEMU (hil/pil/target.py) behind the interface of
-:class:`autopilot.c_binding.CAutopilot`.
+:class:`hil.cbinding.CAutopilot`.
 
     ap = PilAutopilot(config, schedule, variant="pil-fixed")   # or "pil-float"
     gamma = ap.step_values(t_s, state12, measured=None)         # one lockstep tick on QEMU
     ap.telemetry, ap.fins, ap.mode, ap.instructions             # from that tick's record
     ap.close()                                                  # also at GC and at exit
 
-The params are the ones CAutopilot designs and fills (autopilot.c_binding.fill_params, the host
+The params are the ones CAutopilot designs and fills (hil.cbinding.fill_params, the host
 build of the same variant: its ``ap_params_t`` bytes are the target's, the layout checked equal
 by tests/test_pil.py); the inputs are converted with the host build's ``ap_host_from_double``
 (float: round to nearest; fixed: Q16.16, non-finite -> AP_FIX_NAN), so the target sees exactly
@@ -17,11 +17,11 @@ what the host build sees. The instructions of every ``ap_step`` go to a :class:`
 from __future__ import annotations
 
 from autopilot import registry
-from autopilot.c_binding import TELEMETRY_FIELDS, fill_params, load
 from autopilot.config import AutopilotConfig
 from autopilot.core import FailsafeCause, Mode, Telemetry, build_units, step_array
 from autopilot.reference import Schedule
 from autopilot.vehicle_model import DesignModel, load_design_model
+from hil.cbinding import TELEMETRY_FIELDS, fill_params, load
 from hil.pil import frame
 from hil.pil.stats import StepLog
 from hil.pil.target import CLOCK_HZ, CPI_RANGE, ICOUNT_SHIFT, MACHINE, PilTarget

@@ -8,7 +8,7 @@ Every field is 4 bytes (``u32``, ``i32``, or ``s``: the variant's ap_scalar_t, I
 for float, Q16.16 in an int32 for fixed), in this order, so no compiler pads them. Over the two
 semihosting pipes (hil/pil/target.py; the image: firmware_c/pil/pil_main.c):
 
-    host -> target  SETUP, then the ap_params_t bytes (autopilot.c_binding.fill_params; the
+    host -> target  SETUP, then the ap_params_t bytes (hil.cbinding.fill_params; the
                     layout of ap_params_t is checked equal on both sides by the same test)
     target -> host  HELLO (sizes, FPSCR, the SysTick calibration, ap_params_check's status)
     host -> target  INPUT (one command: STEP, RESET, FAILSAFE, CLEAR_FAILSAFE or STOP)

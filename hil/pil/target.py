@@ -1,6 +1,6 @@
 """The processor-in-the-loop target: the firmware's PIL image (firmware_c/pil/) on QEMU, stepped
 in lockstep over two semihosting pipes, and :class:`PilAutopilot`, which puts it behind the
-interface of :class:`autopilot.c_binding.CAutopilot` (``step_values(t_s, state, measured)``,
+interface of :class:`hil.cbinding.CAutopilot` (``step_values(t_s, state, measured)``,
 ``telemetry``, ``fins``, ``mode`` ...).
 
     tgt = PilTarget("fixed")           # builds the image (firmware_c/tools/fwbuild.py, locked)

@@ -70,8 +70,11 @@ COMPUTE_TIMED_EVERY = 10  # lockstep: steps between compute-time samples (nan be
 
 def load_implementations() -> None:
     """Import the packages that register ``--controllers`` implementations into
-    :data:`autopilot.factory.IMPLEMENTATIONS` (``hil.pil``, where it exists). One that fails
-    to load is named on stderr; the others stay usable."""
+    :data:`autopilot.factory.IMPLEMENTATIONS`: ``hil.cbinding`` (c-double, c-float, c-fixed)
+    and ``hil.pil``, where it exists. One optional package that fails to load is named on
+    stderr; the others stay usable."""
+    import hil.cbinding
+
     try:
         import hil.pil  # noqa: F401
     except ImportError:

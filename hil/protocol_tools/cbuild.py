@@ -11,6 +11,8 @@
   into ``build/cffi/<content hash>/`` under the repo root and imports it. The hash covers
   every C source and header, the cdef and this file, so an unchanged tree reuses the build.
   The cdef of the generated CAN code is read out of ``generated/c/can/tork.h`` itself.
+* :func:`build_cached` is the build-and-cache routine every cffi binding of the tree uses
+  (this one, the C autopilot's :mod:`hil.cbinding.build`, the SIL's :mod:`hil.sil.build`).
 * :func:`build_c_unit_test` compiles ``protocol/c/test_tork_e2e.c`` with the strict flags.
 
 Writes only to the build directory; nothing here runs at import time.
@@ -26,6 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
@@ -50,8 +53,10 @@ __all__ = [
     "BUILD_DIR",
     "STRICT_FLAGS",
     "build_c_unit_test",
+    "build_cached",
     "can_cdef",
     "compile_object",
+    "import_from",
     "load_binding",
 ]
 
@@ -120,7 +125,8 @@ def _content_hash(cdef: str) -> str:
     return h.hexdigest()[:16]
 
 
-def _import_from(directory: Path, name: str) -> ModuleType:
+def import_from(directory: Path, name: str) -> ModuleType:
+    """Import the built extension ``name`` (``name*.so``) found in ``directory``."""
     for candidate in directory.glob(f"{name}*.so"):
         spec = importlib.util.spec_from_file_location(name, candidate)
         assert spec is not None and spec.loader is not None
@@ -130,36 +136,28 @@ def _import_from(directory: Path, name: str) -> ModuleType:
     raise ImportError(f"no built {name} in {directory}")
 
 
-@lru_cache(maxsize=1)
-def load_binding() -> ModuleType:
-    """The compiled cffi module (``.ffi``, ``.lib``), built on first use and cached on disk."""
-    import cffi
+def build_cached(name: str, target: Path, configure: Callable[[Path], object],
+                 keep: Callable[[Path], bool] = lambda p: p.name.endswith(".so")) -> ModuleType:
+    """The cffi extension ``name`` in ``target`` (a directory named after a content hash):
+    imported if it is there, else built and then imported. The one build-and-cache routine of
+    every cffi binding (this one, :mod:`hil.cbinding.build`, :mod:`hil.sil.build`).
 
-    cdef = _cdef()
-    digest = _content_hash(cdef)
-    name = f"_tork_c_{digest}"
-    target = BUILD_DIR / "cffi" / digest
+    ``configure(tmp)`` returns the ``cffi.FFI`` (cdef and ``set_source`` done; it may write
+    generated sources into ``tmp``); it is compiled in ``tmp`` beside ``target``, everything
+    but what ``keep`` accepts (the extension) removed, and ``tmp`` renamed to ``target``
+    atomically: a process that loses the race uses the winner's build."""
     if target.is_dir():
         try:
-            return _import_from(target, name)
+            return import_from(target, name)
         except ImportError:
             shutil.rmtree(target, ignore_errors=True)
-    ffi = cffi.FFI()
-    ffi.cdef(cdef)
-    ffi.set_source(
-        name,
-        _SOURCE,
-        sources=[str(p) for p in BINDING_SOURCES],
-        include_dirs=[str(p) for p in INCLUDE_DIRS],
-        extra_compile_args=["-std=c11", "-O1"],
-        libraries=["m"],
-    )
-    (BUILD_DIR / "cffi").mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"{digest}.", dir=BUILD_DIR / "cffi"))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f"{target.name}.", dir=target.parent))
     try:
+        ffi = configure(tmp)
         ffi.compile(tmpdir=str(tmp), verbose=False)
-        for junk in tmp.iterdir():  # keep only the extension module
-            if not junk.name.endswith(".so"):
+        for junk in tmp.iterdir():
+            if not keep(junk):
                 shutil.rmtree(junk) if junk.is_dir() else junk.unlink()
         try:
             os.replace(tmp, target)
@@ -168,7 +166,32 @@ def load_binding() -> ModuleType:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return _import_from(target, name)
+    return import_from(target, name)
+
+
+@lru_cache(maxsize=1)
+def load_binding() -> ModuleType:
+    """The compiled cffi module (``.ffi``, ``.lib``), built on first use and cached on disk."""
+    cdef = _cdef()
+    digest = _content_hash(cdef)
+    name = f"_tork_c_{digest}"
+
+    def configure(_tmp: Path):
+        import cffi
+
+        ffi = cffi.FFI()
+        ffi.cdef(cdef)
+        ffi.set_source(
+            name,
+            _SOURCE,
+            sources=[str(p) for p in BINDING_SOURCES],
+            include_dirs=[str(p) for p in INCLUDE_DIRS],
+            extra_compile_args=["-std=c11", "-O1"],
+            libraries=["m"],
+        )
+        return ffi
+
+    return build_cached(name, BUILD_DIR / "cffi" / digest, configure)
 
 
 def compile_object(source: Path, output: Path, compiler: str = "gcc",

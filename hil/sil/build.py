@@ -7,8 +7,9 @@ in one cffi API-mode extension per autopilot variant.
   parameter set (a Monte Carlo draw changes the array, not the code).
 * ``sil_mission.c`` (beside this file) is the mission loop: actuators, RK4, sensors, current,
   and ``ap_step`` of the firmware library, compiled with the sources, flags and defines
-  :mod:`autopilot.c_binding` uses for that variant; its cdef is the binding's plus ours.
-* The build lands in ``build/sil/<variant>-<content hash>/`` (the hash covers the generated
+  :mod:`hil.cbinding` uses for that variant; its cdef is the binding's plus ours.
+* The build lands in ``build/sil/<variant>-<content hash>/`` (built and cached by
+  :func:`hil.protocol_tools.cbuild.build_cached`) (the hash covers the generated
   kernel text, the C sources here, the firmware sources through the binding's own hash, this
   file and the Python version); an unchanged tree reuses it, so tests do not rebuild.
 """
@@ -16,15 +17,13 @@ in one cffi API-mode extension per autopilot variant.
 from __future__ import annotations
 
 import hashlib
-import os
-import shutil
 import sys
-import tempfile
 from functools import cache
 from pathlib import Path
 from types import ModuleType
 
-from autopilot import c_binding as cb
+from hil import cbinding as cb
+from hil.protocol_tools.cbuild import build_cached
 from plant_server import kernel
 
 HERE = Path(__file__).resolve().parent
@@ -66,7 +65,7 @@ FLAGS = (*cb.COMPILE_FLAGS, "-Wall", "-Wextra")
 
 def _digest(variant: str, kernel_c: str) -> str:
     h = hashlib.sha256()
-    h.update(cb._content_hash(variant).encode())
+    h.update(cb.content_hash(variant).encode())
     h.update(kernel_c.encode())
     h.update(SIL_CDEF.encode())
     h.update(" ".join(FLAGS).encode())
@@ -82,47 +81,30 @@ def load(variant: str = "c-double") -> ModuleType:
     """The compiled module (``.ffi``, ``.lib``) of ``variant`` (c-double, c-float, c-fixed)."""
     if variant not in cb.VARIANTS:
         raise ValueError(f"controllers must be one of {tuple(cb.VARIANTS)}, got {variant!r}")
-    import cffi
-
     kernel_c = kernel.c_source()
     digest = _digest(variant, kernel_c)
     name = f"_sil_{variant.replace('-', '_')}_{digest}"
-    target = BUILD_DIR / f"{variant}-{digest}"
-    if target.is_dir():
-        try:
-            return cb._import_from(target, name)
-        except ImportError:
-            shutil.rmtree(target, ignore_errors=True)
-    BUILD_DIR.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"{variant}-{digest}.", dir=BUILD_DIR))
-    try:
+
+    def configure(tmp: Path):
+        import cffi
+
         (tmp / KERNEL_C).write_text(kernel_c, encoding="utf-8")
         ffi = cffi.FFI()
         ffi.cdef(cb.cdef_text(variant) + SIL_CDEF)
         ffi.set_source(
             name,
             '#include "ap_autopilot.h"\n#include "host/ap_host.h"\n#include "ap_fix.h"\n'
-            '#include "ap_math.h"\n#include "sil_mission.h"\n'
+            '#include "ap_math.h"\n#include "ap_guidance.h"\n#include "sil_mission.h"\n'
             f'#include "{cb.DEFAULTS}.h"\n',
-            sources=[str(cb.SRC_DIR / s) for s in cb.LIB_SOURCES + cb.HOST_SOURCES
-                     + (() if variant == "c-fixed" else cb.MATH_SOURCES)]
-            + [str(cb.GENERATED_DIR / f) for f in (*cb.GENERATED_SOURCES, f"{cb.DEFAULTS}.c")]
-            + [str(HERE / "sil_mission.c"), str(tmp / KERNEL_C)],
+            sources=cb.sources(variant) + [str(HERE / "sil_mission.c"), str(tmp / KERNEL_C)],
             include_dirs=[str(cb.SRC_DIR), str(cb.SRC_DIR / "control"), str(cb.GENERATED_DIR),
                           str(HERE)],
             define_macros=[(f"AP_SCALAR_{cb.VARIANTS[variant]}", "1")],
             extra_compile_args=list(FLAGS),
             libraries=["m"],
         )
-        ffi.compile(tmpdir=str(tmp), verbose=False)
-        for junk in tmp.iterdir():  # keep the extension and the generated kernel (to read)
-            if not (junk.name.endswith(".so") or junk.name == KERNEL_C):
-                shutil.rmtree(junk) if junk.is_dir() else junk.unlink()
-        try:
-            os.replace(tmp, target)
-        except OSError:  # another process won the race; use its build
-            shutil.rmtree(tmp, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return cb._import_from(target, name)
+        return ffi
+
+    # keep the extension and the generated kernel (to read)
+    return build_cached(name, BUILD_DIR / f"{variant}-{digest}", configure,
+                        keep=lambda p: p.name.endswith(".so") or p.name == KERNEL_C)

@@ -3,7 +3,7 @@ the in-process runner returns: a :class:`hil.trajectory.Trajectory` (same arrays
 keys) and, with :func:`hil.summary.build_summary`, the same summary and acceptance.
 
 Python does the set-up only: the autopilot's gains are designed once per (config, schedule)
-and filled into the C ``ap_params_t`` by :mod:`autopilot.c_binding`; the hull coefficients
+and filled into the C ``ap_params_t`` by :mod:`hil.cbinding`; the hull coefficients
 (:func:`plant_server.kernel.coefficients`) once per parameter set; the sensor noise and the
 current's Gauss-Markov draws are drawn in one block from the same seeded generators the
 Python plant uses (the same streams). Without a link: the autopilot sees the sensed state as
@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from autopilot import c_binding as cb
 from autopilot import registry
 from autopilot.vehicle_model import load_design_model
+from hil import cbinding as cb
 from hil.scenario import Scenario
 from hil.sil import build
 from hil.trajectory import Trajectory
