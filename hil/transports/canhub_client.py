@@ -25,7 +25,7 @@ from typing import Any
 
 import can
 
-from hil.transports.canhub import (
+from hil.transports.canhub_wire import (
     EXT_FLAG,
     HOST,
     ID_MASK,
