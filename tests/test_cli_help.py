@@ -91,3 +91,22 @@ def test_reproduce_writes_the_doc_only_when_asked(monkeypatch):
     assert main(["reproduce"]) == 0 and main(["reproduce", "--no-doc"]) == 0
     assert main(["reproduce", "--write-doc"]) == 0
     assert got == [False, False, True]
+
+
+@pytest.mark.parametrize("prog", ["plant-server", "autopilot"])
+def test_processes_version_and_no_can_config(prog, tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).with_name(prog)
+    r = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.startswith(f"{prog} (tork-auv) ")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("CAN_")}
+    env["HOME"] = str(tmp_path)  # no ~/.canrc
+    r = subprocess.run([str(exe), "--scenario", "hil/scenarios/smoke_10s.toml", "--out",
+                        str(tmp_path / "out"), "--link", "can"], capture_output=True,
+                       text=True, timeout=60, env=env, cwd=Path(__file__).resolve().parents[1])
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr and "no CAN interface: pass --can-interface" in r.stderr

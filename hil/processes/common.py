@@ -1,10 +1,13 @@
 """What both process shells share: the link flags, opening the link's adapter and transport,
-the loop's scheduling flags and their checks, and the start-up handshake file."""
+the loop's scheduling flags and their checks, the start-up handshake file, and the lines to the
+orchestrator on stdout (:func:`say`: silent once the orchestrator is gone)."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -15,12 +18,18 @@ from protocol import kinds
 from protocol.can import CanLink
 from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
 
-__all__ = ["add_link_args", "add_loop_args", "check_loop_args", "open_link", "wait_for"]
+__all__ = ["add_link_args", "add_loop_args", "check_loop_args", "open_link", "say", "wait_for"]
 
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
-    """--link and the CAN / MAVLink transport flags (``peer``: who is at the other end)."""
-    ap.add_argument("--link", choices=("can", "mavlink"), default="can")
+    """--link and the CAN / MAVLink transport flags (``peer``: who is at the other end); also
+    ``--version`` (both processes take these)."""
+    from hil.cli import version
+
+    ap.add_argument("--version", action="version", version=f"{ap.prog} (tork-auv) {version()}")
+    ap.add_argument("--link", choices=("can", "mavlink"), default="can",
+                    help="the bus to the peer: can (a python-can bus, default) or mavlink "
+                         "(UDP on 127.0.0.1)")
     ap.add_argument("--can-interface", help="python-can interface (default: python-can config)")
     ap.add_argument("--can-channel", help="python-can channel")
     ap.add_argument("--can-option", action="append", default=[], metavar="KEY=VALUE",
@@ -52,6 +61,8 @@ def open_link(args: argparse.Namespace, side: str):
     on CAN the transport drops the frames the side sends itself (a bus that echoes them)."""
     spin_s = args.spin_us * 1e-6
     if args.link == "can":
+        if not args.can_interface:
+            check_can_config()
         opts = parse_can_options(args.can_option)
         tr = CanTransport(args.can_interface, args.can_channel, spin_s=spin_s, **opts)
         tr.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == side}
@@ -62,6 +73,21 @@ def open_link(args: argparse.Namespace, side: str):
     return link, UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)
 
 
+def check_can_config() -> None:
+    """A ValueError naming what to pass when python-can has no interface configured (no
+    ``--can-interface``, no ``~/.canrc`` / ``CAN_INTERFACE``): a usage error, not a traceback."""
+    import can
+
+    try:
+        cfg = can.util.load_config()
+    except (can.CanError, ValueError, ImportError):
+        cfg = {}
+    if not cfg.get("interface"):
+        raise ValueError("no CAN interface: pass --can-interface (e.g. socketcan with "
+                         "--can-channel vcan0, or torkhub with --can-channel 127.0.0.1:PORT) "
+                         "or configure python-can (~/.canrc, or CAN_INTERFACE/CAN_CHANNEL)")
+
+
 def wait_for(path: Path, timeout_s: float) -> None:
     """Until ``path`` exists or ``timeout_s`` passed (then the run starts anyway, and tick 0
     is published again until the autopilot answers). Both processes start at once; the
@@ -70,3 +96,26 @@ def wait_for(path: Path, timeout_s: float) -> None:
     deadline = time.monotonic() + timeout_s
     while not path.exists() and time.monotonic() < deadline:
         time.sleep(0.005)
+
+
+_stdout_gone = False
+
+
+def say(line: str) -> None:
+    """One line to the orchestrator on stdout (``progress S``, ``done S``). Once the reader is
+    gone (``hil`` killed: a broken pipe) nothing more is written and stdout points at
+    /dev/null, so that neither this run nor the interpreter's flush at exit raises: the run
+    ends on its own terms (a stop signal, its end) with no traceback in its log."""
+    global _stdout_gone
+    if _stdout_gone:
+        return
+    try:
+        print(line, flush=True)
+    except (BrokenPipeError, ValueError):  # ValueError: stdout closed
+        _stdout_gone = True
+        try:
+            fd = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(fd, sys.stdout.fileno())
+            os.close(fd)
+        except (OSError, ValueError):
+            pass
