@@ -50,24 +50,42 @@ def make_autopilot(scenario: Scenario, controllers: str = "py"):
 
 
 class Progress:
-    """A one-line progress display on stderr for long runs (silent when not a tty)."""
+    """Progress on stderr for long runs: a one-line bar on a terminal; elsewhere (a pipe, a CI
+    log) a plain line every ``EVERY_S`` seconds of wall time. ``enabled=False``: silent."""
+
+    EVERY_S = 5.0
 
     def __init__(self, total_s: float, label: str, enabled: bool | None = None) -> None:
         self.total_s, self.label = total_s, label
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.tty = sys.stderr.isatty()
+        self.enabled = True if enabled is None else enabled
         self._last = -1.0
+        self._wall = time.monotonic()
+        self._lines = 0
 
     def __call__(self, sim_s: float) -> None:
-        if not self.enabled or sim_s - self._last < self.total_s / 50:
+        if not self.enabled:
+            return
+        frac = min(1.0, sim_s / self.total_s) if self.total_s > 0 else 1.0
+        if not self.tty:
+            now = time.monotonic()
+            if now - self._wall < self.EVERY_S:
+                return
+            self._wall = now
+            self._lines += 1
+            sys.stderr.write(f"{self.label}: {sim_s:.1f}/{self.total_s:.0f} s sim "
+                             f"({100 * frac:.0f}%)\n")
+            sys.stderr.flush()
+            return
+        if sim_s - self._last < self.total_s / 50:
             return
         self._last = sim_s
-        frac = min(1.0, sim_s / self.total_s)
         bar = "#" * int(30 * frac)
         sys.stderr.write(f"\r{self.label} [{bar:30s}] {sim_s:6.1f}/{self.total_s:.0f} s sim")
         sys.stderr.flush()
 
     def done(self) -> None:
-        if self.enabled:
+        if self.enabled and self.tty:
             sys.stderr.write("\n")
 
 

@@ -110,3 +110,20 @@ def test_processes_version_and_no_can_config(prog, tmp_path):
                        text=True, timeout=60, env=env, cwd=Path(__file__).resolve().parents[1])
     assert r.returncode == 2, r.stderr[-2000:]
     assert "Traceback" not in r.stderr and "no CAN interface: pass --can-interface" in r.stderr
+
+
+def test_progress_prints_lines_in_a_non_terminal(capsys, monkeypatch):
+    from hil.inproc import Progress
+
+    p = Progress(180.0, "table_7_2 lockstep")  # pytest's stderr is not a terminal
+    assert not p.tty
+    p(10.0)  # within EVERY_S of the start: nothing yet
+    monkeypatch.setattr(Progress, "EVERY_S", 0.0)
+    p(90.0)
+    p.done()
+    err = capsys.readouterr().err
+    assert err == "table_7_2 lockstep: 90.0/180 s sim (50%)\n"
+    q = Progress(180.0, "quiet", enabled=False)
+    q(90.0)
+    q.done()
+    assert capsys.readouterr().err == ""
