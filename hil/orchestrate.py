@@ -31,6 +31,7 @@ from hil.orchestration.supervision import (
     _group_running,
     _killpg,
     compile_packages,
+    failure_cause,
     raise_interrupt,
     watch,
 )
@@ -96,6 +97,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     group = ChildGroup(out_dir, LOCKSTEP_PRIORITY if mode == "lockstep" and not spin else 0)
     old = {s: signal.signal(s, raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
+    cause = None
     interrupted = None
     t_wall = time.perf_counter()
     pids: dict[str, int] = {}
@@ -130,6 +132,9 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                                                    stdout_pipe=True)}
         stdout = next(p for p in watched.values() if p.stdout is not None).stdout
         crashed = watch(watched, stdout, scenario, mode, progress, timeout_s)
+        if crashed:  # the codes before stop_all signals the rest: who failed first
+            cause = (failure_cause({n: p.poll() for n, p in group.procs.items()})
+                     or "the run did not finish within hil run's time limit")
         if transport == "udp-multicast" and (out_dir / "netns.pids").exists():
             plant_pid, ap_pid = json.loads((out_dir / "netns.pids").read_text())
             pids = {"netns": watched["netns"].pid, "plant-server": plant_pid,
@@ -153,6 +158,9 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     tr, extra = collect(out_dir, scenario, mode)
     tr.meta["wall_time_s"] = wall
     tr.meta["controllers"] = controllers
+    if cause:  # the cause first; what the survivors wrote after it is its consequence
+        tr.meta["error"] = cause + (f"; then: {tr.meta['error']}" if tr.meta.get("error")
+                                    else "")
     extra.update(mode=mode, processes=pids, transport_info=info,
                  exit_codes={n: p.returncode for n, p in group.procs.items()},
                  faults=faults)

@@ -114,6 +114,26 @@ def _preexec(rt_priority: int):
     return run
 
 
+def failure_cause(codes: dict[str, int | None]) -> str | None:
+    """What ended a failed run, from the children's exit codes as :func:`watch` left them
+    (before :meth:`ChildGroup.stop_all` signalled the rest): a child killed by a signal first
+    (``autopilot killed by SIGKILL``: what the others then wrote, e.g. "stopped by signal 15",
+    is the consequence), else each child that exited non-zero, with its code's name."""
+    from hil.processes.exitcodes import NAMES
+
+    def signame(n: int) -> str:
+        try:
+            return signal.Signals(n).name
+        except ValueError:
+            return f"signal {n}"
+
+    killed = [f"{name} killed by {signame(-c)}" for name, c in codes.items()
+              if c is not None and c < 0]
+    failed = [f"{name} exited with {c} ({NAMES.get(c, 'unknown code')})"
+              for name, c in codes.items() if c is not None and c > 0]
+    return "; ".join(killed or failed) or None
+
+
 class Interrupted(Exception):
     """Ctrl-C or SIGTERM arrived during a run (see :func:`raise_interrupt`)."""
 

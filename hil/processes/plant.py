@@ -36,6 +36,7 @@ from hil.processes.common import (
     add_loop_args,
     check_loop_args,
     open_link,
+    say,
     wait_for,
 )
 from hil.processes.exitcodes import (
@@ -182,7 +183,7 @@ class PlantServer:
         self.node.lockstep_timed_out()
 
     def progress(self, t_s: float) -> None:
-        print(f"progress {t_s:.3f}", flush=True)
+        say(f"progress {t_s:.3f}")
 
     # --- the loops -----------------------------------------------------------------------------
     def run_lockstep(self) -> int:
@@ -227,7 +228,7 @@ class PlantServer:
             core.apply_and_advance(k, cmd)
             now = clock()
             if now - last_progress > 0.5:
-                print(f"progress {t_k + dt:.3f}", flush=True)
+                say(f"progress {t_k + dt:.3f}")
                 last_progress = now
         return EXIT_OK
 
@@ -310,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
         server.finish(rc)
     if server.error:
         print(f"plant-server: {server.error}", file=sys.stderr)
-    print(f"done {server.k_done * server.dt:.3f}", flush=True)
+    say(f"done {server.k_done * server.dt:.3f}")
     return rc
 
 

@@ -1,0 +1,131 @@
+"""Process faults end cleanly and name their cause (issue 14 item 3).
+
+A 120 s lockstep mission across processes is started with ``hil run`` and one process is killed
+with SIGKILL mid-mission: the autopilot (the summary's error names it, not the "stopped by
+signal 15" the plant then wrote), ``hil`` itself (the plant, whose stdout was the pipe to
+``hil``, ends without a BrokenPipeError traceback) and the CAN hub (both sides and the summary
+name the hub). No log holds a traceback; no process of the run outlives it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HIL = [sys.executable, "-m", "hil.cli"]
+
+
+def _scenario(tmp_path: Path) -> Path:
+    text = (ROOT / "hil" / "scenarios" / "smoke_10s.toml").read_text()
+    text = text.replace("duration_s = 10.0", "duration_s = 120.0").replace(
+        'name = "smoke_10s"', 'name = "smoke_120s"')
+    path = tmp_path / "long.toml"
+    path.write_text(text)
+    return path
+
+
+def _children(pid: int) -> dict[int, str]:
+    """pid -> command line of the processes whose parent is ``pid``."""
+    out = {}
+    for e in os.listdir("/proc"):
+        if not e.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{e}/stat").read_bytes()
+            cmd = Path(f"/proc/{e}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        fields = stat[stat.rfind(b")") + 2:].split()
+        if int(fields[1]) == pid and fields[0] not in (b"Z", b"X"):
+            out[int(e)] = cmd
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_bytes()
+    except OSError:
+        return False
+    return stat[stat.rfind(b")") + 2:].split()[0] not in (b"Z", b"X")
+
+
+def _start(tmp_path: Path, transport: str) -> tuple[subprocess.Popen, Path]:
+    out = tmp_path / "run"
+    p = subprocess.Popen([*HIL, "run", str(_scenario(tmp_path)), "--transport", transport,
+                          "--mode", "lockstep", "--out", str(out), "--no-plots",
+                          "--no-progress"], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / "autopilot.ready").exists():
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < deadline, "the autopilot never came up"
+        time.sleep(0.05)
+    time.sleep(1.0)  # mid-mission
+    return p, out
+
+
+def _kill_child(p: subprocess.Popen, needle: str) -> int:
+    kids = {pid: cmd for pid, cmd in _children(p.pid).items() if needle in cmd}
+    assert len(kids) == 1, _children(p.pid)
+    (pid,) = kids
+    os.kill(pid, signal.SIGKILL)
+    return pid
+
+
+def _no_traceback(out: Path) -> None:
+    for log in out.glob("*.log"):
+        text = log.read_text(errors="replace")
+        assert "Traceback" not in text and "BrokenPipeError" not in text, (log.name, text)
+
+
+def test_kill9_of_the_autopilot_is_the_cause_the_summary_names(tmp_path):
+    p, out = _start(tmp_path, "mavlink")
+    _kill_child(p, "hil.processes.autopilot")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 3, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["error"].startswith("autopilot killed by SIGKILL"), summary["error"]
+    assert summary["acceptance"]["passed"] is False
+    _no_traceback(out)
+    assert "Traceback" not in err
+
+
+def test_killing_hil_leaves_no_broken_pipe_traceback_in_the_plant_log(tmp_path):
+    p, out = _start(tmp_path, "mavlink")
+    kids = _children(p.pid)
+    assert len(kids) == 2, kids
+    p.kill()
+    p.communicate(timeout=30)
+    deadline = time.monotonic() + 30  # PR_SET_PDEATHSIG: SIGTERM; they write their records
+    while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = [k for k in kids if _alive(k)]
+    for k in left:
+        os.killpg(k, signal.SIGKILL)
+    assert not left, "children outlived hil"
+    log = (out / "plant-server.stderr.log").read_text()
+    assert "stopped by signal 15" in log, log
+    _no_traceback(out)
+    assert json.loads((out / "plant.json").read_text())["exit_code"] == 130
+
+
+@pytest.mark.parametrize("transport", ["can-server"])
+def test_a_hub_death_is_the_cause_on_both_sides(tmp_path, transport):
+    p, out = _start(tmp_path, transport)
+    _kill_child(p, "hil.transports.canhub")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 3, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["error"].startswith("canhub killed by SIGKILL"), summary["error"]
+    for side in ("plant", "autopilot"):
+        info = json.loads((out / f"{side}.json").read_text())
+        assert "CAN hub" in (info["error"] or ""), (side, info["error"])
+    _no_traceback(out)
