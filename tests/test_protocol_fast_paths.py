@@ -368,8 +368,8 @@ def _random_command(rng: random.Random, hostile: bool) -> mc.HilCommand:
     lockstep = rng.choice([True, False]) if not hostile or rng.random() < 0.9 else rng.choice(
         [1, 0, None, np.bool_(True)])
     return mc.HilCommand(_time(rng, hostile), _float(rng, -64, 64, hostile),
-                         _float(rng, -6.5, 6.5, hostile), _float(rng, -1, 1, hostile),
-                         _float(rng, -1, 1, hostile), lockstep)
+                         _float(rng, -6.5, 6.5, hostile), _float(rng, -0.698, 0.698, hostile),
+                         _float(rng, -0.698, 0.698, hostile), lockstep)  # the full scales
 
 
 def _random_feedback(rng: random.Random, hostile: bool) -> mc.HilActuatorFeedback:

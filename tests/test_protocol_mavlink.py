@@ -12,6 +12,7 @@ import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pymavlink
 import pytest
 from hypothesis import given, settings
@@ -118,15 +119,33 @@ def test_sample_is_state_nav_then_tick():
     assert {(m.get_srcSystem(), m.get_srcComponent()) for m in msgs} == {mc.PLANT_ID}
 
 
-def test_command_carries_lockstep_flag_time_and_si_controls():
+def test_command_carries_lockstep_flag_time_and_normalized_controls():
+    """controls[0..3] = X_prop / 64 N, K_prop / 6.5 N m, delta_s and delta_r / 40 deg, in
+    -1..1 as the MAVLink spec asks (layout.CONTROL_SCALE); beyond the full scale: refused."""
+    from protocol.mavlink.layout import CONTROL_SCALE
+
+    assert CONTROL_SCALE == (64.0, 6.5, math.radians(40.0), math.radians(40.0))
     cmd = mc.HilCommand(sim_time_s=0.42, x_prop_n=3.86, k_prop_nm=-0.543, delta_s_rad=0.1,
                         delta_r_rad=-0.05)
     (m,) = _parse_stock(mc.MavlinkEncoder(*mc.AUTOPILOT_ID).command(cmd))
     assert m.get_type() == "HIL_ACTUATOR_CONTROLS" and m.time_usec == 420_000
     assert m.flags == mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
     assert m.mode & mavlink.MAV_MODE_FLAG_HIL_ENABLED
-    assert [round(c, 5) for c in m.controls[:4]] == [3.86, -0.543, 0.1, -0.05]
+    want = [3.86 / 64.0, -0.543 / 6.5, 0.1 / math.radians(40.0), -0.05 / math.radians(40.0)]
+    assert m.controls[:4] == [float(np.float32(v)) for v in want]
     assert m.controls[4:] == [0.0] * 12
+    for fast in (True, False):
+        enc = mc.MavlinkEncoder(*mc.AUTOPILOT_ID, fast=fast)
+        for bad in (mc.HilCommand(0.1, 64.5, 0.0, 0.0, 0.0),
+                    mc.HilCommand(0.1, 0.0, -6.6, 0.0, 0.0),
+                    mc.HilCommand(0.1, 0.0, 0.0, 0.0, math.radians(40.1))):
+            with pytest.raises(ProtocolError, match="full scale"):
+                enc.command(bad)
+    # a receiver refuses a control beyond -1..1
+    mav = mavlink.MAVLink(None, *mc.AUTOPILOT_ID)
+    frame = mav.hil_actuator_controls_encode(420_000, [1.5] + [0.0] * 15, 0, 1).pack(mav)
+    (d,) = mc.MavlinkDecoder().feed(frame)
+    assert d.message is None and d.status is not DecodeStatus.OK
 
 
 def test_realtime_command_has_no_lockstep_flag():
@@ -275,7 +294,7 @@ def test_decoder_unknown_and_foreign_messages():
 
 
 def test_decoder_rejects_corruption_and_signing():
-    pkt = bytearray(mc.MavlinkEncoder(*mc.AUTOPILOT_ID).command(mc.HilCommand(0, 1, 2, 3, 4)))
+    pkt = bytearray(mc.MavlinkEncoder(*mc.AUTOPILOT_ID).command(mc.HilCommand(0, 1, 2, 0.3, 0.4)))
     corrupt = bytes(pkt[:20]) + bytes([pkt[20] ^ 1]) + bytes(pkt[21:])
     dec = mc.MavlinkDecoder()
     assert all(d.status is not DecodeStatus.OK for d in dec.feed(corrupt))
@@ -324,8 +343,8 @@ def test_sample_round_trip_to_float32(s):
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.builds(mc.HilCommand, _f(0, 1e5), _f(-64, 64), _f(-6.5, 6.5), _f(-1, 1), _f(-1, 1),
-                 st.booleans()))
+@given(st.builds(mc.HilCommand, _f(0, 1e5), _f(-64, 64), _f(-6.5, 6.5), _f(-0.698, 0.698),
+                 _f(-0.698, 0.698), st.booleans()))
 def test_command_round_trip(c):
     q = mc.quantize_command(c)
     assert q.lockstep == c.lockstep

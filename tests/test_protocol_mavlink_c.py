@@ -168,5 +168,7 @@ def test_both_parsers_agree_on_a_stream_with_garbage(c):
 
 def test_float32_is_the_wire_precision(c):
     cmd = mc.HilCommand(1.0, math.pi, -math.e, 0.1, -0.1)
-    q = mc.quantize_command(cmd)
-    assert (q.x_prop_n, q.k_prop_nm) == (_f32(math.pi), _f32(-math.e))
+    q = mc.quantize_command(cmd)  # normalized on the wire: float32 of value / full scale
+    fin = math.radians(40.0)
+    assert (q.x_prop_n, q.k_prop_nm, q.delta_s_rad) == (
+        _f32(math.pi / 64.0) * 64.0, _f32(-math.e / 6.5) * 6.5, _f32(0.1 / fin) * fin)

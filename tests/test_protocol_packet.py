@@ -75,10 +75,11 @@ def test_both_adapters_offer_the_same_interface():
 
 #: sha256 of what the plant's and the autopilot's nodes sent for 25 ticks (below) before they
 #: were one link-agnostic node per side (CanPlantNode / MavlinkPlantNode and the autopilot's):
-#: the rewrite on the link adapters sends the same bytes
+#: the rewrite on the link adapters sends the same bytes (MAVLink: since HIL_ACTUATOR_CONTROLS
+#: carries its controls normalized to -1..1, issue 9 item 8; it was 92c17992be36...)
 NODE_BYTES_SHA256 = {
     "can": "9b53dba3c3be3b373145fd076e2696f05ce466f995c3dabc29b2caedd89f9d85",
-    "mavlink": "92c17992be36f6b6d0eaf518642c07ee6124d150ccf3baeb58e429147bdb93ee",
+    "mavlink": "ad83906b2184363fb3f3693b148e6e9ce78bcffddcf64d5e4d5a495c458867f1",
 }
 
 

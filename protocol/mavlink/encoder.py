@@ -13,6 +13,7 @@ from protocol.geometry import body_to_ned, euler_to_quaternion, ned_velocity
 from protocol.mavlink import gcs
 from protocol.mavlink.framing import pack_packet
 from protocol.mavlink.layout import (
+    CONTROL_SCALE,
     HIL_MODE,
     LOCKSTEP,
     W_AP_STATUS,
@@ -41,6 +42,16 @@ from protocol.numbers import round_half_away
 __all__ = ["MavlinkEncoder"]
 
 _ZEROS_12 = (0.0,) * 12
+_SX, _SK, _SS, _SR = CONTROL_SCALE
+_CONTROL_NAMES = ("x_prop_n", "k_prop_nm", "delta_s_rad", "delta_r_rad")
+
+
+def _normalized(name: str, value: float, scale: float) -> float:
+    """``value`` over its full scale, in -1..1 (HIL_ACTUATOR_CONTROLS); beyond raises."""
+    n = f32(name, value) / scale
+    if not -1.0 <= n <= 1.0:
+        raise ProtocolError(f"{name} = {value} beyond the full scale +-{scale:g}")
+    return n
 
 
 class MavlinkEncoder:
@@ -141,6 +152,10 @@ class MavlinkEncoder:
         t_us = _usec_fast(c.sim_time_s)
         if t_us is None:
             return None
+        x, k, ds, dr = x / _SX, k / _SK, ds / _SS, dr / _SR  # normalized (layout.CONTROL_SCALE)
+        if not (-1.0 <= x <= 1.0 and -1.0 <= k <= 1.0 and -1.0 <= ds <= 1.0
+                and -1.0 <= dr <= 1.0):
+            return None
         return self._packet(W_CONTROLS, W_CONTROLS.struct.pack(
             t_us, LOCKSTEP if lockstep else 0, x, k, ds, dr, *_ZEROS_12, HIL_MODE))
 
@@ -192,8 +207,9 @@ class MavlinkEncoder:
         return self._send(state, nav, tick_msg)
 
     def _command_reference(self, c: HilCommand) -> bytes:
-        controls = [f32("x_prop_n", c.x_prop_n), f32("k_prop_nm", c.k_prop_nm),
-                    f32("delta_s_rad", c.delta_s_rad), f32("delta_r_rad", c.delta_r_rad)]
+        values = (c.x_prop_n, c.k_prop_nm, c.delta_s_rad, c.delta_r_rad)
+        controls = [_normalized(n, v, s) for n, v, s in zip(_CONTROL_NAMES, values,
+                                                              CONTROL_SCALE)]
         controls += [0.0] * 12
         if not isinstance(c.lockstep, bool):
             raise ProtocolError(f"lockstep must be a bool, got {c.lockstep!r}")

@@ -32,12 +32,19 @@ from protocol.messages import (
     Tick,
 )
 
-__all__ = ["DECODERS", "HIL_MODE", "LAYOUT", "LOCKSTEP", "W_AP_STATUS", "W_CONTROLS",
+__all__ = ["CONTROL_SCALE", "DECODERS", "HIL_MODE", "LAYOUT", "LOCKSTEP", "W_AP_STATUS",
+           "W_CONTROLS",
            "W_FEEDBACK", "W_NAV", "W_STATE", "W_TICK", "Wire", "from_mavlink", "wire"]
 
 LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 HIL_MODE = mavlink.MAV_MODE_FLAG_HIL_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 QUAT_NORM_TOL = 1e-3
+#: HIL_ACTUATOR_CONTROLS controls[0..3] are normalized to -1..1 (the MAVLink spec): X_prop,
+#: K_prop, delta_s, delta_r over these full scales, the CAN wire's ranges (tork.dbc XProp
+#: +-64 N, KProp +-6.5 N m, the fins +-40 deg; SERVO_OUTPUT_RAW's full scale too), so that any
+#: command the CAN link carries fits. protocol/README.md, "MAVLink".
+CONTROL_SCALE = (64.0, 6.5, math.radians(40.0), math.radians(40.0))
+_SX, _SK, _SS, _SR = CONTROL_SCALE
 
 
 @dataclass(frozen=True)
@@ -122,7 +129,11 @@ def _dec_controls(t: tuple) -> HilCommand:
     flags = t[1]
     if any(c[4:]) or flags & ~LOCKSTEP:
         raise ValueError("unused controls or flags set")
-    return HilCommand(t[0] / 1e6, c[0], c[1], c[2], c[3], lockstep=bool(flags & LOCKSTEP))
+    x, k, s, r = c[:4]
+    if not (-1.0 <= x <= 1.0 and -1.0 <= k <= 1.0 and -1.0 <= s <= 1.0 and -1.0 <= r <= 1.0):
+        raise ValueError("controls beyond -1..1")
+    return HilCommand(t[0] / 1e6, x * _SX, k * _SK, s * _SS, r * _SR,
+                      lockstep=bool(flags & LOCKSTEP))
 
 
 def _dec_ap_status(t: tuple) -> ApStatus:
@@ -173,7 +184,9 @@ def from_mavlink(m: mavlink.MAVLink_message) -> object | None:
         _check_finite(*c)
         if any(c[4:]) or m.flags & ~LOCKSTEP:
             raise ValueError("unused controls or flags set")
-        return HilCommand(m.time_usec / 1e6, c[0], c[1], c[2], c[3],
+        if not all(-1.0 <= v <= 1.0 for v in c[:4]):
+            raise ValueError("controls beyond -1..1")
+        return HilCommand(m.time_usec / 1e6, *(v * s for v, s in zip(c, CONTROL_SCALE)),
                           lockstep=bool(m.flags & LOCKSTEP))
     if mid == mavlink.MAVLINK_MSG_ID_TORK_HIL_ACTUATOR_FEEDBACK:
         f = [float(v) for v in m.fin_angles]

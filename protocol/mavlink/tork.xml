@@ -6,6 +6,8 @@
   <!-- common.xml, standard.xml and minimal.xml beside this file are verbatim copies of those  -->
   <!-- shipped with pymavlink 2.4.50, so the generated code depends only on this repository.   -->
   <!-- Units are SI; angles in radians; body frame forward-starboard-down, NED earth frame.    -->
+  <!-- HIL_ACTUATOR_CONTROLS (common.xml) carries controls[0..3] normalized to -1..1: X_prop  -->
+  <!-- / 64 N, K_prop / 6.5 N m, delta_s and delta_r / 40 deg (protocol/README.md, "MAVLink"). -->
   <include>common.xml</include>
   <version>1</version>
   <enums>
