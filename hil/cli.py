@@ -41,7 +41,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        args.quantize, {"surge": args.surge, "depth": args.depth,
                                        "heading": args.heading}, not args.no_plots,
                        args.fault, None if not args.no_progress else False, args.can_server,
-                       gcs=args.gcs, gcs_key=args.gcs_key)
+                       gcs=args.gcs, gcs_key=args.gcs_key,
+                       restart_on_crash=args.restart_on_crash)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -219,6 +220,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write no PNG plots (saves a few seconds)")
     rn.add_argument("--no-progress", action="store_true",
                     help="print no progress lines while the run goes")
+    rn.add_argument("--restart-on-crash", type=int, nargs="?", const=1, default=0, metavar="N",
+                    help="start an autopilot that dies mid-mission again, up to N times "
+                         "(default 1); it resumes from the current mission segment with its "
+                         "integrators reset; the restarts are in the summary and on the "
+                         "timeline (not with --transport inproc or udp-multicast)")
     rn.set_defaults(fn=_cmd_run)
 
     cp = sub.add_parser("compare", help="the thesis's comparisons, Fig 5.7 and Fig 6.6")

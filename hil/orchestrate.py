@@ -72,11 +72,17 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                   progress: bool | None = None, extra_plant: list[str] | None = None,
                   extra_autopilot: list[str] | None = None,
                   timeout_s: float | None = None,
-                  can_server: str = "hub") -> tuple[Trajectory, dict, bool]:
-    """Fly ``scenario`` across processes; return (trajectory, summary, crashed)."""
+                  can_server: str = "hub",
+                  restart_on_crash: int = 0) -> tuple[Trajectory, dict, bool]:
+    """Fly ``scenario`` across processes; return (trajectory, summary, crashed).
+    ``restart_on_crash``: an autopilot that dies mid-mission is started again, up to this many
+    times (:func:`_restarter`)."""
     reason = transport_reason(transport)
     if reason:
         raise TransportUnavailable(f"{transport}: {reason}")
+    if restart_on_crash and transport == "udp-multicast":
+        raise TransportUnavailable("udp-multicast: --restart-on-crash needs the autopilot as a "
+                                   "child of hil run (here both run under the netns helper)")
     faults = list(faults or [])
     for f in faults:
         parse_fault(f)  # reject a bad spec before starting anything
@@ -101,6 +107,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     interrupted = None
     t_wall = time.perf_counter()
     pids: dict[str, int] = {}
+    restarts: list[dict] = []
     try:
         plant_link, ap_link, info = _link_args(transport, out_dir, group, can_server, mode, PY)
         if mode == "lockstep":
@@ -131,7 +138,11 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                        "plant-server": group.start("plant-server", plant_cmd,
                                                    stdout_pipe=True)}
         stdout = next(p for p in watched.values() if p.stdout is not None).stdout
-        crashed = watch(watched, stdout, scenario, mode, progress, timeout_s)
+        restart = (_restarter(group, watched, [a for a in ap_cmd if a not in
+                                               ("--ready-file", str(ready))],
+                              restart_on_crash, restarts, t_wall)
+                   if restart_on_crash else None)
+        crashed = watch(watched, stdout, scenario, mode, progress, timeout_s, restart)
         if crashed:  # the codes before stop_all signals the rest: who failed first
             cause = (failure_cause({n: p.poll() for n, p in group.procs.items()})
                      or "the run did not finish within hil run's time limit")
@@ -166,8 +177,43 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                  faults=faults)
     if crashed:
         extra["crashed"] = True
+    if restarts:
+        extra["supervisor_restarts"] = restarts
+        _timeline_restarts(out_dir, run_id, restarts, scenario.autopilot.rate_hz)
     summary = build_summary(tr, scenario, transport, extra)
     return tr, summary, crashed
+
+def _restarter(group: ChildGroup, watched: dict, ap_cmd: list[str], most: int,
+               restarts: list[dict], t_wall: float):
+    """``hil run --restart-on-crash``: the watch's ``restart`` callback. An autopilot that
+    failed is started again with the same command line (its log files numbered), up to
+    ``most`` times; each restart is noted (the cause, the plant's sim time, the wall time). The
+    plant meanwhile re-asks the unanswered tick (lockstep; the fresh autopilot answers it from
+    the current mission segment, its integrators reset) or puts its actuator nodes neutral
+    when commands stop (real time)."""
+
+    def restart(name: str, code: int, sim_s: float) -> bool:
+        if name != "autopilot" or len(restarts) >= most:
+            return False
+        restarts.append({"child": name, "cause": failure_cause({name: code}), "exit_code": code,
+                         "plant_sim_s": sim_s, "wall_s": time.perf_counter() - t_wall})
+        watched[name] = group.start(f"autopilot.restart{len(restarts)}", ap_cmd)
+        return True
+
+    return restart
+
+
+def _timeline_restarts(out_dir: Path, run_id: str, restarts: list[dict], rate_hz: float) -> None:
+    """The restarts as events on the run's timeline (``supervisor.rrd``, the same recording
+    id as the processes' recordings: ``hil view`` shows them together)."""
+    from hil.recording import Timeline
+
+    tl = Timeline(run_id, out_dir / "supervisor.rrd")
+    for r in restarts:
+        tl.event("/supervisor/events", int(round(r["plant_sim_s"] * rate_hz)),
+                 r["plant_sim_s"], f"autopilot restarted ({r['cause']})", "WARN")
+    tl.close()
+
 
 __all__ = ["CAN_SERVERS", "MULTICAST_GROUP", "ChildGroup", "FaultInjector",
            "TransportUnavailable", "_group_running", "_killpg", "collect", "run_processes",

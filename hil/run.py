@@ -60,7 +60,7 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 choices: dict[str, str | None] | None = None, plots: bool = True,
                 faults: list[str] | None = None, progress: bool | None = None,
                 can_server: str = "hub", gcs: list[str] | None = None,
-                gcs_key: str | None = None) -> int:
+                gcs_key: str | None = None, restart_on_crash: int = 0) -> int:
     scenario = load_scenario(scenario_path).with_controllers(**(choices or {}))
     if transport == "auto":
         transport = best_transport()
@@ -83,7 +83,8 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
     try:  # the folder is this run's alone, and an earlier run's results are gone first
         with claim(out_dir):
             return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
-                        quantize, plots, faults, progress, can_server, gcs, gcs_key)
+                        quantize, plots, faults, progress, can_server, gcs, gcs_key,
+                        restart_on_crash)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
@@ -92,8 +93,15 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
 def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_dir: Path,
          controllers: str, quantize: str | None, plots: bool, faults: list[str] | None,
          progress: bool | None, can_server: str, gcs: list[str] | None,
-         gcs_key: str | None) -> int:
+         gcs_key: str | None, restart_on_crash: int = 0) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
+    if restart_on_crash < 0:
+        print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
+        return 2
+    if transport == "inproc" and restart_on_crash:
+        print("hil run: --restart-on-crash restarts an autopilot process: use --transport "
+              "can-server, mavlink, ...", file=sys.stderr)
+        return 2
     if transport == "inproc":
         if faults:
             print("hil run: faults act on the bus between processes: use --transport "
@@ -133,7 +141,8 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
             tr, summary, crashed = run_processes(scenario, transport, mode, out_dir,
                                                  controllers, faults or [], progress,
                                                  extra_autopilot=extra,
-                                                 can_server=can_server)
+                                                 can_server=can_server,
+                                                 restart_on_crash=restart_on_crash)
         except TransportUnavailable as exc:
             from hil.vcan_guest import run_hint
 

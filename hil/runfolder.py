@@ -27,7 +27,7 @@ RESULT_FILES = (
     "summary.json", "summary.md", "trajectory.npz", "scenario.toml",
     "fig_7_2_speed.png", "fig_7_3_roll.png", "fig_7_4_heading.png", "fig_7_5_depth.png",
     "fig_7_6_path3d.png", "fins.png", "thrust.png",
-    "plant.rrd", "autopilot.rrd", "link.tlog", "autopilot.ready", "netns.pids",
+    "plant.rrd", "autopilot.rrd", "supervisor.rrd", "link.tlog", "autopilot.ready", "netns.pids",
     *RECORD_FILES, *HUB_FILES.values(),
 )
 

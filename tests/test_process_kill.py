@@ -2,7 +2,8 @@
 
 A 120 s lockstep mission across processes is started with ``hil run`` and one process is killed
 with SIGKILL mid-mission: the autopilot (the summary's error names it, not the "stopped by
-signal 15" the plant then wrote), ``hil`` itself (the plant, whose stdout was the pipe to
+signal 15" the plant then wrote; with ``--restart-on-crash`` the supervisor starts it again and
+the mission goes on), ``hil`` itself (the plant, whose stdout was the pipe to
 ``hil``, ends without a BrokenPipeError traceback) and the CAN hub (both sides and the summary
 name the hub). No log holds a traceback; no process of the run outlives it.
 """
@@ -57,11 +58,12 @@ def _alive(pid: int) -> bool:
     return stat[stat.rfind(b")") + 2:].split()[0] not in (b"Z", b"X")
 
 
-def _start(tmp_path: Path, transport: str) -> tuple[subprocess.Popen, Path]:
+def _start(tmp_path: Path, transport: str, extra: tuple[str, ...] | list[str] = ()
+           ) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "run"
     p = subprocess.Popen([*HIL, "run", str(_scenario(tmp_path)), "--transport", transport,
                           "--mode", "lockstep", "--out", str(out), "--no-plots",
-                          "--no-progress"], cwd=ROOT, stdout=subprocess.PIPE,
+                          "--no-progress", *extra], cwd=ROOT, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while not (out / "autopilot.ready").exists():
@@ -129,3 +131,33 @@ def test_a_hub_death_is_the_cause_on_both_sides(tmp_path, transport):
         info = json.loads((out / f"{side}.json").read_text())
         assert "CAN hub" in (info["error"] or ""), (side, info["error"])
     _no_traceback(out)
+
+
+def test_restart_on_crash_resumes_the_mission_after_a_kill9_of_the_autopilot(tmp_path):
+    """hil run --restart-on-crash: the supervisor starts a killed autopilot again; the fresh one
+    answers the tick the plant re-asks and flies the rest of the mission (its integrators
+    reset); the restart is in the summary with its cause and on the timeline."""
+    p, out = _start(tmp_path, "mavlink", ["--restart-on-crash"])
+    _kill_child(p, "hil.processes.autopilot")
+    _, err = p.communicate(timeout=120)
+    summary = json.loads((out / "summary.json").read_text())
+    (r,) = summary["supervisor_restarts"]
+    assert r["cause"] == "autopilot killed by SIGKILL" and 0 < r["plant_sim_s"] < 120, r
+    assert p.returncode == 0, (err, summary.get("error"), summary["acceptance"])
+    info = json.loads((out / "autopilot.json").read_text())  # the fresh autopilot's record
+    assert 0 < info["ticks"] < 12000 and info["exit_code"] == 0, info
+    plant = json.loads((out / "plant.json").read_text())
+    assert plant["ticks"] == 12000 and plant["exit_code"] == 0
+    assert (out / "supervisor.rrd").stat().st_size > 0
+    assert (out / "autopilot.restart1.stderr.log").exists()
+    _no_traceback(out)
+
+
+def test_restart_on_crash_is_refused_where_it_cannot_act(tmp_path):
+    for transport in ("inproc", "udp-multicast"):
+        p = subprocess.run([*HIL, "run", str(_scenario(tmp_path)), "--transport", transport,
+                            "--out", str(tmp_path / transport), "--restart-on-crash"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=60)
+        assert p.returncode == 2, (transport, p.stderr)
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and "--restart-on-crash" in lines[0], (transport, lines)

@@ -18,6 +18,7 @@ import selectors
 import signal
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from hil.scenario import Scenario
@@ -156,8 +157,12 @@ def compile_packages() -> None:
 
 
 def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: str,
-           progress: bool | None, timeout_s: float | None) -> bool:
-    """Wait for the children, show progress; True when one of them failed."""
+           progress: bool | None, timeout_s: float | None,
+           restart: Callable[[str, int, float], bool] | None = None) -> bool:
+    """Wait for the children, show progress; True when one of them failed. ``restart``
+    (``hil run --restart-on-crash``): called as ``restart(name, exit_code, sim_s)`` for a
+    child that failed (``sim_s``: the plant's last progress); when it returns True it has put
+    a fresh child into ``procs[name]`` and the watch goes on."""
     from hil.inproc import Progress
 
     bar = Progress(scenario.duration_s, f"{scenario.name} {mode}", progress)
@@ -168,6 +173,7 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
     limit = timeout_s or (60.0 + scenario.duration_s * (2.0 if mode == "realtime" else 1.0))
     start = time.monotonic()
     crashed = False
+    sim_s = 0.0
     while True:
         for _key, _ in sel.select(timeout=0.02):
             chunk = stdout.read() or b""
@@ -177,9 +183,13 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
                 parts = ln.decode(errors="replace").split()
                 if len(parts) == 2 and parts[0] in ("progress", "done"):
                     with contextlib.suppress(ValueError):
-                        bar(float(parts[1]))
+                        sim_s = float(parts[1])
+                        bar(sim_s)
         codes = {n: p.poll() for n, p in procs.items()}
-        if any(c not in (None, 0) for c in codes.values()):
+        failed = [n for n, c in codes.items() if c not in (None, 0)]
+        if failed and restart is not None and all(restart(n, codes[n], sim_s) for n in failed):
+            continue
+        if failed:
             crashed = True
             break
         if all(c == 0 for c in codes.values()):
