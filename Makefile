@@ -29,7 +29,7 @@ TOOLS := \
   clang:clang,libclang-rt-14-dev
 
 .PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench fuzz \
-        summary clean mavproxy-venv
+        summary clean mavproxy-venv reliability soak
 
 $(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -122,6 +122,17 @@ $(MAVPROXY_VENV)/bin/mavproxy.py:
 ## (firmware_c/fuzz/run.py; make test runs a two-second smoke of each in tests/test_fuzz.py)
 fuzz: setup
 	$(PY) firmware_c/fuzz/run.py --runs 1000000
+
+## reliability: the issue 14 campaign in one table (hil/reliability.py: decoders, libFuzzer
+## 10^6 each, the hostile-input, fault, kill and run-folder tests, a 1 h soak; <= 20 min);
+## make test runs each probe's tests, and tests/test_reliability.py the runner
+reliability: setup
+	$(PY) -m hil.reliability --out runs/reliability
+
+## soak: a 10 h simulated mission over MAVLink in lockstep, memory of every process sampled
+## (hil/soak.py; about an hour of wall time): runs/soak/memory.png, soak.json
+soak: setup
+	$(PY) -m hil.soak --duration-s 36000 --out runs/soak
 
 ## bench: speed and memory targets (measured, never asserted in tests); BASELINE=REV times REV beside
 bench: setup firmware-host
