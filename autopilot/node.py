@@ -210,6 +210,15 @@ class AutopilotNode:
             return set()
         return {name for name, t in lt.items() if t != last and k % per[name] == 0}
 
+    def arrived(self, name: str) -> bool:
+        """Sensor kind ``name`` came with the latest tick."""
+        c = self.cache
+        return c.last_tick[name] == c.ticks_seen - 1
+
+    def all_seen(self) -> bool:
+        """Every sensor kind has been received at least once (since the start or restart)."""
+        return all(t >= 0 for t in self.cache.last_tick.values())
+
     def stale(self, now_s: float, max_age_s: float, clock: str = "sim") -> list[str]:
         """Sensor kinds older than ``max_age_s`` plus their period (see SensorCache)."""
         return self.cache.stale_kinds(now_s, max_age_s, clock, self.periods_s)

@@ -3,9 +3,17 @@ with a tick marker (protocol/README.md, "Lockstep protocol", steps 2, 4, 5 and 7
 
 * **Answer cache**: a tick already answered (the plant asks again) is answered from the cache,
   without a second control step.
-* **Decline once**: when a sensor frame due with tick k did not come (its period and the tick
-  count tell), tick k is not answered once, so that the plant publishes it again and a lost
-  frame costs time, not determinism; a kind still missing then is flown stale.
+* **Decline, bounded**: when a sensor frame due with tick k did not come (its period and the
+  tick count tell), tick k is not answered, so that the plant publishes it again (within a few
+  milliseconds: plant_server.lockstep) and a lost frame costs time, not determinism. A tick is
+  declined at most :data:`DECLINE_LIMIT` times; a kind still missing then is declared lost:
+  FAILSAFE (SENSOR_TIMEOUT, or SENSOR_INVALID when its frames came but failed their checks) at
+  that tick, and no tick is declined for it again until it comes back.
+* **Re-asked answers**: the same answered tick asked for :data:`REASK_LIMIT` times means the
+  answers do not reach the plant: FAILSAFE with LOCKSTEP_LOST (at that tick's sim time).
+* **Start-up grace**: the staleness failsafe arms once every sensor kind has been received, or
+  ``start_timeout_s`` after the first check (real time: a control step before the first
+  NAV_Position must not latch SENSOR_TIMEOUT for the whole run).
 * **Staleness -> failsafe**: a sensor kind older than the sensor timeout (plus its period; sim
   time in lockstep, the caller's clock in real time) puts the autopilot in FAILSAFE, cause
   SENSOR_INVALID when frames of it came but failed their checks since it was last valid, else
@@ -42,8 +50,8 @@ from protocol.kinds import SENSOR_NAMES
 from protocol.messages import ApErrorFlags, ApMode, FailsafeCause
 from protocol.packet import Packet
 
-__all__ = ["FIN_MISMATCH_RAD", "STATUS_PERIOD_S", "THR_MISMATCH_N", "Action", "Answer",
-           "Pilot"]
+__all__ = ["DECLINE_LIMIT", "FIN_MISMATCH_RAD", "REASK_LIMIT", "START_TIMEOUT_S",
+           "STATUS_PERIOD_S", "THR_MISMATCH_N", "Action", "Answer", "Pilot"]
 
 STATUS_PERIOD_S = 0.1  # AP_Status / TORK_AP_STATUS every 100 ms of sim time
 #: feedback this far from the command the actuators were executing sets FIN_MISMATCH /
@@ -52,6 +60,13 @@ STATUS_PERIOD_S = 0.1  # AP_Status / TORK_AP_STATUS every 100 ms of sim time
 #: the thruster's range, more than its lag leaves behind a ramp
 FIN_MISMATCH_RAD = math.radians(5.0)
 THR_MISMATCH_N = 5.0
+#: a tick is declined this often at most for a missing sensor kind; then the kind is lost
+#: (at 20 % frame loss a kind is lost 9 times in a row once in 2 million due ticks)
+DECLINE_LIMIT = 8
+#: the same answered tick asked again this often: the answers are lost (LOCKSTEP_LOST); at
+#: 20 % loss of each command frame an answer is lost 12 times in a row once in 200,000 ticks
+REASK_LIMIT = 12
+START_TIMEOUT_S = 2.0  # the staleness failsafe arms at the latest this long after the start
 
 
 class Action(enum.Enum):
@@ -77,13 +92,19 @@ class Pilot:
     ``sensor_timeout_s``: the age that fails safe (plus each kind's period)."""
 
     def __init__(self, autopilot, node: AutopilotNode, n_ticks: int,
-                 sensor_timeout_s: float = 0.25) -> None:
+                 sensor_timeout_s: float = 0.25, start_timeout_s: float = START_TIMEOUT_S
+                 ) -> None:
         self.ap = autopilot
         self.node = node
         self.n_ticks = n_ticks
         self.sensor_timeout_s = sensor_timeout_s
+        self.start_timeout_s = start_timeout_s
         self.cached: Answer | None = None
-        self.waited: set[str] = set()  # kinds a tick was declined for, until they come back
+        self.lost: set[str] = set()  # kinds declared lost, until they come back
+        self._declining = (-1, 0)  # (tick, declines of it so far)
+        self._reasked = 0  # re-asks of the cached tick
+        self._armed = False  # the staleness failsafe (start-up grace)
+        self._first_check: float | None = None
         self.repeats = 0
         self.declined = 0
         self.restarts = 0
@@ -106,15 +127,39 @@ class Pilot:
             return Action.END
         if self.cached is not None and ev.tick == self.cached.tick:
             self.repeats += 1
+            self._reasked += 1
+            if self._reasked == REASK_LIMIT:
+                self.fail(ev.tick, ev.sim_time_s, FailsafeCause.LOCKSTEP_LOST,
+                          reasked=self._reasked)
             return Action.REPEAT
-        missing = self.node.missing(ev.tick)
-        self.waited &= missing  # kinds that came back may be waited for again
-        if missing - self.waited:
-            self.waited |= missing
-            self.declined += 1
-            return Action.DECLINE
+        node = self.node
+        if self.lost:  # a kind that came back may be waited for again
+            self.lost = {n for n in self.lost if not node.arrived(n)}
+        missing = node.missing(ev.tick) - self.lost
+        if missing:
+            tick, n = self._declining
+            n = n + 1 if tick == ev.tick else 1
+            self._declining = (ev.tick, n)
+            if n <= DECLINE_LIMIT:
+                self.declined += 1
+                return Action.DECLINE
+            self.declare_lost(ev.tick, ev.sim_time_s, missing)
+        self._reasked = 0
         self.check_sensors(ev.tick, ev.sim_time_s)
         return Action.STEP
+
+    def declare_lost(self, k: int, t_s: float, kinds: set[str]) -> dict | None:
+        """Kinds ``kinds`` still missing after :data:`DECLINE_LIMIT` declines of tick ``k``:
+        lost (no tick waits for them again until they come), FAILSAFE SENSOR_INVALID when
+        frames of them failed their checks since they were last valid, else SENSOR_TIMEOUT."""
+        self.lost |= kinds
+        invalid, base = self.node.invalid, self._invalid_at_valid
+        bad = any(invalid.get(name, 0) > base[name] for name in kinds)
+        cause = FailsafeCause.SENSOR_INVALID if bad else FailsafeCause.SENSOR_TIMEOUT
+        names = sorted(kinds)
+        self.events.append({"tick": k, "t_s": t_s, "event": "sensor lost", "kinds": names,
+                            "declined": DECLINE_LIMIT})
+        return self.fail(k, t_s, cause, kinds=names)
 
     def repeat(self) -> list[Packet]:
         """The cached answer again (fresh counters, the same values)."""
@@ -126,6 +171,14 @@ class Pilot:
         """Fail safe on stale sensors: at sim time ``t_s`` (lockstep) or, given ``now_s``, on
         the caller's clock (real time). Returns the failsafe event, or None."""
         ap, node = self.ap, self.node
+        now = t_s if now_s is None else now_s
+        if not self._armed:  # start-up grace: every kind seen, or the start time-out
+            if self._first_check is None:
+                self._first_check = now
+            self._armed = (node.all_seen()
+                           or now - self._first_check >= self.start_timeout_s)
+            if not self._armed:
+                return None
         if ap.mode == ApMode.FAILSAFE:
             self._stale = node.stale(t_s if now_s is None else now_s, self.sensor_timeout_s,
                                      "sim" if now_s is None else "wall")
@@ -248,7 +301,10 @@ class Pilot:
         self.ap.clear_failsafe()  # first: after a reset the mode no longer says FAILSAFE
         self.ap.reset()
         self.cached = None
-        self.waited.clear()
+        self.lost.clear()
+        self._declining = (-1, 0)
+        self._reasked = 0
+        self._armed, self._first_check = False, None
         self._last_status_t = -math.inf
         self._invalid_at_valid = {n: self.node.invalid.get(n, 0) for n in SENSOR_NAMES}
         self.node.cache.restart()

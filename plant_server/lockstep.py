@@ -5,7 +5,11 @@ end marker. The I/O and the clock are passed in (:class:`PlantIO`), so the polic
 with fake packets and times; :mod:`hil.processes.plant` gives it the transport.
 
 Before the first answer the autopilot may still be starting: tick 0 is published again every
-``start_retry_s`` until ``start_timeout_s``; later ticks every ``timeout_s``, ``retries`` times.
+``start_retry_s`` until ``start_timeout_s``. A later tick is asked for again ``retry_s`` after
+it went out (10 ms: an answer takes a fraction of a millisecond, so a lost frame costs about
+a control period of wall time, not the old 0.5 s), then after twice as long each time, up to
+``timeout_s`` between asks, ``retries`` times; a re-ask that was not needed costs nothing but
+time (the autopilot answers it from its cache).
 The timer is the wait's own timeout: the clock is read only when packets came that did not
 complete the answer (and, for the records, on every ``WAIT_TIMED_EVERY``-th tick).
 """
@@ -15,10 +19,11 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
-__all__ = ["PROGRESS_EVERY", "START_RETRY_S", "WAIT_TIMED_EVERY", "AnswerWait", "PlantIO",
-           "PlantLockstep"]
+__all__ = ["PROGRESS_EVERY", "RETRY_S", "START_RETRY_S", "WAIT_TIMED_EVERY", "AnswerWait",
+           "PlantIO", "PlantLockstep"]
 
 START_RETRY_S = 0.2  # tick 0 again while the autopilot starts
+RETRY_S = 0.01  # the first re-ask of a tick; doubled each time up to the timeout
 WAIT_TIMED_EVERY = 10  # the wait for the answer is timed on these ticks (nan between)
 PROGRESS_EVERY = 32  # ticks between looks at the clock for the progress line
 
@@ -58,10 +63,12 @@ class AnswerWait:
 
     ``heard(now)``: packets came that did not complete the answer; the interval runs from the
     first of them, True while some of it is left. ``expired()``: the interval passed without
-    the answer; True to publish again, False once ``limit`` retransmissions ran out."""
+    the answer; True to publish again, False once ``limit`` retransmissions ran out. With
+    ``max_s`` the interval doubles after each expiry, up to ``max_s``."""
 
-    def __init__(self, interval_s: float, limit: int) -> None:
+    def __init__(self, interval_s: float, limit: int, max_s: float | None = None) -> None:
         self.interval_s = interval_s
+        self.max_s = interval_s if max_s is None else max(interval_s, max_s)
         self.limit = limit
         self.retries = 0
         self.timeout = interval_s
@@ -76,6 +83,7 @@ class AnswerWait:
     def expired(self) -> bool:
         self.retries += 1
         self._deadline = None
+        self.interval_s = min(self.max_s, 2.0 * self.interval_s)
         self.timeout = self.interval_s
         return self.retries <= self.limit
 
@@ -85,9 +93,10 @@ class PlantLockstep:
     ``error`` says why :meth:`run` returned False."""
 
     def __init__(self, n_ticks: int, dt_s: float, timeout_s: float = 0.5, retries: int = 20,
-                 start_timeout_s: float = 20.0, start_retry_s: float = START_RETRY_S) -> None:
+                 start_timeout_s: float = 20.0, start_retry_s: float = START_RETRY_S,
+                 retry_s: float = RETRY_S) -> None:
         for name, v in (("timeout_s", timeout_s), ("start_timeout_s", start_timeout_s),
-                        ("start_retry_s", start_retry_s)):
+                        ("start_retry_s", start_retry_s), ("retry_s", retry_s)):
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{name} must be > 0, got {v}")
         if retries < 0:
@@ -95,13 +104,14 @@ class PlantLockstep:
         self.n_ticks, self.dt_s = n_ticks, dt_s
         self.timeout_s, self.retries = timeout_s, retries
         self.start_timeout_s, self.start_retry_s = start_timeout_s, start_retry_s
+        self.retry_s = min(retry_s, timeout_s)
         self.error: str | None = None
 
     def wait_for(self, k: int) -> AnswerWait:
         """The answer timer of tick ``k`` (tick 0: the start-up's)."""
         if k == 0:
             return AnswerWait(self.start_retry_s, int(self.start_timeout_s / self.start_retry_s))
-        return AnswerWait(self.timeout_s, self.retries)
+        return AnswerWait(self.retry_s, self.retries, self.timeout_s)
 
     def run(self, io: PlantIO) -> bool:
         """Every tick, then the end marker (tick n, which needs no answer); False when the

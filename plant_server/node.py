@@ -252,6 +252,14 @@ class PlantNode:
         c.thr_state = ActuatorState.OK if thr_on else ActuatorState.TIMEOUT_NEUTRAL
         return _actuator_command(c, fins_on, thr_on)
 
+    def go_neutral(self) -> None:
+        """The safe state of the FIN and THR nodes: no command in force (fins neutral, no
+        thrust), each reporting TIMEOUT_NEUTRAL."""
+        c = self.cmd
+        c.fins = c.thrust = None
+        c.fins_time = c.thrust_time = -math.inf
+        c.fin_state = c.thr_state = ActuatorState.TIMEOUT_NEUTRAL
+
     def lockstep_timed_out(self) -> None:
         """An answer did not come in time: counted, and SIM_Status says WAITING_LOCKSTEP
         until :meth:`lockstep_answered`."""

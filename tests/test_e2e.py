@@ -150,7 +150,7 @@ def test_sensor_loss_enters_failsafe_and_says_so_on_the_bus(smoke, tmp_path):
     aj = json.loads((tmp_path / "autopilot.json").read_text())
     ev = [e for e in aj["events"] if e["event"] == "failsafe"]
     assert ev and ev[0]["cause"] == "SENSOR_TIMEOUT" and ev[0]["kinds"] == ["depth"]
-    assert 3.25 <= ev[0]["t_s"] <= 3.4  # 0.25 s timeout plus one period
+    assert 3.0 <= ev[0]["t_s"] <= 3.03  # declared lost after the bounded declines of tick 300
     assert aj["mode_final"] == "FAILSAFE"
     after = tr.cmd[int(ev[0]["t_s"] / tr.dt) + 1:]
     assert np.all(after == 0.0)  # the safe setting: no thrust, fins neutral

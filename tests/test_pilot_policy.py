@@ -1,14 +1,15 @@
 """The autopilot's lockstep and failsafe policy (autopilot/pilot.py) without sockets: real
 packets from the plant node (some dropped or corrupted on the way), times passed in, and a
 stand-in autopilot that counts its steps: answer cache, decline once, staleness -> failsafe
-cause, restart, end marker, status period."""
+cause, restart, end marker, status period; declines bounded per tick (a silent kind declared
+lost), re-asks bounded, the start-up grace."""
 
 from __future__ import annotations
 
 import pytest
 
 from autopilot.node import AutopilotNode
-from autopilot.pilot import Action, Pilot
+from autopilot.pilot import DECLINE_LIMIT, REASK_LIMIT, Action, Pilot
 from hil.links import link_adapters
 from plant_server.actuators import ActuatorOutputs
 from plant_server.node import PlantNode
@@ -70,6 +71,14 @@ class Bench:
             ev = self.pilot.node.receive(p) or ev
         return ev
 
+    def ask(self, k: int, **kw) -> Action:
+        """Tick ``k`` as the plant serves it: published again while it is declined."""
+        for _ in range(100):
+            act = self.step(k, **kw)
+            if act is not Action.DECLINE:
+                return act
+        raise AssertionError(f"tick {k} declined 100 times")
+
     def step(self, k: int, **kw) -> Action:
         ev = self.tick(k, **kw)
         act = self.pilot.on_tick(ev)
@@ -92,7 +101,7 @@ def test_a_new_tick_is_stepped_and_answered_and_a_repeat_comes_from_the_cache():
 
 
 @pytest.mark.parametrize("link", ["can", "mavlink"])
-def test_a_tick_with_a_lost_sensor_frame_is_declined_once_then_flown_stale(link):
+def test_a_tick_with_a_lost_sensor_frame_is_declined_until_it_comes(link):
     b = Bench(link)
     assert b.step(0) is Action.STEP
     lost = "nav_depth" if link == "can" else "sim_tick"  # MAVLink: the sample is one datagram
@@ -100,11 +109,70 @@ def test_a_tick_with_a_lost_sensor_frame_is_declined_once_then_flown_stale(link)
         assert b.tick(1, drop=[lost]) is None  # no tick event: the plant asks again by itself
         return
     assert b.step(1, drop=[lost]) is Action.DECLINE and b.pilot.declined == 1
-    assert b.step(1, drop=[lost]) is Action.STEP  # still missing: flown on the held value
-    assert b.step(2, drop=[lost]) is Action.STEP  # the same kind, still away: no new wait
-    assert b.step(3) is Action.STEP  # it came back...
-    assert b.step(4, drop=[lost]) is Action.DECLINE  # ...so it is waited for again
-    assert b.pilot.declined == 2 and b.ap.steps == 4  # ticks 0, 1 (once), 2 and 3
+    assert b.step(1, drop=[lost]) is Action.DECLINE and b.pilot.declined == 2  # lost again
+    assert b.step(1) is Action.STEP  # it came: flown on the fresh value
+    assert b.step(2, drop=[lost]) is Action.DECLINE  # a new tick: waited for again
+    assert b.step(2) is Action.STEP
+    assert b.pilot.declined == 3 and b.ap.steps == 3 and b.ap.mode == ApMode.RUNNING
+
+
+def test_declines_are_bounded_per_tick_then_the_kind_is_lost_and_not_waited_for():
+    """--fault off:nav_position:from_s=5 declined again every 10 ticks forever: now a tick is
+    declined DECLINE_LIMIT times, then the kind is declared lost (SENSOR_TIMEOUT at that tick)
+    and no tick waits for it any more."""
+    b = Bench()
+    for k in range(10):
+        assert b.ask(k) is Action.STEP
+    for k in range(10, 60):  # NAV_Position due at 10, 20, ..., 50: silent
+        assert b.ask(k, drop=["nav_position"]) is Action.STEP
+    assert b.pilot.declined == DECLINE_LIMIT
+    (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
+    assert ev["cause"] == "SENSOR_TIMEOUT" and ev["kinds"] == ["position"] and ev["tick"] == 10
+    assert b.pilot.lost == {"position"} and b.ap.mode == ApMode.FAILSAFE
+    assert b.ask(60) is Action.STEP and b.pilot.lost == set()  # it came back
+    assert b.step(70, drop=["nav_position"]) is Action.DECLINE  # so it is waited for again
+
+
+def test_the_same_tick_asked_again_and_again_fails_safe_with_lockstep_lost():
+    """Every answer lost: the plant keeps asking for the answered tick; after REASK_LIMIT
+    re-asks the autopilot fails safe at that tick (sim time: no period passed)."""
+    b = Bench()
+    for k in range(3):
+        assert b.ask(k) is Action.STEP
+    for i in range(REASK_LIMIT):
+        assert b.step(2) is Action.REPEAT
+        assert (b.ap.mode == ApMode.FAILSAFE) == (i == REASK_LIMIT - 1)
+    assert b.ap.failsafe_cause == FailsafeCause.LOCKSTEP_LOST
+    (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
+    assert ev["tick"] == 2 and ev["reasked"] == REASK_LIMIT
+    ok = Bench()  # re-asks spread over ticks (lost answers now and then) are no failsafe
+    for k in range(3 * REASK_LIMIT):
+        assert ok.ask(k) is Action.STEP and ok.step(k) is Action.REPEAT
+    assert ok.ap.mode == ApMode.RUNNING
+
+
+def test_the_staleness_failsafe_arms_once_every_kind_was_seen():
+    """Real time, the autopilot started late: its first step comes before the first
+    NAV_Position (every 10 ticks). That latched SENSOR_TIMEOUT for the whole run; now the
+    failsafe waits until every kind came (or the start time-out)."""
+    b = Bench()
+    for k in range(57, 60):  # joined at tick 57: position comes with tick 60
+        for p in b.plant.publish(k, k * DT, SENSED, ActuatorOutputs()):
+            b.pilot.node.receive(p, now_s=50.0 + (k - 57) * DT)
+        assert b.pilot.check_sensors(k, k * DT, now_s=50.0 + (k - 57) * DT) is None
+    for p in b.plant.publish(60, 0.6, SENSED, ActuatorOutputs()):
+        b.pilot.node.receive(p, now_s=50.03)
+    assert b.pilot.check_sensors(60, 0.6, now_s=50.03) is None and b.pilot.node.all_seen()
+    ev = b.pilot.check_sensors(61, 0.61, now_s=50.4)  # then silence: the failsafe is armed
+    assert ev["cause"] == "SENSOR_TIMEOUT" and b.ap.mode == ApMode.FAILSAFE
+    never = Bench()  # a kind that never comes: armed after the start time-out
+    never.pilot.start_timeout_s = 1.0
+    for p in never.plant.publish(57, 0.57, SENSED, ActuatorOutputs()):
+        never.pilot.node.receive(p, now_s=10.0)
+    assert never.pilot.check_sensors(57, 0.57, now_s=10.0) is None
+    assert never.pilot.check_sensors(57, 0.57, now_s=10.9) is None
+    ev = never.pilot.check_sensors(57, 0.57, now_s=11.0)
+    assert ev["cause"] == "SENSOR_TIMEOUT" and "position" in ev["kinds"]
 
 
 def test_position_is_not_missing_between_its_frames():
@@ -117,17 +185,31 @@ def test_position_is_not_missing_between_its_frames():
 def test_a_silent_sensor_fails_safe_with_sensor_timeout_and_latches():
     b = Bench()
     for k in range(40):
-        b.step(k, drop=["nav_depth"] if k >= 10 else ())
+        b.ask(k, drop=["nav_depth"] if k >= 10 else ())
     ev = [e for e in b.pilot.events if e["event"] == "failsafe"]
     assert len(ev) == 1 and ev[0]["cause"] == "SENSOR_TIMEOUT" and ev[0]["kinds"] == ["depth"]
+    # depth due with tick 10 and still missing after DECLINE_LIMIT re-asks: lost at tick 10
+    assert ev[0]["tick"] == 10 and b.ap.mode == ApMode.FAILSAFE
+    assert b.pilot.declined == DECLINE_LIMIT
+
+
+def test_a_silent_sensor_is_stale_after_the_sensor_timeout_when_not_waited_for():
+    """The staleness check alone (a plant that does not ask again: every tick new)."""
+    b = Bench()
+    for k in range(10):
+        b.ask(k)
+    b.pilot.lost = {"depth"}  # not waited for
+    for k in range(10, 40):
+        b.step(k, drop=["nav_depth"])
+    (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
     # depth last came with tick 9 (t = 0.09): stale after 0.25 s plus its 0.01 s period
-    assert ev[0]["tick"] == 36 and b.ap.mode == ApMode.FAILSAFE
+    assert ev["tick"] == 36 and ev["cause"] == "SENSOR_TIMEOUT"
 
 
 def test_frames_that_fail_their_checks_fail_safe_with_sensor_invalid():
     b = Bench()
     for k in range(40):
-        b.step(k, corrupt=["nav_attitude"] if k >= 10 else ())
+        b.ask(k, corrupt=["nav_attitude"] if k >= 10 else ())
     (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
     assert ev["cause"] == "SENSOR_INVALID" and ev["kinds"] == ["attitude"]
     assert b.ap.failsafe_cause == FailsafeCause.SENSOR_INVALID
@@ -148,7 +230,7 @@ def test_staleness_on_the_callers_clock_in_real_time():
 def test_time_going_back_restarts_forgets_the_cache_and_clears_the_failsafe():
     b = Bench()
     for k in range(40):
-        b.step(k, drop=["nav_depth"] if k >= 10 else ())
+        b.ask(k, drop=["nav_depth"] if k >= 10 else ())
     assert b.ap.mode == ApMode.FAILSAFE
     resets = b.ap.resets
     assert b.step(0) is Action.STEP  # tick 0 again, time 0 < 0.39: the plant restarted

@@ -85,12 +85,23 @@ def test_every_tick_answered_publishes_advances_and_ends_with_the_marker():
 
 def test_a_lost_answer_is_asked_for_again_after_the_timeout():
     io = ScriptedIO({3: ["lost", "ok"]})
-    assert PlantLockstep(6, 0.01, timeout_s=0.5).run(io)
+    assert PlantLockstep(6, 0.01, timeout_s=0.5, retry_s=0.5).run(io)
     assert io.kinds("republish") == [("republish", 3, 100.5)]
     assert io.kinds("timed out") == [("timed out", 3)]
     waits = [e for e in io.kinds("wait") if e[1] == 3]
     assert waits == [("wait", 3, 0.5), ("wait", 3, 0.5)]
     assert [e[1] for e in io.kinds("advance")] == [0, 1, 2, 3, 4, 5]
+
+
+def test_a_lost_answer_is_asked_for_again_within_a_control_period_then_less_often():
+    """The first re-ask 10 ms after the tick went out (the old wait was 0.5 s), then after
+    twice as long each time, never more than the timeout apart."""
+    io = ScriptedIO({3: ["lost"] * 8 + ["ok"]})
+    assert PlantLockstep(6, 0.01, timeout_s=0.5).run(io)
+    waits = [e[2] for e in io.kinds("wait") if e[1] == 3]
+    assert waits == [0.01, 0.02, 0.04, 0.08, 0.16, 0.32, 0.5, 0.5, 0.5]
+    assert io.kinds("republish")[0] == ("republish", 3, 100.01)
+    assert len(io.kinds("republish")) == 8
 
 
 def test_the_retries_run_out_and_say_where():
@@ -121,7 +132,7 @@ def test_packets_without_the_whole_answer_wait_out_the_rest_of_the_interval():
     """The interval runs from the first packets that did not complete the answer; when it has
     passed the tick goes out again."""
     io = ScriptedIO({1: ["part", "part", "lost", "ok"]}, part_s=0.2)
-    assert PlantLockstep(3, 0.01, timeout_s=0.5).run(io)
+    assert PlantLockstep(3, 0.01, timeout_s=0.5, retry_s=0.5).run(io)
     waits = [e[2] for e in io.kinds("wait") if e[1] == 1]
     # 0.5, then the rest after the first part (0.2 s later the interval starts: 0.5 - 0.2 =
     # 0.3 left after the second part), then the whole interval again after the retransmission
@@ -148,7 +159,8 @@ def test_the_wait_is_timed_on_every_tenth_tick():
 
 
 @pytest.mark.parametrize("kw", [{"timeout_s": 0.0}, {"timeout_s": math.nan},
-                                {"retries": -1}, {"start_timeout_s": -1.0}])
+                                {"retries": -1}, {"start_timeout_s": -1.0},
+                                {"retry_s": 0.0}])
 def test_bad_settings_are_refused(kw):
     with pytest.raises(ValueError):
         PlantLockstep(10, 0.01, **kw)

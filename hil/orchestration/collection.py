@@ -63,7 +63,8 @@ def collect(out_dir: Path, scenario: Scenario, mode: str) -> tuple[Trajectory, d
                   "lockstep_timeouts": pj.node.get("lockstep_timeouts", 0)},
         "autopilot": {"transport": aj.transport if aj.present else None, "rx_status": rx_a,
                       "invalid_sensor_frames": aj.node.get("invalid_sensor_frames"),
-                      "repeated_ticks_answered": aj.repeated_ticks_answered},
+                      "repeated_ticks_answered": aj.repeated_ticks_answered,
+                      "ticks_declined_for_lost_frames": aj.ticks_declined_for_lost_frames},
         "crc_faults": count(rx_p, "bad_crc") + count(rx_a, "bad_crc"),
         "counter_faults": (count(rx_p, "repeated_counter") + count(rx_a, "repeated_counter")
                            + count(rx_p, "counter_jump") + count(rx_a, "counter_jump")),
