@@ -180,8 +180,30 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     if restarts:
         extra["supervisor_restarts"] = restarts
         _timeline_restarts(out_dir, run_id, restarts, scenario.autopilot.rate_hz)
+    fs = failsafe_block(extra)
+    if fs:
+        extra["failsafe"] = fs
     summary = build_summary(tr, scenario, transport, extra)
     return tr, summary, crashed
+
+
+def failsafe_block(extra: dict) -> dict | None:
+    """Whether the autopilot's failsafe took over, when, why, and whether it held to the end
+    (the summary's ``failsafe``; None when it never did). From the autopilot's final mode and
+    its failsafe events (e.g. after a SIGSTOP: SENSOR_TIMEOUT when the plant stopped, OVERRUN
+    when the autopilot itself did)."""
+    af = extra.get("autopilot_final") or {}
+    events = [e for e in af.get("events") or [] if e.get("event") == "failsafe"]
+    if af.get("mode") != "FAILSAFE" and not events:
+        return None
+    first = events[0] if events else {}
+    cause = first.get("cause") or af.get("failsafe_cause")
+    t_s = first.get("t_s")
+    held = af.get("mode") == "FAILSAFE"
+    text = ("the autopilot's failsafe took over" + (f" at {t_s:.2f} s" if t_s is not None else "")
+            + f" ({cause}); " + ("it held to the end" if held else "it was left before the end"))
+    return {"cause": cause, "t_s": t_s, "held_to_end": held, "mode_final": af.get("mode"),
+            "text": text}
 
 def _restarter(group: ChildGroup, watched: dict, ap_cmd: list[str], most: int,
                restarts: list[dict], t_wall: float):

@@ -161,3 +161,42 @@ def test_restart_on_crash_is_refused_where_it_cannot_act(tmp_path):
         assert p.returncode == 2, (transport, p.stderr)
         lines = p.stderr.strip().splitlines()
         assert len(lines) == 1 and "--restart-on-crash" in lines[0], (transport, lines)
+
+
+@pytest.mark.parametrize("needle,causes", [
+    ("hil.processes.plant", ("SENSOR_TIMEOUT", "SENSOR_INVALID")),
+    ("hil.processes.autopilot", ("OVERRUN", "SENSOR_TIMEOUT", "SENSOR_INVALID")),
+])
+def test_after_sigstop_and_sigcont_in_real_time_the_failsafe_has_taken_over(tmp_path, needle,
+                                                                              causes):
+    """Real time over MAVLink, one side stopped for 2 s mid-mission (SIGSTOP, then SIGCONT):
+    the autopilot's failsafe takes over (the plant's silence: a sensor time-out; its own stop:
+    an overrun), and the summary says so, in summary.json, summary.md and on the console."""
+    text = (ROOT / "hil" / "scenarios" / "smoke_10s.toml").read_text()
+    sc = tmp_path / "rt.toml"
+    sc.write_text(text.replace("duration_s = 10.0", "duration_s = 6.0"))
+    out = tmp_path / "run"
+    p = subprocess.Popen([*HIL, "run", str(sc), "--transport", "mavlink", "--mode", "realtime",
+                          "--out", str(out), "--no-plots", "--no-progress"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / "autopilot.ready").exists():
+        assert p.poll() is None and time.monotonic() < deadline, p.communicate()
+        time.sleep(0.05)
+    time.sleep(1.5)
+    kids = {pid: cmd for pid, cmd in _children(p.pid).items() if needle in cmd}
+    assert len(kids) == 1, _children(p.pid)
+    (pid,) = kids
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        time.sleep(2.0)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    stdout, err = p.communicate(timeout=90)
+    summary = json.loads((out / "summary.json").read_text())
+    fs = summary.get("failsafe")
+    assert fs is not None, summary.get("autopilot_final")
+    assert fs["cause"] in causes and fs["t_s"] > 0.5, fs
+    assert "failsafe took over" in stdout, stdout
+    assert "Failsafe: the autopilot's failsafe took over" in (out / "summary.md").read_text()
+    _no_traceback(out)
