@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
+from hil.lossreport import loss_summary
 from hil.scenario import Scenario
 from hil.trajectory import Trajectory
 from plant_server.params import default_params
 
 #: functions (summary, trajectory) -> None run last by :func:`build_summary`, each adding its
 #: block (hil.pil adds ``target`` to a processor-in-the-loop run)
-SUMMARY_HOOKS: list[Callable[[dict[str, Any], Trajectory], None]] = []
+SUMMARY_HOOKS: list[Callable[[dict[str, Any], Trajectory], None]] = [loss_summary]
 
 
 def _wrap_deg(a: float) -> float:
@@ -153,6 +154,8 @@ def summary_markdown(s: dict[str, Any]) -> str:
                      f"{'yes' if c['passed'] else '**no**'} |")
     if "error" in s:
         lines += ["", f"Run ended early: {s['error']}"]
+    if "link_loss" in s:
+        lines += ["", f"Link loss: {s['link_loss']['effect']}."]
     if "failsafe" in s:
         lines += ["", f"Failsafe: {s['failsafe']['text']}."]
     for key in ("processes", "bus", "loop"):
@@ -181,4 +184,6 @@ def format_console(s: dict[str, Any]) -> str:
             out.append(f"  FAILED: {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
     if "failsafe" in s:
         out.append(f"  failsafe: {s['failsafe']['text']}")
+    if "link_loss" in s:
+        out.append(f"  link loss: {s['link_loss']['effect']}")
     return "\n".join(out)
