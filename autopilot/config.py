@@ -13,12 +13,9 @@ converts them. Errors raise :class:`ConfigError` naming the key and the file.
 from __future__ import annotations
 
 import math
-import os
-import stat
 import tomllib
 from dataclasses import dataclass, replace
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 from autopilot import registry
@@ -43,8 +40,9 @@ from autopilot.specs import (
 )
 from autopilot.vehicle_model import SOURCES
 
-__all__ = ["AutopilotConfig", "ConfigError", "load_autopilot_config", "parameters",
-           "parse_autopilot", "parse_references"]
+__all__ = ["AutopilotConfig", "ConfigError", "autopilot_config", "parameters",
+           "parse_scenario_text",
+           "parse_autopilot", "parse_references", "scenario_duration"]
 
 
 def _choice(axis: str, name: str, source: str, description: str) -> Any:
@@ -213,58 +211,28 @@ def parse_references(items: Any, where: str = "<scenario>") -> Schedule:
         raise ConfigError(f"{where}: {exc}") from exc
 
 
-#: a scenario file larger than this (bytes) is refused: scenarios are a few kB
-MAX_SCENARIO_BYTES = 1 << 20
-
-
-def read_scenario_text(path: str | Path) -> str:
-    """The text of a scenario file, refused with a :class:`ConfigError` (one line naming the
-    file) when it is not a regular file (a FIFO would block, a device like /dev/zero never
-    ends), is larger than :data:`MAX_SCENARIO_BYTES`, or is not UTF-8 text."""
-    path = Path(path)
+def parse_scenario_text(text: str, where: str = "<scenario>") -> dict:
+    """The TOML document of a scenario's text (``where`` names the file in errors). Reading
+    the file (a regular file, at most 1 MiB, UTF-8): :func:`hil.files.read_scenario_text`."""
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise ConfigError(f"{path}: not a regular file (a scenario is a TOML file)")
-        data = os.read(fd, MAX_SCENARIO_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    finally:
-        os.close(fd)
-    if len(data) > MAX_SCENARIO_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_SCENARIO_BYTES} bytes: not a scenario")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}): not a scenario "
-                          "file") from None
-
-
-def load_scenario_doc(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        return tomllib.loads(read_scenario_text(path))
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        raise ConfigError(f"{where}: not valid TOML: {exc}") from None
 
 
-def load_autopilot_config(path: str | Path) -> tuple[AutopilotConfig, Schedule]:
-    doc = load_scenario_doc(path)
-    where = str(path)
+def autopilot_config(doc: dict, where: str = "<scenario>") -> tuple[AutopilotConfig, Schedule]:
+    """The ``[autopilot]`` configuration and the ``[[references]]`` schedule of a scenario
+    document (:func:`hil.files.load_autopilot_config` reads a file into this)."""
     return parse_autopilot(doc.get("autopilot", {}), where), parse_references(
         doc.get("references"), where)
 
 
-def scenario_duration_s(path: str | Path, schedule: Schedule) -> float:
+def scenario_duration(doc: dict, schedule: Schedule, where: str = "<scenario>") -> float:
     """``[scenario] duration_s`` (default: the end of the schedule), checked finite and > 0."""
-    doc = load_scenario_doc(path)
     sc = doc.get("scenario", {})
     if not isinstance(sc, dict):
-        raise ConfigError(f"{path}: [scenario] must be a table, got {sc!r}")
-    duration = _number(sc.get("duration_s", schedule.t_end_s), "scenario.duration_s", str(path))
+        raise ConfigError(f"{where}: [scenario] must be a table, got {sc!r}")
+    duration = _number(sc.get("duration_s", schedule.t_end_s), "scenario.duration_s", where)
     if duration <= 0.0:
-        raise ConfigError(f"{path}: scenario.duration_s must be > 0, got {duration}")
+        raise ConfigError(f"{where}: scenario.duration_s must be > 0, got {duration}")
     return duration

@@ -61,13 +61,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
 
 from autopilot import registry
-from autopilot.config import AutopilotConfig, load_autopilot_config
+from autopilot.config import AutopilotConfig, autopilot_config, parse_scenario_text
 from autopilot.controllers.common import actuator_limited, finite
 from autopilot.controllers.depth_cascaded import DepthInput
 from autopilot.controllers.heading_cascaded import HeadingInput
@@ -211,8 +210,10 @@ class Autopilot:
                     config.fs_speed_min_m_s, config.fs_grace_s)
 
     @classmethod
-    def from_scenario(cls, path: str | Path) -> Autopilot:
-        cfg, schedule = load_autopilot_config(path)
+    def from_toml(cls, text: str, where: str = "<scenario>") -> Autopilot:
+        """The autopilot of a scenario's text (``[autopilot]`` and ``[[references]]``; errors
+        name ``where``). From a file: ``Autopilot(*hil.files.load_autopilot_config(path))``."""
+        cfg, schedule = autopilot_config(parse_scenario_text(text, where), where)
         return cls(cfg, schedule)
 
     @property

@@ -9,6 +9,9 @@ parameter file (the autopilot imports nothing of the plant). Two sources:
 * ``thesis``: the numbers the thesis printed, valid at u0 = 1.54 m/s only. Its pitch model (5.7)
   cannot be derived from the tables (docs/reproduction.md), so designs on it are for
   reproducing the thesis, not for flying the tables' vehicle.
+
+Text and documents in, models out; the one file read here is the package's own data, the
+shipped design model (importlib.resources, parsed once).
 """
 
 from __future__ import annotations
@@ -16,10 +19,13 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
+from functools import cache
+from importlib import resources
 from pathlib import Path
 
 from autopilot.controllers.models import LateralModel, PitchModel
 
+DATA_NAME = "data/remus100_design.toml"  # package data (read with importlib.resources)
 DESIGN_PATH = Path(__file__).with_name("data") / "remus100_design.toml"
 THESIS_U0 = 1.54
 SOURCES = ("tables", "thesis")
@@ -97,18 +103,31 @@ def _poly(table: dict, key: str, u0: float, where: str) -> float:
     return float(a[0] + a[1] * u0 + a[2] * u0 * u0)
 
 
+@cache
+def _shipped_doc() -> dict:
+    """The package's own design model file (package data, through importlib.resources)."""
+    text = resources.files("autopilot").joinpath(DATA_NAME).read_text(encoding="utf-8")
+    return parse_design_text(text, str(DESIGN_PATH))
+
+
+def parse_design_text(text: str, where: str = "<design model>") -> dict:
+    """The TOML document of a design model file's text."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignModelError(f"{where}: {exc}") from exc
+
+
 def load_design_model(source: str = "tables", u0: float = THESIS_U0,
-                      path: str | Path = DESIGN_PATH) -> DesignModel:
-    """The design model ``source`` at design speed ``u0`` (m/s)."""
-    where = str(path)
+                      doc: dict | None = None, where: str = str(DESIGN_PATH)) -> DesignModel:
+    """The design model ``source`` at design speed ``u0`` (m/s), from ``doc`` (a parsed design
+    model file, :func:`parse_design_text`; default: the shipped one)."""
     if source not in SOURCES:
         raise DesignModelError(f"design model source must be one of {SOURCES}, got {source!r}")
     if not (math.isfinite(u0) and u0 > 0.0):
         raise DesignModelError(f"design speed must be > 0, got {u0}")
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise DesignModelError(f"{where}: {exc}") from exc
+    if doc is None:
+        doc = _shipped_doc()
     lim = doc["limits"]
     limits = Limits(*(_num(lim, k, where) for k in
                       ("fin_max_rad", "x_prop_min_n", "x_prop_max_n", "k_prop_max_nm")))

@@ -90,7 +90,7 @@ def bench_mission(quick: bool = False) -> list[Row]:
         tr = run_inproc(sc)
         walls.append(tr.meta["wall_time_s"])
     wall = statistics.median(walls)
-    ap = Autopilot.from_scenario(path)
+    ap = Autopilot(sc.autopilot, sc.schedule)
     states = tr.state[:-1]
     n = len(states)
     i = [0]
@@ -333,6 +333,13 @@ def bench_montecarlo(quick: bool = False) -> list[Row]:
     return run(quick)
 
 
+def bench_signing(quick: bool = False) -> list[Row]:
+    """MAVLink 2 signing on the HIL link per tick (hil/bench_signing.py)."""
+    from hil.bench_signing import bench_signing as run
+
+    return run(quick)
+
+
 SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
@@ -342,6 +349,7 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "hostile": bench_hostile,
     "sil": bench_sil,
     "montecarlo": bench_montecarlo,
+    "signing": bench_signing,
 }
 
 

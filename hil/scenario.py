@@ -22,7 +22,6 @@ from autopilot import registry
 from autopilot.config import (
     AutopilotConfig,
     ConfigError,
-    load_scenario_doc,
     parameters,
     parse_autopilot,
     parse_references,
@@ -31,6 +30,7 @@ from autopilot.gcs.settings import parse_gcs
 from autopilot.params import values
 from autopilot.reference import Schedule
 from autopilot.vehicle_model import load_design_model
+from hil.files import load_scenario_doc
 from plant_server.plant import PlantOptions
 from plant_server.scenario import ScenarioError, parse_plant_sections, plant_sections_toml
 

@@ -30,7 +30,7 @@ from plant_server.kernel import (
     compile_rhs,
     compile_rhs_current,
 )
-from plant_server.params import ParamsError, VehicleParams, default_params, load_params
+from plant_server.params import ParamsError, VehicleParams, default_params, parse_params
 
 __all__ = [
     "COS_THETA_MIN",
@@ -41,7 +41,7 @@ __all__ = [
     "VehicleParams",
     "default_params",
     "derivatives",
-    "load_params",
+    "parse_params",
     "step",
     "trim_surge",
 ]

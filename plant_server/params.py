@@ -2,7 +2,10 @@
 
 One TOML file (``plant_server/data/remus100.toml``) is the vehicle's parameter table: every
 value (the default) with its unit, physical-plausibility range [min, max] and source; this
-module loads it into a frozen, typed :class:`VehicleParams` (``info`` keeps the metadata).
+module parses it into a frozen, typed :class:`VehicleParams` (``info`` keeps the metadata).
+Text in, values out (:func:`parse_params`); the one file read here is the package's own data,
+the shipped table (:func:`default_params`, through importlib.resources); a user's file is read
+by :func:`hil.files.load_params`.
 Loading is strict: a missing key, an unknown key, a wrong type, a non-finite value, a range
 with min > max or a value outside its range raises :class:`ParamsError` naming the key and the
 file, and nothing is returned. ``replace`` checks against the same ranges.
@@ -17,9 +20,11 @@ import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
+DATA_NAME = "data/remus100.toml"  # package data (read with importlib.resources)
 DEFAULT_PATH = Path(__file__).with_name("data") / "remus100.toml"
 
 #: The TOML tables and the parameters each must hold, in file order.
@@ -183,14 +188,11 @@ def _check_value(key: str, value: Any, where: str, label: str | None = None,
     return value
 
 
-def load_params(path: str | Path = DEFAULT_PATH) -> VehicleParams:
-    """Load and check a vehicle parameter file; raise :class:`ParamsError` on any defect."""
-    path = Path(path)
-    where = str(path)
+def parse_params(text: str, where: str = "<vehicle parameters>") -> VehicleParams:
+    """Parse and check the text of a vehicle parameter file (``where`` names it in errors);
+    raise :class:`ParamsError` on any defect. Reading a file: :func:`hil.files.load_params`."""
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ParamsError(f"{where}: cannot read: {exc.strerror or exc}") from exc
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParamsError(f"{where}: not valid TOML: {exc}") from exc
 
@@ -243,5 +245,6 @@ def default_params() -> VehicleParams:
     """The REMUS parameters of the thesis's tables (loaded once, then shared: it is frozen)."""
     global _DEFAULT
     if _DEFAULT is None:
-        _DEFAULT = load_params(DEFAULT_PATH)
+        text = resources.files("plant_server").joinpath(DATA_NAME).read_text(encoding="utf-8")
+        _DEFAULT = parse_params(text, str(DEFAULT_PATH))
     return _DEFAULT

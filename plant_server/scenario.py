@@ -9,6 +9,8 @@ clockwise; 0), ``gm_tau_s`` (Gauss-Markov time constant, 0: constant), ``gm_sigm
 ``gm_sigma_direction_deg`` (stationary standard deviations, need gm_tau_s > 0), ``seed`` (int).
 Strict: errors raise
 :class:`ScenarioError` naming the key and the file; angles become radians here (an edge).
+Text and mappings in, values and TOML lines out: the file is read in hil
+(:func:`hil.files.load_plant_scenario`).
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 from plant_server.current import CurrentOptions
 from plant_server.plant import PlantOptions, SensorNoise
@@ -24,7 +25,7 @@ from protocol.kinds import kind
 
 __all__ = ["CURRENT_KEYS", "DEG_KEYS", "PLANT_KEYS", "STATE_KEYS", "PlantScenario",
            "ScenarioError",
-           "load_plant_scenario", "parse_plant_sections", "plant_sections_toml"]
+           "parse_plant_scenario", "parse_plant_sections", "plant_sections_toml"]
 
 STATE_KEYS = ("x_m", "y_m", "z_m", "phi_deg", "theta_deg", "psi_deg", "u_m_s", "v_m_s", "w_m_s",
               "p_deg_s", "q_deg_s", "r_deg_s")
@@ -185,16 +186,14 @@ def parse_current(pl: dict, where: str) -> CurrentOptions:
     return out
 
 
-def load_plant_scenario(path: str | Path) -> PlantScenario:
-    """:func:`parse_plant_sections` of the file ``path``."""
-    path = Path(path)
+def parse_plant_scenario(text: str, where: str = "<scenario>") -> PlantScenario:
+    """:func:`parse_plant_sections` of the text of a scenario file (``where`` names it in
+    errors). Reading the file: :func:`hil.files.load_plant_scenario`."""
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror or exc}") from exc
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
-    return parse_plant_sections(doc, str(path))
+        raise ScenarioError(f"{where}: not valid TOML: {exc}") from exc
+    return parse_plant_sections(doc, where)
 
 
 def _toml(v: object) -> str:

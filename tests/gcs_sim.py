@@ -14,6 +14,7 @@ import numpy as np
 
 from autopilot.core import Autopilot
 from autopilot.gcs import GcsConfig, GcsSession, ParamServer, Vehicle
+from hil.files import file_store
 from hil.gcs import GcsEndpoint
 from hil.scenario import load_scenario
 from plant_server.actuators import ActuatorCommand
@@ -46,8 +47,9 @@ class Sim(threading.Thread):
         sc = load_scenario(SCENARIO)
         self.sc = sc
         self.vehicle = Vehicle(Autopilot(sc.autopilot, sc.schedule), gcs or GcsConfig())
+        store = file_store(save) if save else None
         self.session = GcsSession(self.vehicle, ParamServer(sc.autopilot, self.vehicle.gcs,
-                                                            save))
+                                                            store))
         self.endpoint = GcsEndpoint(urls, self.session)
         self.n = int(round(seconds * sc.autopilot.rate_hz))
         self.tick_s, self.hold_s = tick_s, hold_s

@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot.config import ConfigError, load_autopilot_config
+from autopilot.config import ConfigError
+from hil.files import load_autopilot_config
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"
@@ -21,10 +22,11 @@ TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"
 
 @pytest.fixture
 def ap():
-    return Autopilot.from_scenario(TABLE_7_2)
+    return Autopilot.from_toml(TABLE_7_2.read_text(encoding="utf-8"), str(TABLE_7_2))
 
 
-def test_from_scenario_and_step_shapes(ap):
+def test_from_toml_and_step_shapes(ap):
+    assert ap.config == load_autopilot_config(TABLE_7_2)[0]
     out = ap.step(0.0, np.zeros(12))
     assert isinstance(out, np.ndarray) and out.shape == (4,)
     assert ap.rate_hz == 100 and ap.mode == Mode.RUNNING
@@ -40,7 +42,8 @@ def test_the_autopilot_does_not_import_the_plant():
     code = ("import sys, numpy as np\n"
             "from autopilot import Autopilot\n"
             "import hil.processes.autopilot  # the process, its node, faults and recording\n"
-            f"ap = Autopilot.from_scenario({str(TABLE_7_2)!r})\n"
+            "from hil.files import load_autopilot_config\n"
+            f"ap = Autopilot(*load_autopilot_config({str(TABLE_7_2)!r}))\n"
             "ap.step(0.0, np.zeros(12))\n"
             "print([m for m in sys.modules if m.split('.')[0] == 'plant_server'])\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -93,7 +96,7 @@ finite = st.floats(-50, 50, allow_nan=False)
 @settings(max_examples=200, deadline=None)
 @given(st.lists(finite, min_size=12, max_size=12), st.floats(0, 200))
 def test_outputs_always_within_limits(state, t):
-    ap = Autopilot.from_scenario(TABLE_7_2)
+    ap = Autopilot(*load_autopilot_config(TABLE_7_2))
     state[4] = max(-1.4, min(1.4, state[4]))
     out = ap.step(t, np.array(state))
     lim = ap.model.limits

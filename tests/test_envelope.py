@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot.config import AutopilotConfig, load_autopilot_config, parameters
+from autopilot.config import AutopilotConfig, parameters
 from hil import cbinding as cb
+from hil.files import load_autopilot_config
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"

@@ -29,6 +29,7 @@ from autopilot import Autopilot  # noqa: E402
 from autopilot.config import parameters  # noqa: E402
 from autopilot.controllers.common import actuator_limited  # noqa: E402
 from hil.cbinding import CAutopilot  # noqa: E402
+from hil.files import load_autopilot_config  # noqa: E402
 from hil.scenario import load_scenario  # noqa: E402
 
 NAN = math.nan
@@ -58,7 +59,7 @@ def test_none_nan_and_no_argument_are_the_same_tick():
     """None, four NaNs and no argument: the same outputs and telemetry, nothing limited."""
     head, data = gen_vectors.load("table_7_2")
     c_x = head["cols"].index("x")
-    aps = [Autopilot.from_scenario(TABLE_7_2) for _ in range(3)]
+    aps = [Autopilot(*load_autopilot_config(TABLE_7_2)) for _ in range(3)]
     for row in data[:3000]:
         t, s = float(row[0]), row[c_x:c_x + 12].tolist()
         outs = [aps[0].step_values(t, s), aps[1].step_values(t, s, None),
@@ -99,7 +100,7 @@ def test_the_thresholds_are_parameters_with_metadata():
 def _surge_run(measured_of, ticks: int = 20):
     """Ticks at 0.5 m/s held while the ramped reference climbs (the error pushes the thrust
     up); ``measured_of(last command)`` is the feedback. Returns the FL integrator's values."""
-    ap = Autopilot.from_scenario(TABLE_7_2)
+    ap = Autopilot(*load_autopilot_config(TABLE_7_2))
     s = [0.0] * 12
     s[6] = 0.5
     last, integ = None, []
@@ -159,7 +160,7 @@ def test_measured_stern_plane_holds_the_cascaded_depth_integrator():
 
 def test_feedback_is_forgotten_on_reset():
     """The first tick after a reset has no previous command: only the limits count."""
-    ap = Autopilot.from_scenario(TABLE_7_2)
+    ap = Autopilot(*load_autopilot_config(TABLE_7_2))
     s = [0.0] * 12
     s[6] = 0.5
     ap.step_values(0.0, s)
@@ -171,7 +172,7 @@ def test_feedback_is_forgotten_on_reset():
 
 
 def test_measured_must_have_four_values():
-    ap = Autopilot.from_scenario(TABLE_7_2)
+    ap = Autopilot(*load_autopilot_config(TABLE_7_2))
     with pytest.raises(ValueError):
         ap.step_values(0.0, [0.0] * 12, [0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="shape"):

@@ -13,7 +13,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot.config import load_autopilot_config
 from autopilot.controllers import (
     depth_cascaded,
     depth_switched,
@@ -25,6 +24,7 @@ from autopilot.controllers import (
 from autopilot.core import Telemetry
 from autopilot.reference import Segment
 from hil import cbinding as cb
+from hil.files import load_autopilot_config
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE_7_2 = ROOT / "hil" / "scenarios" / "table_7_2.toml"

@@ -16,9 +16,9 @@ sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
 
 import gen_defaults  # noqa: E402
 
-from autopilot.config import load_autopilot_config  # noqa: E402
 from hil import cbinding as cb  # noqa: E402
 from hil import generated  # noqa: E402
+from hil.files import load_autopilot_config  # noqa: E402
 
 
 def test_generated_defaults_are_current():

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot.config import load_autopilot_config
 from hil import cbinding as cb
+from hil.files import load_autopilot_config
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / "firmware_c" / "fuzz" / "run.py"

@@ -15,9 +15,9 @@ from pymavlink import mavutil
 from autopilot.config import parameters
 from autopilot.core import SAFE_INPUTS, Autopilot, FailsafeCause
 from autopilot.gcs import FlightMode, GcsConfig, GcsSession, ParamServer, Vehicle, heartbeat
-from autopilot.gcs.paramproto import load_saved
 from autopilot.gcs.settings import gcs_parameters
 from autopilot.gcs.telemetry import EARTH_RADIUS_M, global_position
+from hil.files import file_store, load_gcs_params
 from hil.scenario import load_scenario
 from plant_server.actuators import ActuatorCommand
 from plant_server.plant import Plant
@@ -43,7 +43,7 @@ def make(gcs: GcsConfig | None = None, save=None):
     sc = load_scenario(SCENARIO)
     ap = Autopilot(sc.autopilot, sc.schedule)
     v = Vehicle(ap, gcs or GcsConfig())
-    s = GcsSession(v, ParamServer(sc.autopilot, v.gcs, save))
+    s = GcsSession(v, ParamServer(sc.autopilot, v.gcs, file_store(save) if save else None))
     return sc, v, s
 
 
@@ -160,7 +160,7 @@ def test_param_set_applies_at_a_tick_boundary_and_shows_in_the_trajectory(tmp_pa
     doc = tomllib.loads(save.read_text())
     assert doc["autopilot"]["depth_switched"]["mu2"] == 2.0
     sc = load_scenario(SCENARIO)
-    cfg, gcs = load_saved(save, sc.autopilot, GcsConfig())
+    cfg, gcs = load_gcs_params(save, sc.autopilot, GcsConfig())
     assert cfg == replace(sc.autopilot, depth_switched=replace(sc.autopilot.depth_switched,
                                                                mu2=2.0))
     assert gcs == GcsConfig()

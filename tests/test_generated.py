@@ -123,7 +123,7 @@ import hashlib
 from plant_server import kernel
 from plant_server.params import default_params
 from hil import cbinding as c_binding
-from autopilot.config import load_autopilot_config
+from hil.files import load_autopilot_config
 from autopilot.vehicle_model import load_design_model
 cfg, _ = load_autopilot_config("hil/scenarios/table_7_2.toml")
 designed = c_binding.design_all(cfg, load_design_model(cfg.design_model, cfg.design_speed_m_s))

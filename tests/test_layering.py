@@ -10,6 +10,14 @@ or relative), not from ``sys.modules``:
 * nothing but ``hil`` itself, ``tests`` and the build tools run as scripts (firmware_c/tools:
   they stand on top, as ``hil`` does) imports ``hil``.
 
+And the I/O rule, read the same way: ``protocol``, ``plant_server`` and ``autopilot`` call no
+``open()``, ``Path.read_text/read_bytes/write_text/write_bytes``, ``tomllib.load``, ``os.open``
+or ``cantools``' ``load_file`` and import no ``time``, ``socket``, ``subprocess``,
+``threading``, ``select``, ``signal`` or ``cffi``: they take text and mappings and return values
+and text; files, clocks, sockets, processes and builds are ``hil``'s (``hil.files``,
+``hil.cbinding``). The one exception, :data:`PACKAGE_DATA_READERS`: reading a package's own
+shipped data, each reader saying so in its module docstring.
+
 And, in a fresh interpreter: the plant's core loads no autopilot module and no ``hil``, the
 process shells load no ``hil.orchestrate``.
 """
@@ -31,6 +39,18 @@ ALLOWED = {  # package -> the packages of ours it may import
     "autopilot": {"autopilot", "protocol"},
 }
 PROTOCOL_NO_IO = {"socket", "subprocess", "threading", "select", "signal"}
+PURE = ("protocol", "plant_server", "autopilot")
+IO_IMPORTS = {"time", "socket", "subprocess", "threading", "select", "signal", "cffi"}
+IO_METHODS = {"read_text", "read_bytes", "write_text", "write_bytes", "load_file"}
+IO_FUNCTIONS = {("tomllib", "load"), ("os", "open"), ("io", "open")}
+#: module -> the package data it reads (its docstring says so): the only file reads allowed
+PACKAGE_DATA_READERS = {
+    Path("protocol/can/dbc.py"): "tork.dbc",
+    Path("plant_server/params.py"): "data/remus100.toml",
+    Path("autopilot/vehicle_model.py"): "data/remus100_design.toml",
+}
+#: vendored mavgen output (its file and log helpers import time): tests/test_protocol_layering
+VENDORED = {Path("protocol/generated/mavlink_tork.py")}
 HIL_IMPORTERS = {"hil", "tests", "firmware_c"}  # firmware_c: only its tools/ scripts
 
 
@@ -89,6 +109,28 @@ def violations(rel: Path, source: str) -> list[str]:
     return bad
 
 
+def io_uses(source: str) -> list[str]:
+    """Each file, clock, socket, process or build use of ``source`` the I/O rule forbids."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            out += [f"imports {a.name}" for a in node.names
+                    if a.name.split(".")[0] in IO_IMPORTS]
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            if node.module.split(".")[0] in IO_IMPORTS:
+                out.append(f"imports {node.module}")
+        elif isinstance(node, ast.Call):
+            f = node.func
+            if isinstance(f, ast.Name) and f.id == "open":
+                out.append(f"line {node.lineno}: open()")
+            elif isinstance(f, ast.Attribute) and f.attr in IO_METHODS:
+                out.append(f"line {node.lineno}: .{f.attr}()")
+            elif (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name)
+                  and (f.value.id, f.attr) in IO_FUNCTIONS):
+                out.append(f"line {node.lineno}: {f.value.id}.{f.attr}()")
+    return out
+
+
 SOURCES = _sources()
 
 
@@ -96,6 +138,35 @@ SOURCES = _sources()
                                  p.parts[0] == "firmware_c"], ids=str)
 def test_no_import_points_against_the_rule(rel):
     assert violations(rel, (ROOT / rel).read_text(encoding="utf-8")) == []
+
+
+@pytest.mark.parametrize("rel", [p for p in SOURCES if p.parts[0] in PURE
+                                 and p not in VENDORED], ids=str)
+def test_the_pure_packages_do_no_io(rel):
+    uses = io_uses((ROOT / rel).read_text(encoding="utf-8"))
+    if rel in PACKAGE_DATA_READERS:  # file reads only, of its own data
+        uses = [u for u in uses if not u.endswith((".read_text()", ".load_file()"))]
+    assert uses == []
+
+
+@pytest.mark.parametrize("rel", sorted(PACKAGE_DATA_READERS), ids=str)
+def test_each_package_data_reader_reads_its_data_and_says_so(rel):
+    source = (ROOT / rel).read_text(encoding="utf-8")
+    assert io_uses(source), "reads nothing: take it off PACKAGE_DATA_READERS"
+    assert (ROOT / rel).parent.joinpath(PACKAGE_DATA_READERS[rel]).is_file()
+    doc = ast.get_docstring(ast.parse(source)) or ""
+    assert "package's own data" in doc and PACKAGE_DATA_READERS[rel].split("/")[-1] in doc
+
+
+def test_the_io_scan_catches_each_kind_of_use():
+    assert io_uses("import time\nfrom socket import socket\nimport cffi\n") == [
+        "imports time", "imports socket", "imports cffi"]
+    assert io_uses("def f(p):\n    return open(p)\n") == ["line 2: open()"]
+    assert io_uses("x = p.read_text()\np.write_bytes(b'')\n") == [
+        "line 1: .read_text()", "line 2: .write_bytes()"]
+    assert io_uses("import tomllib\ntomllib.load(f)\ntomllib.loads(s)\n") == [
+        "line 2: tomllib.load()"]
+    assert io_uses("import math, tomllib\nmath.sin(1.0)\n") == []
 
 
 def test_the_scan_sees_every_package_and_catches_each_kind_of_arrow():

@@ -184,8 +184,8 @@ def test_designs_use_no_lapack(monkeypatch):
     np.poly removed."""
     from pathlib import Path
 
-    from autopilot.config import load_autopilot_config
     from hil import cbinding as c_binding
+    from hil.files import load_autopilot_config
 
     def refuse(*a, **k):
         raise AssertionError("numpy.linalg called by a design")

@@ -14,11 +14,12 @@ from pathlib import Path
 import pytest
 
 from autopilot import design, registry
-from autopilot.config import AutopilotConfig, ConfigError, load_autopilot_config, parameters
+from autopilot.config import AutopilotConfig, ConfigError, parameters
 from autopilot.specs import DepthCascadedSpec, DepthSwitchedSpec
 from autopilot.vehicle_model import load_design_model
 from hil import cbinding as cb
 from hil import generated, param_docs
+from hil.files import load_autopilot_config
 from hil.scenario import dump_scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from plant_server.params import DEFAULT_PATH, GROUPS, ParamsError, VehicleParams, load_params
+from hil.files import load_params
+from plant_server.params import DEFAULT_PATH, GROUPS, ParamsError, VehicleParams
 
 # (name, value, table): every entry of Tables 3.1-3.5, to guard the file against edits.
 TABLES = [

@@ -33,8 +33,8 @@ sys.path.insert(0, str(ROOT / "firmware_c" / "tools"))
 import fwbuild  # noqa: E402
 import gen_vectors  # noqa: E402
 
-from autopilot.config import load_autopilot_config  # noqa: E402
 from hil.cbinding import TELEMETRY_FIELDS, CAutopilot  # noqa: E402
+from hil.files import load_autopilot_config  # noqa: E402
 from hil.pil import frame  # noqa: E402
 from hil.pil import target as pt  # noqa: E402
 

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from autopilot import Autopilot, FailsafeCause, Mode
-from autopilot.config import load_autopilot_config
 from autopilot.core import PLAUSIBLE_RATE, PLAUSIBLE_TOL, STATE_NAMES, implausible_state
 from hil import cbinding as cb
+from hil.files import load_autopilot_config
 from protocol.can.dbc import DBC_PATH
 from protocol.messages import ApErrorFlags
 

@@ -1,5 +1,6 @@
 """The MAVLink parameter protocol over the parameter table (PARAM_REQUEST_LIST / READ / SET,
-PARAM_VALUE), and the TOML a set is saved to.
+PARAM_VALUE), and the TOML text a set is saved as (the file itself is written and read in hil:
+:mod:`hil.files`).
 
 Parameters: the controllers' table (:func:`autopilot.config.parameters`) in its order, then
 the ground station's (:func:`autopilot.gcs.settings.gcs_parameters`); the index is the
@@ -28,11 +29,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,7 +42,7 @@ from autopilot.gcs.settings import GcsConfig, gcs_parameters, parse_gcs
 from autopilot.params import ConfigError, Param, spec_fields
 from protocol.generated import mavlink_tork as mavlink
 
-__all__ = ["SCENARIO_KEYS", "ParamServer", "SetResult", "decimal32", "load_saved", "save"]
+__all__ = ["SCENARIO_KEYS", "ParamServer", "SetResult", "apply_saved", "decimal32", "saved_text"]
 
 SCENARIO_KEYS = frozenset({"rate_hz"})  # the plant's too: set in the scenario only
 
@@ -118,16 +118,17 @@ def _with(cfg: AutopilotConfig, gcs: GcsConfig, key: str, value: Any
 
 
 class ParamServer:
-    """The parameter protocol of one vehicle (module docstring); ``save_path``: the TOML every
-    accepted set is written to (None: not saved)."""
+    """The parameter protocol of one vehicle (module docstring); ``store``: called with the
+    TOML text (:func:`saved_text`) of the accepted sets to keep them (None: not saved; a file:
+    :func:`hil.files.file_store`)."""
 
-    def __init__(self, cfg: AutopilotConfig, gcs: GcsConfig, save_path: str | Path | None = None,
-                 live: bool = True) -> None:
+    def __init__(self, cfg: AutopilotConfig, gcs: GcsConfig,
+                 store: Callable[[str], None] | None = None, live: bool = True) -> None:
         self.live = live  # sets while armed (the Python controllers; a C build: disarmed)
         self.params: tuple[Param, ...] = parameters() + gcs_parameters()
         self.by_name = {p.name: i for i, p in enumerate(self.params)}
         self.cfg, self.gcs = cfg, gcs
-        self.save_path = Path(save_path) if save_path else None
+        self.store = store
         self.accepted = 0
         self.refused = 0
         self._values = _flat(cfg, gcs)
@@ -135,11 +136,11 @@ class ParamServer:
         self._saved_s = -math.inf
 
     def flush(self, now_s: float | None = None, every_s: float = 1.0) -> bool:
-        """Write the accepted sets to ``save_path``: at once without ``now_s``, else at most
-        every ``every_s`` (a burst of sets is one write). True when written."""
+        """Hand the accepted sets to ``store``: at once without ``now_s``, else at most every
+        ``every_s`` (a burst of sets is one write). True when written."""
         if not self.dirty or now_s is not None and now_s - self._saved_s < every_s:
             return False
-        save(self.save_path, self.cfg, self.gcs)
+        self.store(saved_text(self.cfg, self.gcs))
         self.dirty = False
         if now_s is not None:
             self._saved_s = now_s
@@ -208,7 +209,7 @@ class ParamServer:
         self.accepted += 1
         self.cfg, self.gcs = cfg, gcs
         self._values = _flat(cfg, gcs)
-        self.dirty = self.save_path is not None
+        self.dirty = self.store is not None
         return SetResult([self.message(i)], cfg, gcs)
 
 
@@ -220,9 +221,9 @@ def _toml_value(v: Any) -> str:
     return json.dumps(v)
 
 
-def save(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig) -> None:
-    """Write ``[autopilot]`` (with its subtables) and ``[gcs]`` as TOML (floats by repr: read
-    back bit for bit), atomically."""
+def saved_text(cfg: AutopilotConfig, gcs: GcsConfig) -> str:
+    """``[autopilot]`` (with its subtables) and ``[gcs]`` as TOML text (floats by repr: read
+    back bit for bit); :func:`hil.files.save_gcs_params` writes it atomically."""
     ap_table, gcs_table = _nest(_flat(cfg, gcs))
     lines = ["# parameters set by a ground station (autopilot --gcs-params loads them)",
              "[autopilot]"]
@@ -236,23 +237,18 @@ def save(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig) -> None:
         lines.append("")
         lines.append(f"[{'autopilot.' if name != 'gcs' else ''}{name}]")
         lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    return "\n".join(lines) + "\n"
 
 
-def load_saved(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig
-               ) -> tuple[AutopilotConfig, GcsConfig]:
-    """``cfg`` and ``gcs`` with the values of a saved TOML over them (a missing file: as
-    they are); every value checked again by the table."""
-    path = Path(path)
-    if not path.exists():
-        return cfg, gcs
+def apply_saved(text: str, cfg: AutopilotConfig, gcs: GcsConfig, where: str = "<saved>"
+                ) -> tuple[AutopilotConfig, GcsConfig]:
+    """``cfg`` and ``gcs`` with the values of a saved TOML text over them (every value checked
+    again by the table; ``where`` names the file in errors). Reading the file (a missing one:
+    as they are): :func:`hil.files.load_gcs_params`."""
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read saved parameters: {exc}") from None
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: cannot read saved parameters: {exc}") from None
     flat = _flat(cfg, gcs)
     saved_ap = doc.get("autopilot", {})
     for k, v in saved_ap.items():
@@ -262,4 +258,4 @@ def load_saved(path: str | Path, cfg: AutopilotConfig, gcs: GcsConfig
             flat[k] = v
     flat.update({f"gcs.{k}": v for k, v in doc.get("gcs", {}).items()})
     ap_table, gcs_table = _nest(flat)
-    return parse_autopilot(ap_table, str(path)), parse_gcs(gcs_table, str(path))
+    return parse_autopilot(ap_table, where), parse_gcs(gcs_table, where)

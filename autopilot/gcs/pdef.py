@@ -5,14 +5,13 @@ choice, its values.
 
 The controllers' parameters are the vehicle's (``ArduSub:NAME``), the ``[gcs]`` ones a
 library (``TORK_GCS``). ``documentation`` is the table's description, its source and, where
-it is refused while armed, "Set disarmed only". ``python -m autopilot.gcs.pdef FILE`` writes it.
+it is refused while armed, "Set disarmed only". :func:`pdef_xml` returns the text;
+``python -m hil.gcs.pdef FILE`` writes it (files are hil's).
 """
 
 from __future__ import annotations
 
-import sys
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 from autopilot.config import parameters
 from autopilot.gcs.settings import gcs_parameters
@@ -50,8 +49,3 @@ def pdef_xml() -> str:
     ET.indent(root)
     return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, "unicode") + "\n"
 
-
-if __name__ == "__main__":
-    if len(sys.argv) != 2:
-        sys.exit("usage: python -m autopilot.gcs.pdef FILE")
-    Path(sys.argv[1]).write_text(pdef_xml(), encoding="utf-8")

@@ -22,9 +22,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from autopilot import registry  # noqa: E402
-from autopilot.config import load_autopilot_config  # noqa: E402
 from autopilot.vehicle_model import load_design_model  # noqa: E402
 from hil import cbinding as c_binding  # noqa: E402
+from hil.files import load_autopilot_config  # noqa: E402
 
 SCENARIO = ROOT / "hil" / "scenarios" / "table_7_2.toml"
 OUT_DIR = ROOT / "firmware_c" / "generated"

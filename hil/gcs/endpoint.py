@@ -41,7 +41,7 @@ from pymavlink import mavutil
 
 from autopilot.config import AutopilotConfig
 from autopilot.gcs import GcsConfig, GcsSession, ParamServer, Vehicle, parse_gcs
-from autopilot.gcs.paramproto import load_saved, save
+from hil.files import file_store, load_gcs_params, save_gcs_params
 from protocol.generated import mavlink_tork as mavlink
 
 __all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_saved",
@@ -252,7 +252,8 @@ def attach(urls: list[str], ap, gcs: GcsConfig, save_path: str | Path | None, ma
     """``ap`` wrapped in a :class:`autopilot.gcs.Vehicle` and its endpoint on ``urls``; sets
     are saved to ``save_path``; ``make(cfg, schedule)`` rebuilds (structural sets)."""
     vehicle = Vehicle(ap, gcs, rebuild=make)
-    params = ParamServer(ap.config, gcs, save_path, live=vehicle.python)
+    params = ParamServer(ap.config, gcs, file_store(save_path) if save_path else None,
+                         live=vehicle.python)
     return vehicle, GcsEndpoint(urls, GcsSession(vehicle, params), key_file=key_file)
 
 
@@ -261,7 +262,7 @@ def attach_saved(urls: list[str], cfg: AutopilotConfig, schedule, path: str | Pa
     """:func:`attach` to an autopilot ``make`` builds from ``cfg`` with the parameters saved
     in ``path`` over it (``[gcs]`` from there too); sets are saved back to ``path``;
     ``key_file``: signing as ``--gcs-key``."""
-    cfg, gcs = load_saved(path, cfg, GcsConfig())
+    cfg, gcs = load_gcs_params(path, cfg, GcsConfig())
     return attach(urls, make(cfg, schedule), gcs, path, make, key_file)
 
 
@@ -270,7 +271,7 @@ def seed(path: str | Path, cfg: AutopilotConfig, gcs_table) -> Path:
     (how ``hil run`` hands its scenario's ``[gcs]`` to the autopilot)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    save(path, cfg, parse_gcs(gcs_table, "scenario"))
+    save_gcs_params(path, cfg, parse_gcs(gcs_table, "scenario"))
     return path
 
 
@@ -287,7 +288,7 @@ def open_gcs(args: argparse.Namespace, cfg: AutopilotConfig, schedule, scenario_
     gcs = parse_gcs(scenario_doc.get("gcs"), "scenario")
     load_path = Path(args.gcs_params) if args.gcs_params else None
     if load_path is not None:
-        cfg, gcs = load_saved(load_path, cfg, gcs)
+        cfg, gcs = load_gcs_params(load_path, cfg, gcs)
     save_path = load_path or Path(out_dir) / "gcs_params.toml"
     vehicle, endpoint = attach(urls, make(cfg, schedule), gcs, save_path, make,
                                getattr(args, "gcs_key", None))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from autopilot.config import load_scenario_doc
+from hil.files import load_scenario_doc
 from hil.gcs.endpoint import attach_saved, parse_url, seed
 
 __all__ = ["Polled", "inproc_autopilot", "process_args"]

@@ -36,12 +36,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from autopilot.config import (
-    ConfigError,
-    load_autopilot_config,
-    load_scenario_doc,
-    scenario_duration_s,
-)
+from autopilot.config import ConfigError
 from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from autopilot.node import AutopilotNode
@@ -49,6 +44,7 @@ from autopilot.pilot import Action, Pilot
 from autopilot.process import StepRecords, stats_us
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
+from hil.files import load_autopilot_config, load_scenario_doc, scenario_duration_s
 from hil.gcs import add_gcs_arguments, open_gcs
 from hil.processes.common import add_link_args, add_loop_args, check_loop_args, open_link
 from hil.processes.exitcodes import (

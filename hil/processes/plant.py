@@ -5,10 +5,8 @@ thruster and navigation nodes on the TORK CAN bus or as the simulator end of the
 link (:class:`plant_server.node.PlantNode`), and obeys the actuator commands it receives.
 
 Lockstep (default): the plant is the time master (protocol/README.md, "Lockstep protocol"). An
-answer that does not come within ``--lockstep-retry-s`` is asked for again by publishing the
-tick once more, then after twice as long each time up to ``--lockstep-timeout-s``; after
-``--lockstep-retries`` the actuator nodes go neutral and the run stops with
-EXIT_LOCKSTEP_LOST.
+answer that does not come within ``--lockstep-timeout-s`` is asked for again by publishing the
+tick once more; after ``--lockstep-retries`` the run stops with an error.
 
 Real time: the plant runs on its own clock (``--speed`` times wall time), publishes on the DBC
 cycle times and applies the latest valid commands; an actuator whose commands stop for
@@ -33,11 +31,13 @@ import numpy as np
 
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
+from hil.files import load_params, load_plant_scenario
 from hil.processes.common import (
     add_link_args,
     add_loop_args,
     check_loop_args,
     open_link,
+    say,
     wait_for,
 )
 from hil.processes.exitcodes import (
@@ -52,9 +52,8 @@ from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordina
 from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.base import TappedTransport, TransportError
-from plant_server.lockstep import RETRY_S, PlantLockstep
-from plant_server.params import ParamsError, default_params, load_params
-from plant_server.scenario import load_plant_scenario
+from plant_server.lockstep import PlantLockstep
+from plant_server.params import ParamsError, default_params
 from plant_server.server import PlantCore
 from protocol.errors import ProtocolError
 from protocol.geometry import euler_to_quaternion
@@ -73,8 +72,6 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--speed", type=float, default=1.0, help="real time: sim s per wall s")
     ap.add_argument("--lockstep-timeout-s", type=float, default=0.5)
     ap.add_argument("--lockstep-retries", type=int, default=20)
-    ap.add_argument("--lockstep-retry-s", type=float, default=RETRY_S,
-                    help="the first re-ask of an unanswered tick after this long (doubling)")
     ap.add_argument("--command-timeout-s", type=float, default=0.25,
                     help="actuators to neutral when commands stop for this long")
     ap.add_argument("--start-timeout-s", type=float, default=20.0,
@@ -96,8 +93,7 @@ class PlantServer:
     anything runs; :meth:`finish` writes the records whatever ended the run."""
 
     def __init__(self, args: argparse.Namespace) -> None:
-        for name in ("speed", "lockstep_timeout_s", "command_timeout_s", "start_timeout_s",
-                     "lockstep_retry_s"):
+        for name in ("speed", "lockstep_timeout_s", "command_timeout_s", "start_timeout_s"):
             v = getattr(args, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"--{name.replace('_', '-')} must be > 0, got {v}")
@@ -112,8 +108,7 @@ class PlantServer:
         self.out.mkdir(parents=True, exist_ok=True)
         self.link, transport = open_link(args, "plant")
         lockstep = PlantLockstep(sc.n_ticks, sc.dt_s, args.lockstep_timeout_s,
-                                 args.lockstep_retries, args.start_timeout_s,
-                                 retry_s=args.lockstep_retry_s)
+                                 args.lockstep_retries, args.start_timeout_s)
         self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep)
         self.plant, self.node = core.plant, core.node
         self.capture = self.tap = None
@@ -188,7 +183,7 @@ class PlantServer:
         self.node.lockstep_timed_out()
 
     def progress(self, t_s: float) -> None:
-        print(f"progress {t_s:.3f}", flush=True)
+        say(f"progress {t_s:.3f}")
 
     # --- the loops -----------------------------------------------------------------------------
     def run_lockstep(self) -> int:
@@ -197,8 +192,6 @@ class PlantServer:
         lockstep = self.core.lockstep
         if not lockstep.run(self):
             self.error = lockstep.error
-            self.node.go_neutral()  # the FIN and THR nodes' safe state, in plant.json
-            self.events.append({"tick": self.k_done, "event": "lockstep lost: neutral"})
             return EXIT_LOCKSTEP_LOST
         return EXIT_OK
 
@@ -235,7 +228,7 @@ class PlantServer:
             core.apply_and_advance(k, cmd)
             now = clock()
             if now - last_progress > 0.5:
-                print(f"progress {t_k + dt:.3f}", flush=True)
+                say(f"progress {t_k + dt:.3f}")
                 last_progress = now
         return EXIT_OK
 
@@ -318,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
         server.finish(rc)
     if server.error:
         print(f"plant-server: {server.error}", file=sys.stderr)
-    print(f"done {server.k_done * server.dt:.3f}", flush=True)
+    say(f"done {server.k_done * server.dt:.3f}")
     return rc
 
 

@@ -18,9 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cantools
-
-from protocol.can.dbc import DBC_PATH
+from protocol.can.dbc import DBC_PATH, load
 
 __all__ = ["BITRATES", "FrameLoad", "bus_load", "frame_bits", "markdown_table", "total_bits_per_s"]
 
@@ -53,8 +51,9 @@ class FrameLoad:
 
 
 def bus_load(dbc_path: Path | str = DBC_PATH) -> list[FrameLoad]:
-    """One :class:`FrameLoad` per cyclic frame of the DBC, in id order."""
-    db = cantools.database.load_file(str(dbc_path), strict=True)
+    """One :class:`FrameLoad` per cyclic frame of the DBC (read by :func:`protocol.can.dbc.load`,
+    its one reader), in id order."""
+    db, _ = load(dbc_path)
     rows = []
     for m in sorted(db.messages, key=lambda m: m.frame_id):
         if not m.cycle_time:

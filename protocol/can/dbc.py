@@ -5,7 +5,10 @@ position, and the strict SI <-> raw conversion of one field).
 At load: the protocol version; every DBC frame bound to a message type (via the kind table)
 and every signal bound exactly once (via the binding table); the E2E signals, profile and
 polynomial where :mod:`protocol.can.e2e` expects them; every min/max a whole number of LSBs
-that fits its bits; enum value tables equal to the enums. A violation is a DefinitionError."""
+that fits its bits; enum value tables equal to the enums. A violation is a DefinitionError.
+
+The one file read here is the package's own data, ``tork.dbc`` beside this module
+(cantools.database.load_file): protocol/ otherwise does no I/O (tests/test_layering.py)."""
 
 from __future__ import annotations
 
