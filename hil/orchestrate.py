@@ -89,6 +89,11 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     _compile_packages()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    from hil.runfolder import disk_note
+
+    note = disk_note(out_dir, transport, scenario.duration_s, scenario.autopilot.rate_hz)
+    if note:
+        print(note, file=sys.stderr)
     for stale in RECORD_FILES:
         with contextlib.suppress(FileNotFoundError):
             (out_dir / stale).unlink()

@@ -91,3 +91,35 @@ def test_a_finished_run_writes_its_own_summary(tmp_path):
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert "stale" not in summary and summary["acceptance"]["passed"] is True
+
+
+def test_the_disk_estimate_matches_what_a_run_writes(tmp_path):
+    """The bytes-per-tick table against a real run over MAVLink (smoke_10s, 1000 ticks): the
+    records, recordings and capture within -40 %..+50 % of the estimate (fixed headers
+    weigh more in a short run)."""
+    from hil.runfolder import disk_estimate_bytes
+
+    out = tmp_path / "run"
+    rc = hil.run.run_command(SMOKE, "mavlink", out=str(out), plots=False, progress=False)
+    assert rc == 0
+    written = sum((out / n).stat().st_size for n in (
+        "plant.npz", "autopilot.npz", "trajectory.npz", "plant.rrd", "autopilot.rrd",
+        "link.tlog"))
+    est = disk_estimate_bytes("mavlink", 10.0, 100.0)["total"]
+    assert 0.6 * est < written < 1.5 * est, (written, est)
+
+
+def test_a_long_run_gets_the_estimate_and_a_warning_when_it_does_not_fit(tmp_path,
+                                                                         monkeypatch):
+    import shutil as sh
+
+    from hil import runfolder
+
+    assert runfolder.disk_note(tmp_path, "mavlink", 600.0, 100.0) is None
+    line = runfolder.disk_note(tmp_path, "can-server", 36000.0, 100.0)
+    assert line.startswith("hil run: a 10 h mission writes about 6.1 GB"), line
+    assert "free" not in line or "only" in line
+    monkeypatch.setattr(sh, "disk_usage", lambda p: sh._ntuple_diskusage(10**10, 10**10 - 10**8,
+                                                                         10**8))
+    assert runfolder.disk_note(tmp_path, "mavlink", 36000.0, 100.0).endswith(
+        "; only 0.1 GB free there")
