@@ -42,7 +42,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                        "heading": args.heading}, not args.no_plots,
                        args.fault, None if not args.no_progress else False, args.can_server,
                        gcs=args.gcs, gcs_key=args.gcs_key,
-                       restart_on_crash=args.restart_on_crash)
+                       restart_on_crash=args.restart_on_crash,
+                       hil_signing_key=args.hil_signing_key)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -216,6 +217,10 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--gcs-key", metavar="FILE",
                     help="MAVLink 2 signing on the --gcs link: the key (64 hex digits) is read "
                          "from FILE when it exists, and SETUP_SIGNING writes it there")
+    rn.add_argument("--hil-signing-key", metavar="FILE",
+                    help="--transport mavlink: MAVLink 2 signing on the HIL link with the key "
+                         "in FILE (64 hex digits); unsigned or replayed packets are refused "
+                         "and counted on both sides (plant.json, autopilot.json)")
     rn.add_argument("--no-plots", action="store_true",
                     help="write no PNG plots (saves a few seconds)")
     rn.add_argument("--no-progress", action="store_true",

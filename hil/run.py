@@ -60,7 +60,8 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 choices: dict[str, str | None] | None = None, plots: bool = True,
                 faults: list[str] | None = None, progress: bool | None = None,
                 can_server: str = "hub", gcs: list[str] | None = None,
-                gcs_key: str | None = None, restart_on_crash: int = 0) -> int:
+                gcs_key: str | None = None, restart_on_crash: int = 0,
+                hil_signing_key: str | None = None) -> int:
     scenario = load_scenario(scenario_path).with_controllers(**(choices or {}))
     if transport == "auto":
         transport = best_transport()
@@ -78,13 +79,24 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
     if gcs_key and not gcs:
         print("hil run: --gcs-key signs a --gcs link: give --gcs too", file=sys.stderr)
         return 2
+    if hil_signing_key:
+        from hil.processes.common import hil_signing
+
+        try:
+            if transport != "mavlink":
+                raise ValueError("--hil-signing-key signs the MAVLink HIL link: use "
+                                 "--transport mavlink")
+            hil_signing(hil_signing_key)
+        except ValueError as exc:
+            print(f"hil run: {exc}", file=sys.stderr)
+            return 2
     from hil.runfolder import RunFolderBusy, claim
 
     try:  # the folder is this run's alone, and an earlier run's results are gone first
         with claim(out_dir):
             return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
                         quantize, plots, faults, progress, can_server, gcs, gcs_key,
-                        restart_on_crash)
+                        restart_on_crash, hil_signing_key)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
@@ -93,7 +105,8 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
 def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_dir: Path,
          controllers: str, quantize: str | None, plots: bool, faults: list[str] | None,
          progress: bool | None, can_server: str, gcs: list[str] | None,
-         gcs_key: str | None, restart_on_crash: int = 0) -> int:
+         gcs_key: str | None, restart_on_crash: int = 0,
+         hil_signing_key: str | None = None) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if restart_on_crash < 0:
         print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
@@ -138,9 +151,12 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
                 from hil.gcs import process_args
 
                 extra = process_args(gcs, scenario, scenario_path, out_dir, gcs_key)
+            sign = ["--hil-signing-key", str(Path(hil_signing_key).resolve())] if (
+                hil_signing_key) else []
             tr, summary, crashed = run_processes(scenario, transport, mode, out_dir,
                                                  controllers, faults or [], progress,
-                                                 extra_autopilot=extra,
+                                                 extra_plant=sign or None,
+                                                 extra_autopilot=[*(extra or []), *sign] or None,
                                                  can_server=can_server,
                                                  restart_on_crash=restart_on_crash)
         except TransportUnavailable as exc:

@@ -1,6 +1,7 @@
-"""What both process shells share: the link flags, opening the link's adapter and transport,
-the loop's scheduling flags and their checks, the start-up handshake file, and the lines to the
-orchestrator on stdout (:func:`say`: silent once the orchestrator is gone)."""
+"""What both process shells share: the link flags (MAVLink signing among them), opening the
+link's adapter and transport, the loop's scheduling flags and their checks, the start-up
+handshake file, and the lines to the orchestrator on stdout (:func:`say`: silent once the
+orchestrator is gone)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from protocol import kinds
 from protocol.can import CanLink
 from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
 
-__all__ = ["add_link_args", "add_loop_args", "check_loop_args", "open_link", "say", "wait_for"]
+__all__ = ["add_link_args", "add_loop_args", "check_loop_args", "hil_signing", "open_link", "say",
+           "wait_for"]
 
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
@@ -36,6 +38,9 @@ def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
                     help="extra python-can bus argument (repeatable)")
     ap.add_argument("--mavlink-port", type=udp_port, help="local UDP port on 127.0.0.1")
     ap.add_argument("--mavlink-peer-port", type=udp_port, help=f"the {peer}'s UDP port")
+    ap.add_argument("--hil-signing-key", metavar="FILE",
+                    help="--link mavlink: MAVLink 2 signing with the key in FILE (64 hex "
+                         "digits, as --gcs-key): sent signed, unsigned or replayed refused")
 
 
 def add_loop_args(ap: argparse.ArgumentParser) -> None:
@@ -69,8 +74,27 @@ def open_link(args: argparse.Namespace, side: str):
         return CanLink(), tr
     if not args.mavlink_port or not args.mavlink_peer_port:
         raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
-    link = MavlinkLink(PLANT_ID if side == "plant" else AUTOPILOT_ID)
-    return link, UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)
+    signing = hil_signing(args.hil_signing_key) if args.hil_signing_key else None
+    link = MavlinkLink(PLANT_ID if side == "plant" else AUTOPILOT_ID, signing=signing)
+    tr = UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)
+    tr.signing = signing  # its counts in the transport's stats
+    return link, tr
+
+
+def hil_signing(path: str):
+    """The HIL link's signing state (:class:`protocol.mavlink.signing.Signing`, the wall clock)
+    from a key file (:func:`hil.gcs.endpoint.load_key`'s form; all zero refused: a ValueError
+    naming the file)."""
+    from hil.gcs.endpoint import load_key
+    from protocol.mavlink.signing import Signing
+
+    try:
+        key = load_key(Path(path))
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--hil-signing-key {path}: {exc}") from None
+    if key is None:
+        raise ValueError(f"--hil-signing-key {path}: an all-zero key signs nothing")
+    return Signing(key, time.time)
 
 
 def check_can_config() -> None:

@@ -61,6 +61,7 @@ class UdpTransport(Transport):
         self.bytes_sent = 0
         self.bytes_received = 0
         self.dropped_tx = 0  # datagrams the socket did not take (buffer full)
+        self.signing = None  # the link's protocol.mavlink.signing.Signing (its counts here)
 
     def send(self, datagrams: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
         """Send the non-empty datagrams (MAVLink :class:`Packet` s) in order, in one system
@@ -115,10 +116,14 @@ class UdpTransport(Transport):
         self.sock.close()
 
     def stats(self) -> dict:
-        """Datagrams and bytes each way, datagrams not sent or truncated."""
-        return {"datagrams_sent": self.sent, "datagrams_received": self.received,
-                "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received,
-                "datagrams_not_sent": self.dropped_tx, "datagrams_truncated": self.ms.truncated}
+        """Datagrams and bytes each way, datagrams not sent or truncated; the signing's
+        counts when the link signs."""
+        out = {"datagrams_sent": self.sent, "datagrams_received": self.received,
+               "bytes_sent": self.bytes_sent, "bytes_received": self.bytes_received,
+               "datagrams_not_sent": self.dropped_tx, "datagrams_truncated": self.ms.truncated}
+        if self.signing is not None:
+            out["signing"] = self.signing.stats()
+        return out
 
 
 def free_udp_ports(n: int) -> list[int]:

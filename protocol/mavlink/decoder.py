@@ -10,7 +10,7 @@ from collections import Counter
 
 from protocol.errors import ProtocolError
 from protocol.generated import mavlink_tork as mavlink
-from protocol.mavlink.framing import HEADER_LEN, message_id, tile, x25
+from protocol.mavlink.framing import HEADER_LEN, SIGNATURE_LEN, SIGNED, message_id, tile, x25
 from protocol.mavlink.layout import DECODERS, from_mavlink
 from protocol.messages import Decoded, DecodeStatus
 
@@ -27,7 +27,10 @@ class MavlinkDecoder:
     number of unsigned MAVLink 2 packets back to back (:func:`~protocol.mavlink.framing.tile`)
     gives one WRONG_LENGTH; one holding a packet that fails its CRC (or pymavlink's checks)
     gives one BAD_CRC; one holding a packet whose id the dialect lacks (its CRC cannot be
-    checked without its CRC_EXTRA) gives one UNKNOWN_ID. A refused datagram's bytes count in
+    checked without its CRC_EXTRA) gives one UNKNOWN_ID. With a ``signing``
+    (:class:`protocol.mavlink.signing.Signing`, a link with a key) the packets may be signed
+    and must all be: an unsigned, badly signed or replayed one gives one BAD_CRC (counted by
+    the signing's reason). A refused datagram's bytes count in
     ``garbage_bytes`` and nothing of it is used or kept, so a re-framing bit flip (a length
     byte) cannot make a packet out of the bytes of others, and a truncated datagram cannot
     swallow the next one.
@@ -45,8 +48,9 @@ class MavlinkDecoder:
     truncated payloads); other ids go to pymavlink. ``fast=False``: pymavlink decodes every
     packet (the reference the fast path is tested against)."""
 
-    def __init__(self, *, fast: bool = True) -> None:
+    def __init__(self, *, fast: bool = True, signing=None) -> None:
         self.fast = bool(fast)
+        self.signing = signing  # a protocol.mavlink.signing.Signing: only signed datagrams
         self._mav = mavlink.MAVLink(None)
         self._last_seq: dict[tuple[int, int], tuple[int, int]] = {}  # sender -> (seq, crc)
         self.counts: Counter[DecodeStatus] = Counter()
@@ -59,14 +63,19 @@ class MavlinkDecoder:
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise ProtocolError(f"feed() takes bytes, got {type(data).__name__}")
         buf = data if isinstance(data, bytes) else bytes(data)
-        spans = tile(buf)
+        signing = self.signing
+        spans = tile(buf, signing is not None)
         if spans is None:
             self.steps += 1
             return self._refuse(DecodeStatus.WRONG_LENGTH, len(buf))
         self.steps += 2 * len(spans)
+        if signing is not None and not signing.check(buf, spans):
+            return self._refuse(DecodeStatus.BAD_CRC, len(buf))
         checked = []
         for i, total in spans:
             packet = buf[i:i + total] if i or total != len(buf) else buf
+            if signing is not None:  # checked: the CRC ends before the signature
+                total -= SIGNATURE_LEN
             fast = self._decode_fast(packet, total) if self.fast else None
             decoded, verified = fast if fast is not None else self._decode_packet(packet)
             if not verified:
@@ -88,7 +97,7 @@ class MavlinkDecoder:
     def _decode_fast(self, buf: bytes, total: int) -> tuple[Decoded, bool] | None:
         """:meth:`_decode_packet` of ``buf[:total]`` for the link's messages; None for others.
         An OK message is not sequenced yet."""
-        if buf[2] != 0:
+        if buf[2] & ~SIGNED:
             return None
         entry = DECODERS.get(message_id(buf))
         if entry is None:
@@ -130,7 +139,7 @@ class MavlinkDecoder:
     def _decode_packet(self, packet: bytes) -> tuple[Decoded, bool]:
         """The decoded packet (an OK message not sequenced yet), and whether its CRC was
         verified."""
-        if packet[2] != 0:  # incompat flags: we never sign
+        if packet[2] != 0 and self.signing is None:  # signed on a link without a key
             return Decoded(DecodeStatus.BAD_CRC, None, None), False
         try:
             m = self._mav.decode(bytearray(packet))

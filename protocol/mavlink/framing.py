@@ -6,7 +6,7 @@ datagram framer (:func:`tile`: the packets a datagram holds, or None).
 Framing is per datagram. A MAVLink UDP datagram is a whole number of packets back to back
 (pymavlink, MAVProxy, QGroundControl and our encoder all send them so); a datagram that is not
 (garbage, a truncated packet, a length byte that re-frames the packets behind it, a signed
-packet, which this link never sends) is refused whole, and nothing of it is kept for the
+packet on a link without a key) is refused whole, and nothing of it is kept for the
 next one. :func:`tile` reads one header per packet, at most :data:`MAX_PACKETS` of them, so
 the work a datagram costs is bounded whatever its bytes (a 64 KB datagram of start markers:
 one header read)."""
@@ -18,8 +18,9 @@ from collections.abc import Iterator
 
 from protocol.generated import mavlink_tork as mavlink
 
-__all__ = ["AUTOPILOT_ID", "CRC_LEN", "HEADER_LEN", "MAGIC_V2", "MAX_PACKETS", "PLANT_ID",
-           "claimed_length", "message_id", "message_ids", "pack_packet", "tile", "walk", "x25"]
+__all__ = ["AUTOPILOT_ID", "CRC", "CRC_LEN", "HEADER_LEN", "MAGIC_V2", "MAX_PACKETS", "PLANT_ID",
+           "SIGNATURE_LEN", "SIGNED", "claimed_length", "message_id", "message_ids", "pack_packet",
+           "tile", "walk", "x25"]
 
 # (system id, component id) of the two ends of the HIL link
 AUTOPILOT_ID = (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
@@ -99,19 +100,24 @@ def message_ids(datagram: bytes | bytearray) -> list[int]:
     return [mid for _, _, mid in walk(datagram)]
 
 
-def tile(datagram: bytes | bytearray) -> list[tuple[int, int]] | None:
+def tile(datagram: bytes | bytearray, signed: bool = False) -> list[tuple[int, int]] | None:
     """``(offset, length)`` of the unsigned MAVLink 2 packets that make up ``datagram`` back to
     back, from its first byte to its last, read from the headers only (no CRC check); None if
     the datagram is not such a tiling (empty, a byte that does not start a packet where one
     must start, incompat flags set, a last packet longer than what is left, or more than
-    :data:`MAX_PACKETS` packets). At most one header read per packet, so at most
-    :data:`MAX_PACKETS` + 1 steps whatever the datagram's size."""
+    :data:`MAX_PACKETS` packets). ``signed`` (a link with a key): a packet may also be signed
+    (incompat flags exactly :data:`SIGNED`, 13 bytes of signature after the CRC; whether its
+    signature holds is :mod:`protocol.mavlink.signing`'s to say). At most one header read per
+    packet, so at most :data:`MAX_PACKETS` + 1 steps whatever the datagram's size."""
     n, i, out = len(datagram), 0, []
     while i < n:
         if (len(out) == MAX_PACKETS or i + HEADER_LEN + CRC_LEN > n
-                or datagram[i] != MAGIC_V2 or datagram[i + 2]):
+                or datagram[i] != MAGIC_V2):
             return None
-        total = HEADER_LEN + datagram[i + 1] + CRC_LEN
+        flags = datagram[i + 2]
+        if flags and not (signed and flags == SIGNED):
+            return None
+        total = HEADER_LEN + datagram[i + 1] + CRC_LEN + (SIGNATURE_LEN if flags else 0)
         out.append((i, total))
         i += total
     return out if i == n and out else None

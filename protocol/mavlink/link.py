@@ -1,6 +1,7 @@
 """The MAVLink link adapter: a node's messages (the CAN vocabulary of :mod:`protocol.messages`)
 <-> MAVLink datagrams, grouped and translated by the kind table, so that both links decode to
-the same messages. One datagram per group, in this order:
+the same messages (signed when the link has a key: :mod:`protocol.mavlink.signing`). One
+datagram per group, in this order:
 
     feedback  FinFeedback + ThrusterFeedback  -> TORK_HIL_ACTUATOR_FEEDBACK
     sample    the five sensor kinds + Tick     -> HIL_STATE_QUATERNION, TORK_HIL_NAV, TORK_HIL_TICK
@@ -62,9 +63,10 @@ class MavlinkLink:
 
     link = Link.MAVLINK
 
-    def __init__(self, ids: tuple[int, int], *, fast: bool = True) -> None:
+    def __init__(self, ids: tuple[int, int], *, fast: bool = True, signing=None) -> None:
         self.encoder = MavlinkEncoder(*ids, fast=fast)
-        self.decoder = MavlinkDecoder(fast=fast)
+        self.decoder = MavlinkDecoder(fast=fast, signing=signing)
+        self.signing = signing  # protocol.mavlink.signing.Signing: sent signed, taken signed
         self.assembler = SampleAssembler()
         self._published: dict[int, int] = {}  # time_usec -> tick of the samples sent
         self._plans: dict[tuple[type, ...], tuple] = {}  # message types -> _plan
@@ -127,6 +129,8 @@ class MavlinkLink:
         except Exception:
             mav.seq = seq  # all or none: no sequence number spent
             raise
+        if self.signing is not None:
+            out = [self.signing.sign(d) for d in out]
         return [_new(Packet, (_MAV, message_id(d), d)) for d in out]
 
     def _sample(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
