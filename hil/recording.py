@@ -60,6 +60,10 @@ COLOURS = {
 }
 
 
+#: rows per send_columns call of a long series (then flushed to the file)
+SLICE_ROWS = 20_000
+
+
 class Timeline:
     """A process's rerun recording: columns from arrays, sent in slices."""
 
@@ -134,31 +138,42 @@ class Timeline:
         if n <= start:
             return
         rr = self.rr
-        # NED body attitude: yaw, pitch, roll about z, y', x'' (intrinsic ZYX)
-        quat = Rotation.from_euler("ZYX", rpy[start:n, ::-1]).as_quat()  # x, y, z, w
-        rr.send_columns(
-            entity,
-            indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[start:n], dtype=np.int64)),
-                     rr.TimeColumn("sim_time", duration=np.asarray(t_s[start:n]))],
-            columns=rr.Transform3D.columns(translation=np.asarray(xyz[start:n], dtype=float),
-                                           quaternion=quat),
-            recording=self.rec)
+        for a in range(start, n, SLICE_ROWS):  # in slices, as _columns
+            b = min(n, a + SLICE_ROWS)
+            # NED body attitude: yaw, pitch, roll about z, y', x'' (intrinsic ZYX)
+            quat = Rotation.from_euler("ZYX", rpy[a:b, ::-1]).as_quat()  # x, y, z, w
+            rr.send_columns(
+                entity,
+                indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[a:b], dtype=np.int64)),
+                         rr.TimeColumn("sim_time", duration=np.asarray(t_s[a:b]))],
+                columns=rr.Transform3D.columns(translation=np.asarray(xyz[a:b], dtype=float),
+                                               quaternion=quat),
+                recording=self.rec)
+            if n - start > SLICE_ROWS:
+                self.rec.flush()
         rr.log(f"{entity}/hull", rr.Boxes3D(half_sizes=[HULL_HALF_SIZES_M],
                                             colors=[(255, 200, 0)]),
                static=True, recording=self.rec)
 
     def _columns(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, make, values) -> None:
+        """Send rows [sent, n) in slices of :data:`SLICE_ROWS`, each flushed to the file before
+        the next (rerun would otherwise hold the whole series in memory until the end: a
+        peak of about 1 kB per tick and series, issue 14 item 2)."""
         start = self._sent.get(entity, 0)
         n = len(ticks)
         if n <= start:
             return
         rr = self.rr  # opens the recording on first use
-        rr.send_columns(
-            entity,
-            indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[start:n], dtype=np.int64)),
-                     rr.TimeColumn("sim_time", duration=np.asarray(t_s[start:n]))],
-            columns=make(np.asarray(values[start:n], dtype=np.float64)),
-            recording=self.rec)
+        for a in range(start, n, SLICE_ROWS):
+            b = min(n, a + SLICE_ROWS)
+            rr.send_columns(
+                entity,
+                indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[a:b], dtype=np.int64)),
+                         rr.TimeColumn("sim_time", duration=np.asarray(t_s[a:b]))],
+                columns=make(np.asarray(values[a:b], dtype=np.float64)),
+                recording=self.rec)
+            if n - start > SLICE_ROWS:
+                self.rec.flush()
         self._sent[entity] = n
 
     def pose(self, entity: str, tick: int, t_s: float, xyz, quat_xyzw) -> None:
