@@ -113,12 +113,25 @@ def step_array(step_values, t_s: float, state, measured=None) -> np.ndarray:
     return np.array(step_values(float(t_s), s.tolist(), measured))
 
 
+def within_tolerance(prev, st) -> bool:
+    """The screen of :func:`implausible_state`: no state moved from ``prev`` to ``st`` further
+    than its :data:`PLAUSIBLE_TOL` (the heading the shorter way round), the limit of a tick 0 s
+    apart and so below the limit of every ``dt_s >= 0``: a normal tick passes on one comparison
+    per state (the C twin's cost on the target), only one that does not is checked exactly.
+    A non-finite value may fail it; the exact check then skips it."""
+    for i, (a, b, tol) in enumerate(zip(prev, st, PLAUSIBLE_TOL)):
+        if tol < abs(b - a):
+            if i != PSI_INDEX or tol < 2.0 * math.pi - abs(b - a):
+                return False
+    return True
+
+
 def implausible_state(prev, st, dt_s: float) -> int:
     """The index of the first state that moved from ``prev`` to ``st`` in ``dt_s`` further
     than :data:`PLAUSIBLE_RATE` * dt_s + :data:`PLAUSIBLE_TOL` allow (the heading the shorter
     way round), or -1; -1 for a ``dt_s`` that is not finite and >= 0, and for non-finite
     values (the controllers' job)."""
-    if not 0.0 <= dt_s < math.inf:
+    if within_tolerance(prev, st) or not 0.0 <= dt_s < math.inf:
         return -1
     for i, (a, b, rate, tol) in enumerate(zip(prev, st, PLAUSIBLE_RATE, PLAUSIBLE_TOL)):
         d = abs(b - a)

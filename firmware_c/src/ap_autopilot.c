@@ -1,6 +1,8 @@
 /* ap_autopilot.c - one autopilot tick (autopilot/core.py Autopilot.step_values). */
 #include "ap_autopilot.h"
 
+#include <string.h>
+
 int32_t ap_params_check(const ap_params_t *params)
 {
     int32_t status = ap_schedule_check(&params->schedule);
@@ -199,24 +201,55 @@ static int32_t envelope_cause(const ap_params_t *params, const ap_state_t *state
     return cause;
 }
 
-/* autopilot.core.implausible_state: the first state that moved too far in dt_s, or -1 */
-static int32_t implausible_state(const ap_scalar_t *prev, const ap_scalar_t *st,
-                                 ap_scalar_t dt_s)
+/* autopilot.core.PLAUSIBLE_TOL (and PLAUSIBLE_RATE in implausible_state), per state
+ * [x y z phi theta psi u v w p q r] */
+static const ap_scalar_t plausible_tol[AP_N_STATES] = {
+    AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(0.5), AP_C(0.5), AP_C(0.5),
+    AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0)};
+#define AP_TWO_PI AP_C(6.283185307179586)
+
+/* autopilot.core.within_tolerance: no state moved further than its plausible_tol (the heading
+ * the shorter way round), the limit of a tick 0 s apart and so below the limit of any dt_s >= 0
+ * (rate * dt_s >= 0, rounding is monotone): a normal tick passes on one comparison per state
+ * (ap_apart: no arithmetic on non-finite values, which the exact check skips anyway) */
+static bool within_tolerance(const ap_scalar_t *prev, const ap_scalar_t *st)
 {
-    /* autopilot.core.PLAUSIBLE_RATE and PLAUSIBLE_TOL, per state [x y z phi theta psi u v w p q r] */
+    /* written out: constant indices make the tolerances immediates, and no loop counter */
+    bool apart = ap_apart(st[0], prev[0], plausible_tol[0]) ||
+                 ap_apart(st[1], prev[1], plausible_tol[1]) ||
+                 ap_apart(st[2], prev[2], plausible_tol[2]) ||
+                 ap_apart(st[3], prev[3], plausible_tol[3]) ||
+                 ap_apart(st[4], prev[4], plausible_tol[4]) ||
+                 ap_apart(st[6], prev[6], plausible_tol[6]) ||
+                 ap_apart(st[7], prev[7], plausible_tol[7]) ||
+                 ap_apart(st[8], prev[8], plausible_tol[8]) ||
+                 ap_apart(st[9], prev[9], plausible_tol[9]) ||
+                 ap_apart(st[10], prev[10], plausible_tol[10]) ||
+                 ap_apart(st[11], prev[11], plausible_tol[11]);
+    if (!apart && ap_apart(st[AP_PSI], prev[AP_PSI], plausible_tol[AP_PSI])) {
+        const ap_scalar_t d = ap_abs(ap_sub(st[AP_PSI], prev[AP_PSI]));
+        apart = ap_lt(plausible_tol[AP_PSI], ap_sub(AP_TWO_PI, d));
+    }
+    return !apart;
+}
+
+/* autopilot.core.implausible_state: the first state that moved too far from prev (at prev_t)
+ * to st (at t_s), or -1; the screen first (a normal tick needs nothing else) */
+static int32_t implausible_state(const ap_scalar_t *prev, ap_scalar_t prev_t,
+                                 const ap_scalar_t *st, ap_scalar_t t_s)
+{
     static const ap_scalar_t plausible_rate[AP_N_STATES] = {
         AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(3.0), AP_C(3.0), AP_C(3.0),
         AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(20.0), AP_C(20.0), AP_C(20.0)};
-    static const ap_scalar_t plausible_tol[AP_N_STATES] = {
-        AP_C(5.0), AP_C(5.0), AP_C(5.0), AP_C(0.5), AP_C(0.5), AP_C(0.5),
-        AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0), AP_C(2.0)};
     int32_t bad = -1;
-    if (ap_is_finite(dt_s) && !ap_lt(dt_s, AP_C(0.0))) {
+    const bool closer = !within_tolerance(prev, st) && ap_is_finite(t_s) && ap_is_finite(prev_t);
+    const ap_scalar_t dt_s = closer ? ap_sub(t_s, prev_t) : AP_C(0.0);
+    if (closer && ap_is_finite(dt_s) && !ap_lt(dt_s, AP_C(0.0))) {
         for (uint32_t i = 0U; (i < AP_N_STATES) && (bad < 0); ++i) {
             if (ap_is_finite(st[i]) && ap_is_finite(prev[i])) {
                 ap_scalar_t d = ap_abs(ap_sub(st[i], prev[i]));
                 if (i == AP_PSI) {
-                    const ap_scalar_t other = ap_sub(AP_C(6.283185307179586), d);
+                    const ap_scalar_t other = ap_sub(AP_TWO_PI, d);
                     if (ap_lt(other, d)) {
                         d = other;
                     }
@@ -259,16 +292,12 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
             state->mode = AP_MODE_FAILSAFE;
             state->failsafe_cause = envelope;
         } else {
-            const int32_t bad = (state->has_prev && ap_is_finite(t_s) &&
-                                 ap_is_finite(state->prev_t))
-                                    ? implausible_state(state->prev, in->state,
-                                                        ap_sub(t_s, state->prev_t))
-                                    : -1;
+            const int32_t bad = state->has_prev ? implausible_state(state->prev, state->prev_t,
+                                                                    in->state, t_s)
+                                                : -1;
             state->has_prev = true;
             state->prev_t = t_s;
-            for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
-                state->prev[i] = in->state[i];
-            }
+            (void)memcpy(state->prev, in->state, sizeof state->prev);
             if (bad >= 0) {
                 state->implausible_count = ap_count_up(state->implausible_count);
                 state->implausible_index = bad;

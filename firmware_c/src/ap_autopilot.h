@@ -22,6 +22,8 @@
  *      AP_PLAUSIBLE_RATE * (t_s - prev_t) + AP_PLAUSIBLE_TOL (heading the shorter way round;
  *      finite values, t_s >= prev_t) enters the failsafe with AP_FAILSAFE_SENSOR_IMPLAUSIBLE
  *      (implausible_count + 1, implausible_index = the state); the safe setting this tick.
+ *      A tick on which no state moved further than AP_PLAUSIBLE_TOL (the limit of 0 s, below
+ *      every other) passes on that screen alone: one comparison per state on the target.
  *   3b. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s.
  *   4. surge reference ramp: u_ref starts at the first tick's measured u (0 if non-finite) and
  *      moves toward the schedule's u_d by at most u_ref_step_max = surge_accel_max_m_s2 * dt

@@ -26,6 +26,9 @@
  * Non-finite values: ap_is_finite() is isfinite() for double and float, and "is not
  * AP_FIX_NAN" for fixed point (ap_fix.h). ap_lt() is "<" with IEEE semantics (false when
  * either side is not finite) in every build; controllers compare finite values only.
+ * ap_apart(a, b, m) (m finite, >= 0) is ap_lt(m, ap_abs(ap_sub(a, b))) for finite a and b, in
+ * fewer instructions (fixed: the exact distance in unsigned 32 bits); for a non-finite a or b
+ * either answer, so it only screens values that are then checked exactly.
  */
 #ifndef AP_SCALAR_H
 #define AP_SCALAR_H
@@ -62,6 +65,7 @@ static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
 static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
 static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
 static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
+static inline bool ap_apart(ap_scalar_t a, ap_scalar_t b, ap_scalar_t m) { return m < fabs(a - b); }
 static inline ap_integ_t ap_integ_zero(void) { return 0.0; }
 static inline ap_integ_t ap_integ_from(ap_scalar_t x) { return x; }
 static inline ap_scalar_t ap_integ_value(ap_integ_t acc) { return acc; }
@@ -102,6 +106,10 @@ static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
 static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
 static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
 static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
+static inline bool ap_apart(ap_scalar_t a, ap_scalar_t b, ap_scalar_t m)
+{
+    return m < fabsf(a - b);
+}
 static inline ap_integ_t ap_integ_zero(void)
 {
     const ap_integ_t r = {0.0f, 0.0f};
@@ -175,6 +183,12 @@ static inline bool ap_is_finite(ap_scalar_t a) { return a != AP_FIX_NAN; }
 static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b)
 {
     return (a != AP_FIX_NAN) && (b != AP_FIX_NAN) && (a < b);
+}
+/* the exact distance in 32 unsigned bits (no saturation, no 64-bit arithmetic) */
+static inline bool ap_apart(ap_scalar_t a, ap_scalar_t b, ap_scalar_t m)
+{
+    const uint32_t d = (a >= b) ? ((uint32_t)a - (uint32_t)b) : ((uint32_t)b - (uint32_t)a);
+    return d > (uint32_t)m;
 }
 static inline ap_integ_t ap_integ_zero(void) { return 0; }
 static inline ap_integ_t ap_integ_from(ap_scalar_t x) { return (ap_fix_acc_t)x * AP_FIX_ONE; }
