@@ -4,10 +4,11 @@ It ties the reference schedule, the four selected controllers (Table 7.1 by defa
 feedback linearization, roll backstepping, depth nonlinear switched, heading SIMS), the
 actuator limits and the control rate together:
 
-    inputs = Autopilot.step(t_s, state, measured=None)
+    gamma = Autopilot.step(t_s, state, measured=None)
 
 ``state`` is what the sensors give, in the order of plant_server.model
-([x y z phi theta psi u v w p q r], SI, radians); ``inputs`` is [X_prop K_prop delta_s delta_r].
+([x y z phi theta psi u v w p q r], SI, radians); ``gamma`` is [X_prop K_prop delta_s delta_r],
+the thesis's actuator vector Gamma (eq. 3.73): the one name for it in Python and C.
 The autopilot never sees the plant: only these numbers.
 
 Actuator feedback (anti-windup from the measured actuators, as PX4's saturation status and
@@ -77,10 +78,10 @@ from autopilot.vehicle_model import DesignModel, load_design_model
 from protocol.messages import ApMode as Mode
 from protocol.messages import FailsafeCause
 
-__all__ = ["SAFE_INPUTS", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Unit",
+__all__ = ["SAFE_GAMMA", "Autopilot", "FailsafeCause", "Mode", "Telemetry", "Unit",
            "build_units", "step_array"]
 
-SAFE_INPUTS = (0.0, 0.0, 0.0, 0.0)
+SAFE_GAMMA = (0.0, 0.0, 0.0, 0.0)
 #: the envelope's minimum-speed check holds deeper than this (m): "submerged"
 SUBMERGED_M = 1.0
 #: plausibility (issue 14): between two ticks dt apart a sensed state may move at most
@@ -182,7 +183,7 @@ class Telemetry:
     #: the measured actuators' limits handed to the units: x_prop_up, x_prop_down,
     #: delta_s_up, delta_s_down (all False without feedback)
     limited: Mapping[str, bool] = field(default_factory=lambda: NO_LIMITS)
-    inputs: tuple[float, float, float, float] = SAFE_INPUTS
+    gamma: tuple[float, float, float, float] = SAFE_GAMMA
 
 
 class Autopilot:
@@ -258,7 +259,7 @@ class Autopilot:
 
     def step(self, t_s: float, state: np.ndarray, measured=None) -> np.ndarray:
         """One control tick at sim time ``t_s`` with sensed ``state`` and the actuators'
-        ``measured`` [X_prop K_prop delta_s delta_r] (None: no feedback); returns the inputs."""
+        ``measured`` [X_prop K_prop delta_s delta_r] (None: no feedback); returns gamma."""
         return step_array(self.step_values, t_s, state, measured)
 
     def envelope_cause(self, t_s: float, z: float, theta: float, u: float) -> FailsafeCause:
@@ -290,8 +291,8 @@ class Autopilot:
         """:meth:`step` on plain floats (the process and runners' hot path); ``measured`` is
         None or four floats."""
         if self.mode == Mode.FAILSAFE:
-            self.telemetry.inputs = SAFE_INPUTS
-            return SAFE_INPUTS
+            self.telemetry.gamma = SAFE_GAMMA
+            return SAFE_GAMMA
         if self._t_prev is not None and t_s < self._t_prev:
             self.restarts += 1
             self.reset()
@@ -306,8 +307,8 @@ class Autopilot:
             cause = self.envelope_cause(t_s, z, theta, u)
             if cause:
                 self.enter_failsafe(cause)
-                self.telemetry.inputs = SAFE_INPUTS
-                return SAFE_INPUTS
+                self.telemetry.gamma = SAFE_GAMMA
+                return SAFE_GAMMA
         prev, self._prev = self._prev, (t_s, tuple(st))
         if prev is not None:
             bad = implausible_state(prev[1], st, t_s - prev[0])
@@ -315,8 +316,8 @@ class Autopilot:
                 self.implausible_count += 1
                 self.implausible = STATE_NAMES[bad]
                 self.enter_failsafe(FailsafeCause.SENSOR_IMPLAUSIBLE)
-                self.telemetry.inputs = SAFE_INPUTS
-                return SAFE_INPUTS
+                self.telemetry.gamma = SAFE_GAMMA
+                return SAFE_GAMMA
         self.mode = Mode.RUNNING
         self.ticks += 1
         dt = self.dt
@@ -353,8 +354,8 @@ class Autopilot:
             # finite but absurd inputs overflowed inside a controller (found by fuzzing):
             # no non-finite command leaves the autopilot
             self.enter_failsafe(FailsafeCause.NONFINITE)
-            self.telemetry.inputs = SAFE_INPUTS
-            return SAFE_INPUTS
+            self.telemetry.gamma = SAFE_GAMMA
+            return SAFE_GAMMA
         tm = self.telemetry
         tm.t_s, tm.u_ref, tm.u_ref_dot = t_s, self._u_ref, u_ref_dot
         tm.depth_ref, tm.psi_ref, tm.segment = ref.depth_d, ref.psi_d, ref.segment
@@ -362,6 +363,6 @@ class Autopilot:
         tm.saturated = {"surge": so.saturated, "roll": ro.saturated, "depth": do.saturated,
                         "heading": ho.saturated}
         tm.limited = limited
-        tm.inputs = out
+        tm.gamma = out
         self._last_command = out
         return out

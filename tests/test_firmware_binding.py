@@ -140,7 +140,7 @@ def test_it_duck_types_the_python_autopilot(cap, scenario):
     assert out[0] == pytest.approx(py.step(0.0, np.zeros(12))[0], abs=0.01)
     assert np.all(out[1:] == 0.0)
     tm = cap.telemetry
-    assert isinstance(tm, Telemetry) and tm.inputs == tuple(out)
+    assert isinstance(tm, Telemetry) and tm.gamma == tuple(out)
     assert set(tm.saturated) == {"surge", "roll", "depth", "heading"}
     assert tm.segment == 0 and tm.u_ref == pytest.approx(0.0025, abs=1e-4)
     with pytest.raises(ValueError, match="shape"):
@@ -158,7 +158,7 @@ def test_failsafe_restart_and_reset_as_python(cap, scenario):
         ap.enter_failsafe(FailsafeCause.SENSOR_TIMEOUT)
         assert ap.step_values(0.01, s) == (0.0, 0.0, 0.0, 0.0)
         assert ap.mode == Mode.FAILSAFE and ap.failsafe_cause == FailsafeCause.SENSOR_TIMEOUT
-        assert ap.telemetry.inputs == (0.0, 0.0, 0.0, 0.0)
+        assert ap.telemetry.gamma == (0.0, 0.0, 0.0, 0.0)
         ap.clear_failsafe()
         assert ap.mode == Mode.INIT and ap.failsafe_cause == FailsafeCause.NONE
         for k in range(5):

@@ -13,7 +13,7 @@ import pytest
 from pymavlink import mavutil
 
 from autopilot.config import parameters
-from autopilot.core import SAFE_INPUTS, Autopilot, FailsafeCause
+from autopilot.core import SAFE_GAMMA, Autopilot, FailsafeCause
 from autopilot.gcs import FlightMode, GcsConfig, GcsSession, ParamServer, Vehicle, heartbeat
 from autopilot.gcs.settings import gcs_parameters
 from autopilot.gcs.telemetry import EARTH_RADIUS_M, global_position
@@ -193,7 +193,7 @@ def test_arming_prearm_checks_and_mission_start_on_arm():
     disarm = g(g.mav.command_long_encode(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0,
                                          0, 0, 0))
     assert replies(s.handle(disarm, 3.0))[0].result == M.MAV_RESULT_ACCEPTED
-    assert v.step_values(2.0, list(traj[-1])) == SAFE_INPUTS
+    assert v.step_values(2.0, list(traj[-1])) == SAFE_GAMMA
 
 
 def test_manual_control_and_the_pilot_input_timeout():
@@ -318,7 +318,7 @@ def test_the_sensor_failsafe_flies_the_surfacing_action():
     sc, v, s = make()
     fly(sc, v, s, 0.1)
     v.enter_failsafe(FailsafeCause.SENSOR_INVALID)
-    assert v.step_values(0.2, v.last_state) == SAFE_INPUTS  # the defaults: the safe setting
+    assert v.step_values(0.2, v.last_state) == SAFE_GAMMA  # the defaults: the safe setting
     v.configure(v.config, GcsConfig(surface_thrust_n=5.0, surface_pitch_deg=-10.0))
     x, k, ds, dr = v.step_values(0.4, v.last_state)
     assert (x, k, dr) == (5.0, 0.0, 0.0) and ds == pytest.approx(math.radians(-10.0))

@@ -181,7 +181,7 @@ def replay(ap, data: np.ndarray):
         tm[k] = (t.t_s, t.u_ref, t.u_ref_dot, t.depth_ref, t.psi_ref, t.segment, t.theta_d,
                  t.depth_mode, t.sigma)
         sat[k] = [*t.saturated.values(), *t.limited.values()]
-        inputs[k] = t.inputs
+        inputs[k] = t.gamma
         instr.append(count)
     counters = (ap.ticks, ap.restarts, ap.nan_count, int(ap.mode))
     return {"out": out, "fins": fins, "tm": tm, "sat": sat, "inputs": inputs,

@@ -36,7 +36,7 @@ from dataclasses import replace
 
 from autopilot import registry
 from autopilot.config import AutopilotConfig
-from autopilot.core import SAFE_INPUTS, Autopilot, Mode
+from autopilot.core import SAFE_GAMMA, Autopilot, Mode
 from autopilot.gcs.mission import MissionError, home_item, items_from_schedule, segment_items
 from autopilot.gcs.modes import FlightMode
 from autopilot.gcs.settings import GcsConfig
@@ -99,7 +99,7 @@ class Vehicle:
         self._applied_t: float | None = None  # sim time of the last re-design
         self.last_t: float | None = None
         self.last_state: list[float] | None = None
-        self.last_gamma = SAFE_INPUTS
+        self.last_gamma = SAFE_GAMMA
         self.steps = 0
         self._mission = ap.schedule  # the mission while ALT_HOLD flies its own schedule
         g = self.gcs
@@ -282,7 +282,7 @@ class Vehicle:
             ap.step_values(t_s - self.mission_t0, st, measured)
             out = self._surfacing()
         elif not self.armed:
-            out = SAFE_INPUTS
+            out = SAFE_GAMMA
         elif fm is FlightMode.AUTO or fm is FlightMode.ALT_HOLD:
             if fm is FlightMode.AUTO and self.waypoints is not None and self.mission_started:
                 self._mission = ap.schedule = self.waypoints.step(st[0], st[1], ap.dt)

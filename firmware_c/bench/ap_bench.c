@@ -41,7 +41,7 @@ int main(int argc, char **argv)
             in[k].state[i] = ap_s(ap_vectors_at(&v, k, cols[i]));
         }
         in[k].has_measured = true; /* the recorded actuator feedback */
-        for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+        for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
             in[k].measured[i] = ap_s(ap_vectors_at(&v, k, c_fb + i));
         }
     }

@@ -150,7 +150,7 @@ static void step(ap_output_t *out)
         in.state[i] = frame_in.state[i];
     }
     in.has_measured = frame_in.has_measured != 0U;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
         in.measured[i] = frame_in.measured[i];
     }
     const uint32_t t0 = systick();
@@ -184,8 +184,8 @@ static void answer(const ap_output_t *out)
     frame_out.tm_psi_ref = tm->psi_ref;
     frame_out.tm_theta_d = tm->theta_d;
     frame_out.tm_sigma = tm->sigma;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-        frame_out.tm_inputs[i] = tm->inputs[i];
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
+        frame_out.tm_inputs[i] = tm->gamma[i];
     }
     frame_out.tm_segment = tm->segment;
     frame_out.tm_depth_mode = tm->depth_mode;

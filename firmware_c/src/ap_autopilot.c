@@ -43,8 +43,8 @@ static void clear_telemetry(ap_telemetry_t *tm)
     tm->limited_x_prop_down = false;
     tm->limited_delta_s_up = false;
     tm->limited_delta_s_down = false;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-        tm->inputs[i] = AP_C(0.0);
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
+        tm->gamma[i] = AP_C(0.0);
     }
 }
 
@@ -87,7 +87,7 @@ void ap_reset(ap_state_t *state)
     state->has_u_ref = false;
     state->u_ref = ap_integ_zero();
     state->has_last_command = false;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
         state->last_command[i] = AP_C(0.0);
     }
     state->mode = AP_MODE_INIT;
@@ -267,8 +267,8 @@ static int32_t implausible_state(const ap_scalar_t *prev, ap_scalar_t prev_t,
 static void fail_safe_output(ap_state_t *state, ap_output_t *out)
 {
     safe_output(out);
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-        state->telemetry.inputs[i] = AP_C(0.0);
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
+        state->telemetry.gamma[i] = AP_C(0.0);
     }
 }
 
@@ -381,13 +381,13 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
             tm->limited_x_prop_down = lim_x.down;
             tm->limited_delta_s_up = lim_ds.up;
             tm->limited_delta_s_down = lim_ds.down;
-            tm->inputs[0] = out->x_prop_n;
-            tm->inputs[1] = out->k_prop_nm;
-            tm->inputs[2] = out->delta_s;
-            tm->inputs[3] = out->delta_r;
+            tm->gamma[0] = out->x_prop_n;
+            tm->gamma[1] = out->k_prop_nm;
+            tm->gamma[2] = out->delta_s;
+            tm->gamma[3] = out->delta_r;
             state->has_last_command = true;
-            for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-                state->last_command[i] = tm->inputs[i];
+            for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
+                state->last_command[i] = tm->gamma[i];
             }
         }
     }

@@ -8,7 +8,7 @@
  *
  * One tick, in the order of the Python mirror:
  *   1. failsafe: while mode == FAILSAFE the output is the safe setting (everything zero, fins
- *      neutral), telemetry.inputs likewise; nothing else changes (ticks does not count).
+ *      neutral), telemetry.gamma likewise; nothing else changes (ticks does not count).
  *   2. restart: a t_s below the previous one (ap_lt: never for non-finite times) means the
  *      plant restarted: restarts + 1 and ap_reset().
  *   3. envelope failsafe (issue 14; Autopilot.envelope_cause): t_start = the first tick's t_s
@@ -44,7 +44,7 @@
  *      itself (last output held, its nan_count + 1).
  *   7. a command that came out non-finite (absurd finite inputs overflowing in a
  *      controller, e.g. w = -1e156; found by fuzzing) enters the failsafe with
- *      AP_FAILSAFE_NONFINITE and gives the safe setting (telemetry other than inputs kept);
+ *      AP_FAILSAFE_NONFINITE and gives the safe setting (telemetry other than gamma kept);
  *      else the fin mixer (ap_mixer.h), the telemetry, and the command kept for step 5.
  *
  * Gains are designed in Python (autopilot/design.py) and arrive in ap_params_t (the binding
@@ -64,7 +64,7 @@
 #define AP_N_STATES 12U
 /* m: the envelope's minimum-speed check holds deeper than this (autopilot.core.SUBMERGED_M) */
 #define AP_SUBMERGED_M AP_C(1.0)
-#define AP_N_INPUTS 4U
+#define AP_N_GAMMA 4U
 
 /* state indices, plant_server.model's order */
 #define AP_X 0U
@@ -96,7 +96,7 @@ typedef struct {
     bool has_measured; /* false: no actuator feedback (measured is not read) */
     /* X_prop K_prop delta_s delta_r as the actuators delivered them (THR_Feedback, and
      * FIN_Feedback unmixed; the latest received); a non-finite value: unknown */
-    ap_scalar_t measured[AP_N_INPUTS];
+    ap_scalar_t measured[AP_N_GAMMA];
 } ap_input_t;
 
 typedef struct {
@@ -126,7 +126,7 @@ typedef struct {
     bool limited_x_prop_down;
     bool limited_delta_s_up;
     bool limited_delta_s_down;
-    ap_scalar_t inputs[AP_N_INPUTS]; /* X_prop K_prop delta_s delta_r */
+    ap_scalar_t gamma[AP_N_GAMMA]; /* Gamma (eq. 3.73): X_prop K_prop delta_s delta_r */
 } ap_telemetry_t;
 
 typedef struct {
@@ -146,7 +146,7 @@ typedef struct {
     bool has_u_ref;
     ap_integ_t u_ref; /* m/s, the ramped surge reference */
     bool has_last_command;
-    ap_scalar_t last_command[AP_N_INPUTS]; /* the previous tick's output, for step 5 */
+    ap_scalar_t last_command[AP_N_GAMMA]; /* the previous tick's output, for step 5 */
     ap_surge_fl_state_t surge_fl;
     ap_surge_p_state_t surge_p;
     ap_roll_state_t roll;

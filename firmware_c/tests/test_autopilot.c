@@ -12,14 +12,14 @@ static void input_at(const ap_vectors_t *v, size_t row, ap_input_t *in)
 {
     static const char *const names[AP_N_STATES] = {"x", "y", "z", "phi", "theta", "psi",
                                                    "u", "v", "w", "p", "q", "r"};
-    static const char *const fb[AP_N_INPUTS] = {"fb_x_prop", "fb_k_prop", "fb_delta_s",
+    static const char *const fb[AP_N_GAMMA] = {"fb_x_prop", "fb_k_prop", "fb_delta_s",
                                                 "fb_delta_r"};
     in->t_s = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, "t_s")));
     for (uint32_t i = 0U; i < AP_N_STATES; ++i) {
         in->state[i] = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, names[i])));
     }
     in->has_measured = true;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
         in->measured[i] = ap_s(ap_vectors_at(v, row, ap_vectors_col(v, fb[i])));
     }
 }
@@ -189,7 +189,7 @@ static void test_failsafe(void)
           ap_d(out.delta_r) == 0.0);
     CHECK(ap_d(out.fins.upper_rudder_rad) == 0.0 && ap_d(out.fins.lower_rudder_rad) == 0.0 &&
           ap_d(out.fins.port_stern_rad) == 0.0 && ap_d(out.fins.stbd_stern_rad) == 0.0);
-    CHECK(ap_d(st.telemetry.inputs[0]) == 0.0 && ap_d(st.telemetry.inputs[2]) == 0.0);
+    CHECK(ap_d(st.telemetry.gamma[0]) == 0.0 && ap_d(st.telemetry.gamma[2]) == 0.0);
     CHECK(st.ticks == 1U); /* a failsafe tick is not a control tick */
     ap_clear_failsafe(&st);
     CHECK(st.mode == AP_MODE_INIT && st.failsafe_cause == AP_FAILSAFE_NONE);

@@ -228,4 +228,4 @@ class CAutopilot:
                                     "depth": bool(tm[11]), "heading": bool(tm[12])},
                          limited={"x_prop_up": bool(tm[17]), "x_prop_down": bool(tm[18]),
                                   "delta_s_up": bool(tm[19]), "delta_s_down": bool(tm[20])},
-                         inputs=(tm[13], tm[14], tm[15], tm[16]))
+                         gamma=(tm[13], tm[14], tm[15], tm[16]))

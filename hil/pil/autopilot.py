@@ -167,7 +167,7 @@ class PilAutopilot:
                              depth_mode=int(tm[7]), sigma=tm[8],
                              saturated=dict(zip(_SAT_KEYS, map(bool, tm[9:13]))),
                              limited=dict(zip(_LIMIT_KEYS, map(bool, tm[17:21]))),
-                             inputs=tuple(tm[13:17]))
+                             gamma=tuple(tm[13:17]))
         r, d = self._rec, self._to_double
         flags = int(r["tm_flags"])
         bits = {name: bool(flags >> i & 1) for i, name in enumerate(frame.FLAGS)}
@@ -178,7 +178,7 @@ class PilAutopilot:
                          sigma=d(r["tm_sigma"]),
                          saturated={k: bits[f"saturated_{k}"] for k in _SAT_KEYS},
                          limited={k: bits[f"limited_{k}"] for k in _LIMIT_KEYS},
-                         inputs=tuple(d(v) for v in r["tm_inputs"]))  # type: ignore[arg-type]
+                         gamma=tuple(d(v) for v in r["tm_inputs"]))  # type: ignore[arg-type]
 
     # --- teardown -------------------------------------------------------------------------
 

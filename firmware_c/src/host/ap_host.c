@@ -97,7 +97,7 @@ void ap_host_step(const ap_params_t *params, ap_state_t *state, double t_s, cons
         in.state[i] = ap_host_from_double(st[i]);
     }
     in.has_measured = measured != NULL;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
         in.measured[i] = (measured != NULL) ? ap_host_from_double(measured[i]) : AP_C(0.0);
     }
     ap_step(params, state, &in, &o);
@@ -127,8 +127,8 @@ void ap_host_telemetry(const ap_state_t *state, double *tm)
     tm[10] = t->saturated_roll ? 1.0 : 0.0;
     tm[11] = t->saturated_depth ? 1.0 : 0.0;
     tm[12] = t->saturated_heading ? 1.0 : 0.0;
-    for (uint32_t i = 0U; i < AP_N_INPUTS; ++i) {
-        tm[13U + i] = ap_host_to_double(t->inputs[i]);
+    for (uint32_t i = 0U; i < AP_N_GAMMA; ++i) {
+        tm[13U + i] = ap_host_to_double(t->gamma[i]);
     }
     tm[17] = t->limited_x_prop_up ? 1.0 : 0.0;
     tm[18] = t->limited_x_prop_down ? 1.0 : 0.0;

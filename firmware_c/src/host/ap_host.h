@@ -30,7 +30,7 @@ const char *ap_host_scalar_name(void);
 uint32_t ap_host_sizeof_params(void);
 uint32_t ap_host_sizeof_state(void);
 
-/* ap_step on doubles: st[AP_N_STATES] and measured[AP_N_INPUTS] (the actuator feedback,
+/* ap_step on doubles: st[AP_N_STATES] and measured[AP_N_GAMMA] (the actuator feedback,
  * X_prop K_prop delta_s delta_r; NULL: none, has_measured false) converted with
  * ap_host_from_double; out[8] = X_prop K_prop delta_s delta_r, then the four fins (upper lower
  * port stbd), back to double. */
@@ -38,7 +38,7 @@ void ap_host_step(const ap_params_t *params, ap_state_t *state, double t_s, cons
                   const double *measured, double *out);
 
 /* The telemetry as doubles, in this order: t_s u_ref u_ref_dot depth_ref psi_ref segment
- * theta_d depth_mode sigma sat_surge sat_roll sat_depth sat_heading inputs[4]
+ * theta_d depth_mode sigma sat_surge sat_roll sat_depth sat_heading gamma[4]
  * lim_x_prop_up lim_x_prop_down lim_delta_s_up lim_delta_s_down. */
 void ap_host_telemetry(const ap_state_t *state, double *tm);
 
