@@ -5,8 +5,10 @@ thruster and navigation nodes on the TORK CAN bus or as the simulator end of the
 link (:class:`plant_server.node.PlantNode`), and obeys the actuator commands it receives.
 
 Lockstep (default): the plant is the time master (protocol/README.md, "Lockstep protocol"). An
-answer that does not come within ``--lockstep-timeout-s`` is asked for again by publishing the
-tick once more; after ``--lockstep-retries`` the run stops with an error.
+answer that does not come within ``--lockstep-retry-s`` is asked for again by publishing the
+tick once more, then after twice as long each time up to ``--lockstep-timeout-s``; after
+``--lockstep-retries`` the actuator nodes go neutral and the run stops with
+EXIT_LOCKSTEP_LOST.
 
 Real time: the plant runs on its own clock (``--speed`` times wall time), publishes on the DBC
 cycle times and applies the latest valid commands; an actuator whose commands stop for
@@ -52,7 +54,7 @@ from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordina
 from hil.recording import CandumpWriter, Timeline, TlogWriter
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.base import TappedTransport, TransportError
-from plant_server.lockstep import PlantLockstep
+from plant_server.lockstep import RETRY_S, PlantLockstep
 from plant_server.params import ParamsError, default_params
 from plant_server.server import PlantCore
 from protocol.errors import ProtocolError
@@ -72,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--speed", type=float, default=1.0, help="real time: sim s per wall s")
     ap.add_argument("--lockstep-timeout-s", type=float, default=0.5)
     ap.add_argument("--lockstep-retries", type=int, default=20)
+    ap.add_argument("--lockstep-retry-s", type=float, default=RETRY_S,
+                    help="the first re-ask of an unanswered tick after this long (doubling)")
     ap.add_argument("--command-timeout-s", type=float, default=0.25,
                     help="actuators to neutral when commands stop for this long")
     ap.add_argument("--start-timeout-s", type=float, default=20.0,
@@ -93,7 +97,8 @@ class PlantServer:
     anything runs; :meth:`finish` writes the records whatever ended the run."""
 
     def __init__(self, args: argparse.Namespace) -> None:
-        for name in ("speed", "lockstep_timeout_s", "command_timeout_s", "start_timeout_s"):
+        for name in ("speed", "lockstep_timeout_s", "command_timeout_s", "start_timeout_s",
+                     "lockstep_retry_s"):
             v = getattr(args, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"--{name.replace('_', '-')} must be > 0, got {v}")
@@ -108,7 +113,8 @@ class PlantServer:
         self.out.mkdir(parents=True, exist_ok=True)
         self.link, transport = open_link(args, "plant")
         lockstep = PlantLockstep(sc.n_ticks, sc.dt_s, args.lockstep_timeout_s,
-                                 args.lockstep_retries, args.start_timeout_s)
+                                 args.lockstep_retries, args.start_timeout_s,
+                                 retry_s=args.lockstep_retry_s)
         self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep)
         self.plant, self.node = core.plant, core.node
         self.capture = self.tap = None
@@ -192,6 +198,8 @@ class PlantServer:
         lockstep = self.core.lockstep
         if not lockstep.run(self):
             self.error = lockstep.error
+            self.node.go_neutral()  # the FIN and THR nodes' safe state, in plant.json
+            self.events.append({"tick": self.k_done, "event": "lockstep lost: neutral"})
             return EXIT_LOCKSTEP_LOST
         return EXIT_OK
 
