@@ -144,8 +144,9 @@ def test_error_flags_say_what_went_wrong_since_the_last_status():
     b.step(1, corrupt=["nav_depth"])
     assert _status(b.pilot).error_flags & ApErrorFlags.E2E_REJECT
     assert not _status(b.pilot).error_flags & ApErrorFlags.E2E_REJECT  # reported once
-    for k in range(2, 40):  # depth silent for 0.38 s: stale (and the autopilot fails safe)
-        b.step(k, drop=["nav_depth"])
+    for k in range(2, 40):  # depth silent: lost (the autopilot fails safe), then stale
+        while b.step(k, drop=["nav_depth"]) is Action.DECLINE:  # the plant asks again
+            pass
     assert _status(b.pilot).error_flags & ApErrorFlags.NAV_STALE
     b.ap.telemetry.saturated = {"surge": True}
     assert _status(b.pilot).error_flags & ApErrorFlags.CMD_SATURATED
