@@ -68,6 +68,7 @@ class FailsafeCause(enum.IntEnum):
     PITCH_LIMIT = 7         # envelope: sensed |pitch| beyond FS_PITCH_MAX
     SPEED_LOW = 8           # envelope: surge below FS_SPEED_MIN while submerged
     SENSOR_IMPLAUSIBLE = 9  # a sensed value jumped faster than the vehicle can move
+    DUPLICATE_SOURCE = 10   # a second talker: interleaved alive counters, forged ticks or ends
 
 
 class ApErrorFlags(enum.IntFlag):

@@ -182,7 +182,7 @@ ENUMS = [
     ("AP_Status", "Mode", ["INIT", "RUNNING", "FAILSAFE", "STOPPED"]),
     ("AP_Status", "FailsafeCause", ["NONE", "SENSOR_TIMEOUT", "SENSOR_INVALID", "LOCKSTEP_LOST",
                                     "NONFINITE", "OVERRUN", "DEPTH_LIMIT", "PITCH_LIMIT",
-                                    "SPEED_LOW", "SENSOR_IMPLAUSIBLE"]),
+                                    "SPEED_LOW", "SENSOR_IMPLAUSIBLE", "DUPLICATE_SOURCE"]),
     ("FIN_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
     ("THR_Status", "State", ["OK", "TIMEOUT_NEUTRAL", "FAULT"]),
     ("SIM_Status", "State", ["RUNNING", "WAITING_LOCKSTEP", "FAULT"]),

@@ -28,6 +28,7 @@
 #define AP_FAILSAFE_PITCH_LIMIT 7
 #define AP_FAILSAFE_SPEED_LOW 8
 #define AP_FAILSAFE_SENSOR_IMPLAUSIBLE 9
+#define AP_FAILSAFE_DUPLICATE_SOURCE 10
 
 /* controllers (autopilot/registry.py): the values of the selector fields of ap_params_t */
 #define AP_SURGE_FEEDBACK_LINEARIZATION 0

@@ -395,8 +395,10 @@ TORK_FAILSAFE_CAUSE_SPEED_LOW = 8
 enums["TORK_FAILSAFE_CAUSE"][8] = EnumEntry("TORK_FAILSAFE_CAUSE_SPEED_LOW", """Envelope: the surge speed fell below FS_SPEED_MIN while submerged.""")
 TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE = 9
 enums["TORK_FAILSAFE_CAUSE"][9] = EnumEntry("TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE", """A sensed value jumped faster than the vehicle can move.""")
-TORK_FAILSAFE_CAUSE_ENUM_END = 10
-enums["TORK_FAILSAFE_CAUSE"][10] = EnumEntry("TORK_FAILSAFE_CAUSE_ENUM_END", """""")
+TORK_FAILSAFE_CAUSE_DUPLICATE_SOURCE = 10
+enums["TORK_FAILSAFE_CAUSE"][10] = EnumEntry("TORK_FAILSAFE_CAUSE_DUPLICATE_SOURCE", """A second talker on the link: command or tick frames with interleaved alive counters, a tick going back in time without the restart handshake, or an end marker out of the plant's sequence.""")
+TORK_FAILSAFE_CAUSE_ENUM_END = 11
+enums["TORK_FAILSAFE_CAUSE"][11] = EnumEntry("TORK_FAILSAFE_CAUSE_ENUM_END", """""")
 
 # HL_FAILURE_FLAG
 enums["HL_FAILURE_FLAG"] = Enum()

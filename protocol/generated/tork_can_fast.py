@@ -862,7 +862,7 @@ def ap_status(_crc):
             r = _enum(FailsafeCause, v)
             if r is None:
                 return None
-        if not 0 <= r <= 9:
+        if not 0 <= r <= 10:
             return None
         w |= (r & 0xf) << 16
         v = msg.error_flags
@@ -901,7 +901,7 @@ def ap_status(_crc):
         if v0 is None:
             return _OUT_OF_RANGE[c]
         r = (w >> 16) & 0xf
-        if not 0 <= r <= 9:
+        if not 0 <= r <= 10:
             return _OUT_OF_RANGE[c]
         v1 = _M_FailsafeCause.get(r)
         if v1 is None:
@@ -1243,7 +1243,7 @@ SIGNATURES = {
     'THR_Feedback':
         "('THR_Feedback', 385, 21889, 114, 70368744177663, 'ThrusterFeedback', (('XProp', 'x_prop_n', 'si', None, 12, 17, True, 0.001, 0.0, -64000, 64000), ('KProp', 'k_prop_nm', 'si', None, 29, 17, True, 0.0001, 0.0, -65000, 65000)))",
     'AP_Status':
-        "('AP_Status', 1792, 23296, 41, 4503599627370495, 'ApStatus', (('Mode', 'mode', 'enum', 'ApMode', 12, 4, False, 1.0, 0.0, 0, 3), ('FailsafeCause', 'failsafe_cause', 'enum', 'FailsafeCause', 16, 4, False, 1.0, 0.0, 0, 9), ('ErrorFlags', 'error_flags', 'int', None, 20, 16, False, 1.0, 0.0, 0, 65535), ('OverrunCount', 'overrun_count', 'int', None, 36, 16, False, 1.0, 0.0, 0, 65535)))",
+        "('AP_Status', 1792, 23296, 41, 4503599627370495, 'ApStatus', (('Mode', 'mode', 'enum', 'ApMode', 12, 4, False, 1.0, 0.0, 0, 3), ('FailsafeCause', 'failsafe_cause', 'enum', 'FailsafeCause', 16, 4, False, 1.0, 0.0, 0, 10), ('ErrorFlags', 'error_flags', 'int', None, 20, 16, False, 1.0, 0.0, 0, 65535), ('OverrunCount', 'overrun_count', 'int', None, 36, 16, False, 1.0, 0.0, 0, 65535)))",
     'FIN_Status':
         "('FIN_Status', 1793, 23297, 192, 281474976710655, 'FinStatus', (('State', 'state', 'enum', 'ActuatorState', 12, 4, False, 1.0, 0.0, 0, 2), ('RejectedE2ECount', 'rejected_e2e_count', 'int', None, 16, 16, False, 1.0, 0.0, 0, 65535), ('RejectedRangeCount', 'rejected_range_count', 'int', None, 32, 16, False, 1.0, 0.0, 0, 65535)))",
     'THR_Status':

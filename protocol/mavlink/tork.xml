@@ -58,6 +58,9 @@
       <entry value="9" name="TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE">
         <description>A sensed value jumped faster than the vehicle can move.</description>
       </entry>
+      <entry value="10" name="TORK_FAILSAFE_CAUSE_DUPLICATE_SOURCE">
+        <description>A second talker on the link: command or tick frames with interleaved alive counters, a tick going back in time without the restart handshake, or an end marker out of the plant's sequence.</description>
+      </entry>
     </enum>
   </enums>
   <messages>

@@ -1997,12 +1997,12 @@ double tork_ap_status_failsafe_cause_decode(uint8_t value)
 
 bool tork_ap_status_failsafe_cause_is_in_range(uint8_t value)
 {
-    return (value <= 9u);
+    return (value <= 10u);
 }
 
 bool tork_ap_status_failsafe_cause_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 9.0));
+    return ((value >= 0.0) && (value <= 10.0));
 }
 
 uint16_t tork_ap_status_error_flags_encode(double value)

@@ -128,6 +128,7 @@ extern "C" {
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_PITCH_LIMIT_CHOICE (7u)
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_SPEED_LOW_CHOICE (8u)
 #define TORK_AP_STATUS_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE_CHOICE (9u)
+#define TORK_AP_STATUS_FAILSAFE_CAUSE_DUPLICATE_SOURCE_CHOICE (10u)
 
 #define TORK_FIN_STATUS_STATE_OK_CHOICE (0u)
 #define TORK_FIN_STATUS_STATE_TIMEOUT_NEUTRAL_CHOICE (1u)
@@ -800,7 +801,7 @@ struct tork_ap_status_t {
     /**
      * Why the autopilot is in FAILSAFE (NONE otherwise); the first cause is kept.
      *
-     * Range: 0..9 (0..9 -)
+     * Range: 0..10 (0..10 -)
      * Scale: 1
      * Offset: 0
      */

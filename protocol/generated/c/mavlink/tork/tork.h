@@ -61,7 +61,8 @@ typedef enum TORK_FAILSAFE_CAUSE
    TORK_FAILSAFE_CAUSE_PITCH_LIMIT=7, /* Envelope: the sensed pitch passed FS_PITCH_MAX. | */
    TORK_FAILSAFE_CAUSE_SPEED_LOW=8, /* Envelope: the surge speed fell below FS_SPEED_MIN while submerged. | */
    TORK_FAILSAFE_CAUSE_SENSOR_IMPLAUSIBLE=9, /* A sensed value jumped faster than the vehicle can move. | */
-   TORK_FAILSAFE_CAUSE_ENUM_END=10, /*  | */
+   TORK_FAILSAFE_CAUSE_DUPLICATE_SOURCE=10, /* A second talker on the link: command or tick frames with interleaved alive counters, a tick going back in time without the restart handshake, or an end marker out of the plant's sequence. | */
+   TORK_FAILSAFE_CAUSE_ENUM_END=11, /*  | */
 } TORK_FAILSAFE_CAUSE;
 #endif
 
