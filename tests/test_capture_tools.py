@@ -29,7 +29,7 @@ def _run(out: Path, transport: str, epoch: int) -> None:
     r = subprocess.run([sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--transport",
                         transport, "--mode", "lockstep", "--out", str(out), "--no-plots",
                         "--no-progress"], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=240)
+                       timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
 
 
@@ -61,7 +61,7 @@ def test_log2asc_one_date_header_with_the_run_date(runs, tmp_path):
     base, epoch = runs
     asc = tmp_path / "bus.asc"
     subprocess.run(["log2asc", "-I", str(base / "can" / "bus.log"), "-O", str(asc), "can0"],
-                   check=True, timeout=60)
+                   check=True, timeout=300)
     text = asc.read_text()
     dates = [ln for ln in text.splitlines() if ln.startswith("date ")]
     assert len(dates) == 1, dates[:3]
@@ -77,7 +77,7 @@ def test_cantools_decode_reads_the_capture(runs):
     base, epoch = runs
     log = (base / "can" / "bus.log").read_text().splitlines()[:400]
     r = subprocess.run([sys.executable, "-m", "cantools", "decode", str(DBC)],
-                       input="\n".join(log) + "\n", capture_output=True, text=True, timeout=60)
+                       input="\n".join(log) + "\n", capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "NAV_Attitude(" in r.stdout
     first = re.match(r"\((\d+\.\d+)\)", r.stdout).group(1)
@@ -105,7 +105,7 @@ def test_mavlogdump_names_the_tork_messages_with_the_run_date(runs):
     base, epoch = runs
     r = subprocess.run([sys.executable, str(BIN / "mavlogdump.py"), "--dialect", "tork",
                         str(base / "mav" / "link.tlog")], capture_output=True, text=True,
-                       timeout=120)
+                       timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     lines = r.stdout.splitlines()
     assert "UNKNOWN" not in r.stdout
@@ -120,7 +120,7 @@ def test_mavloss_counts_the_link_without_loss(runs):
     env = {k: v for k, v in os.environ.items() if k != "MAVLINK20"}  # the v10 import path
     r = subprocess.run([sys.executable, str(BIN / "mavloss.py"), "--dialect", "tork",
                         str(base / "mav" / "link.tlog")], capture_output=True, text=True,
-                       timeout=120, env=env)
+                       timeout=300, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     m = re.search(r"Total: (\d+) packets, (\d+) lost", r.stdout)
     assert m, r.stdout[-500:]

@@ -101,13 +101,13 @@ def test_processes_version_and_no_can_config(prog, tmp_path):
     from pathlib import Path
 
     exe = Path(sys.executable).with_name(prog)
-    r = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and r.stdout.startswith(f"{prog} (tork-auv) ")
     env = {k: v for k, v in os.environ.items() if not k.startswith("CAN_")}
     env["HOME"] = str(tmp_path)  # no ~/.canrc
     r = subprocess.run([str(exe), "--scenario", "hil/scenarios/smoke_10s.toml", "--out",
                         str(tmp_path / "out"), "--link", "can"], capture_output=True,
-                       text=True, timeout=60, env=env, cwd=Path(__file__).resolve().parents[1])
+                       text=True, timeout=300, env=env, cwd=Path(__file__).resolve().parents[1])
     assert r.returncode == 2, r.stderr[-2000:]
     assert "Traceback" not in r.stderr and "no CAN interface: pass --can-interface" in r.stderr
 

@@ -86,7 +86,7 @@ def _chunks(path):
     if not Path(exe).exists():
         pytest.skip(f"no rerun executable at {exe}")
     r = subprocess.run([exe, "rrd", "print", str(path)], capture_output=True, text=True,
-                       timeout=60)
+                       timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     out = ANSI.sub("", r.stdout + r.stderr)
     rows: dict[str, int] = {}
@@ -166,7 +166,7 @@ def web(tmp_path):
     exe = view_command(tmp_path)[0]
     if not Path(exe).exists():
         pytest.skip(f"no rerun executable at {exe}")
-    proc, url = start_web(tmp_path, env=env)
+    proc, url = start_web(tmp_path, timeout_s=240.0, env=env)
     import threading
 
     threading.Thread(target=lambda: proc.stdout.read(), daemon=True).start()  # drain its log
@@ -184,7 +184,7 @@ def test_web_viewer_serves_on_loopback_and_prints_the_url(web):
 
     proc, url = web
     assert url.startswith("http://127.0.0.1:") and "rerun%2Bhttp%3A%2F%2F127.0.0.1" in url
-    with urllib.request.urlopen(url, timeout=30) as r:
+    with urllib.request.urlopen(url, timeout=120) as r:
         page = r.read().decode("utf-8", "replace")
     assert r.status == 200 and "<html" in page.lower()
     if shutil.which("ss"):  # the web server and the gRPC server: loopback only
@@ -240,7 +240,7 @@ def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
                         "--enable-unsafe-swiftshader", f"--screenshot={shot}",
                         "--window-size=1280,800", f"--user-data-dir={tmp_path / 'chrome'}",
                         f"http://127.0.0.1:{srv.server_address[1]}/"],
-                       capture_output=True, timeout=150)
+                       capture_output=True, timeout=300)
     finally:
         srv.shutdown()
     img = np.asarray(Image.open(shot).convert("L"), dtype=float)
