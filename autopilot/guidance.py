@@ -18,14 +18,19 @@ long one slowly. The target is reached inside the circle of acceptance
 
     (x_k - x)^2 + (y_k - y)^2 <= R^2
 
-R = ``radius_m``; the next leg then starts at the waypoint. A leg of zero length (the first
-step on top of p0) steers straight at the target. After the last waypoint the unit holds the
-heading and depth it gave last (``done``). The depth reference is the target's z (down
-positive). Speed is not the unit's (the mission's DO_CHANGE_SPEED).
+R = ``wp_radius_m[k]`` (0: the mission's ``radius_m``). A waypoint with a hold time
+``wp_hold_s[k]`` > 0 is loitered at once reached (MAV_CMD_NAV_LOITER_TIME, NAV_WAYPOINT's
+param1): the depth stays the waypoint's, the heading the last one inside its circle of
+acceptance and straight at the waypoint outside it, while ``held_s`` (the sum of the steps'
+``dt`` since the arrival) is below the hold time; the step it reaches it, the next leg
+starts. Otherwise the next leg starts at the step of arrival, at the waypoint. A leg of zero
+length (the first step on top of p0) steers straight at the target. After the last waypoint
+the unit holds the heading and depth it gave last (``done``). The depth reference is the
+target's z (down positive). Speed is not the unit's (the mission's DO_CHANGE_SPEED).
 
 Unit conventions as :mod:`autopilot.controllers.common` (Params, State, Input, Output; ``dt``
-an argument, checked finite and otherwise unused: the law is static; non-finite input counted,
-the last output kept). atan, atan2 and sqrt are this module's, from + - * / and comparisons
+an argument, checked finite, the hold's clock; non-finite input counted, the last output
+kept, nothing held). atan, atan2 and sqrt are this module's, from + - * / and comparisons
 (fdlibm's atan; Newton's square root from above), so that Python and C give the same bits.
 """
 
@@ -37,7 +42,7 @@ from dataclasses import dataclass
 from autopilot.controllers.common import finite
 
 __all__ = ["GuidanceInput", "GuidanceOutput", "GuidanceParams", "GuidanceState", "WP_MAX",
-           "atan", "atan2", "init", "params_for", "reset", "sqrt", "step"]
+           "atan", "atan2", "init", "params_for", "radius_of", "reset", "sqrt", "step"]
 
 WP_MAX = 64  #: waypoints a mission may hold (AP_GUIDANCE_WP_MAX)
 PI = 3.14159265358979311600e+00
@@ -119,6 +124,8 @@ class GuidanceParams:
     wp_x: tuple[float, ...]  # north, m
     wp_y: tuple[float, ...]  # east, m
     wp_z: tuple[float, ...]  # depth (down), m
+    wp_hold_s: tuple[float, ...] = ()  # loiter this long once reached, s (0: none)
+    wp_radius_m: tuple[float, ...] = ()  # the circle of acceptance, m (0: radius_m)
 
     @property
     def n_wp(self) -> int:
@@ -126,19 +133,29 @@ class GuidanceParams:
 
 
 def params_for(lookahead_m: float, radius_m: float,
-               waypoints: list[tuple[float, float, float]]) -> GuidanceParams:
+               waypoints: list[tuple[float, float, float]],
+               hold_s: list[float] | None = None,
+               radii_m: list[float] | None = None) -> GuidanceParams:
     """Params of ``waypoints`` (x north, y east, z depth), checked: 1..WP_MAX finite points,
-    lookahead and radius > 0."""
-    if not 0 < len(waypoints) <= WP_MAX:
-        raise ValueError(f"1 to {WP_MAX} waypoints, got {len(waypoints)}")
+    lookahead and radius > 0; per waypoint a hold time (``hold_s``, default 0) and an
+    acceptance radius (``radii_m``, default 0 = ``radius_m``), finite and >= 0."""
+    n = len(waypoints)
+    if not 0 < n <= WP_MAX:
+        raise ValueError(f"1 to {WP_MAX} waypoints, got {n}")
     if not (finite(lookahead_m, radius_m) and lookahead_m > 0.0 and radius_m > 0.0):
         raise ValueError("lookahead and acceptance radius must be finite and > 0")
     if not all(finite(*p) for p in waypoints):
         raise ValueError("a waypoint is not finite")
+    holds = [0.0] * n if hold_s is None else [float(h) for h in hold_s]
+    radii = [0.0] * n if radii_m is None else [float(r) for r in radii_m]
+    if len(holds) != n or len(radii) != n:
+        raise ValueError("one hold time and one acceptance radius per waypoint")
+    if not all(finite(v) and v >= 0.0 for v in (*holds, *radii)):
+        raise ValueError("hold times and acceptance radii must be finite and >= 0")
     return GuidanceParams(float(lookahead_m), float(radius_m),
                           tuple(float(p[0]) for p in waypoints),
                           tuple(float(p[1]) for p in waypoints),
-                          tuple(float(p[2]) for p in waypoints))
+                          tuple(float(p[2]) for p in waypoints), tuple(holds), tuple(radii))
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,6 +172,7 @@ class GuidanceOutput:
     reached: int  # the index of the waypoint reached at this step, else -1
     e_m: float  # cross-track error e
     done: bool
+    holding: bool = False  # loitering at the target (its hold time not over)
 
 
 @dataclass(slots=True)
@@ -166,6 +184,8 @@ class GuidanceState:
     psi_d: float = 0.0
     depth_d: float = 0.0
     nan_count: int = 0
+    holding: bool = False  # reached wp[leg], its hold time running
+    held_s: float = 0.0  # the time held so far, s
 
 
 def init(params: GuidanceParams) -> GuidanceState:
@@ -175,6 +195,13 @@ def init(params: GuidanceParams) -> GuidanceState:
 def reset(state: GuidanceState) -> None:
     """Back to the first waypoint; the next step starts the first leg where the vehicle is."""
     state.leg, state.x0, state.y0, state.started = 0, 0.0, 0.0, False
+    state.holding, state.held_s = False, 0.0
+
+
+def radius_of(params: GuidanceParams, k: int) -> float:
+    """Waypoint ``k``'s circle of acceptance, m (its own, or the mission's for 0)."""
+    r = params.wp_radius_m[k] if params.wp_radius_m else 0.0
+    return r if r > 0.0 else params.radius_m
 
 
 def step(params: GuidanceParams, state: GuidanceState, inp: GuidanceInput,
@@ -182,17 +209,37 @@ def step(params: GuidanceParams, state: GuidanceState, inp: GuidanceInput,
     n = params.n_wp
     if not finite(inp.x, inp.y, dt):
         state.nan_count += 1
-        return GuidanceOutput(state.psi_d, state.depth_d, state.leg, -1, 0.0, state.leg >= n)
+        return GuidanceOutput(state.psi_d, state.depth_d, state.leg, -1, 0.0, state.leg >= n,
+                              state.holding)
     x, y = inp.x, inp.y
     if not state.started:
         state.x0, state.y0, state.started = x, y, True
     reached = -1
+    advance = False
     if state.leg < n:
-        dx, dy = params.wp_x[state.leg] - x, params.wp_y[state.leg] - y
-        if dx * dx + dy * dy <= params.radius_m * params.radius_m:
-            reached = state.leg
-            state.x0, state.y0 = params.wp_x[state.leg], params.wp_y[state.leg]
+        k = state.leg
+        dx, dy = params.wp_x[k] - x, params.wp_y[k] - y
+        r = radius_of(params, k)
+        inside = dx * dx + dy * dy <= r * r
+        hold = params.wp_hold_s[k] if params.wp_hold_s else 0.0
+        if state.holding:
+            state.held_s += dt
+            advance = state.held_s >= hold
+        elif inside:
+            reached = k
+            if hold > 0.0:
+                state.holding, state.held_s = True, 0.0
+            else:
+                advance = True
+        if advance:
+            state.holding, state.held_s = False, 0.0
+            state.x0, state.y0 = params.wp_x[k], params.wp_y[k]
             state.leg += 1
+        elif state.holding:  # loiter: the last heading inside the circle, at it outside
+            if not inside:
+                state.psi_d = atan2(dy, dx)
+            state.depth_d = params.wp_z[k]
+            return GuidanceOutput(state.psi_d, state.depth_d, k, reached, 0.0, False, True)
     if state.leg >= n:
         state.depth_d = params.wp_z[n - 1]
         return GuidanceOutput(state.psi_d, state.depth_d, state.leg, reached, 0.0, True)

@@ -17,10 +17,20 @@ from hil import cbinding as c_binding
 SQUARE = [(30.0, 0.0, 5.0), (30.0, 30.0, 5.0), (0.0, 30.0, 6.5), (0.0, 0.0, 5.0)]
 
 
-def recorded(n: int = 12000, dt: float = 0.01) -> list[tuple[float, float]]:
+#: hold times and acceptance radii per corner (NAV_WAYPOINT param1, param2; 0: WP_RADIUS)
+HOLDS, RADII = [0.0, 6.0, 0.0, 2.5], [0.0, 4.0, 0.0, 1.0]
+
+
+def square(holds: bool = False) -> G.GuidanceParams:
+    if holds:
+        return G.params_for(8.0, 2.0, SQUARE, HOLDS, RADII)
+    return G.params_for(8.0, 2.0, SQUARE)
+
+
+def recorded(n: int = 12000, dt: float = 0.01, holds: bool = False) -> list[tuple[float, float]]:
     """Positions of a vehicle at 1.5 m/s whose heading follows the Python guidance's psi_d
     with a 1 s lag, then perturbed (cross-track offsets, NaN, inf, a jump back)."""
-    p = G.params_for(8.0, 2.0, SQUARE)
+    p = square(holds)
     st = G.init(p)
     x = y = psi = 0.0
     out = []
@@ -45,13 +55,15 @@ def c_params(ffi, p: G.GuidanceParams):
     cp.lookahead_m, cp.radius_m, cp.n_wp = p.lookahead_m, p.radius_m, p.n_wp
     for i in range(p.n_wp):
         cp.wp_x[i], cp.wp_y[i], cp.wp_z[i] = p.wp_x[i], p.wp_y[i], p.wp_z[i]
+        if p.wp_hold_s:
+            cp.wp_hold_s[i], cp.wp_radius_m[i] = p.wp_hold_s[i], p.wp_radius_m[i]
     return cp
 
 
-def replay(variant: str, seq):
+def replay(variant: str, seq, holds: bool = False):
     mod = c_binding.load(variant)
     ffi, lib = mod.ffi, mod.lib
-    p = G.params_for(8.0, 2.0, SQUARE)
+    p = square(holds)
     cp = c_params(ffi, p)
     assert lib.ap_guidance_params_valid(cp)
     cst, cin, cout = (ffi.new("ap_guidance_state_t *"), ffi.new("ap_guidance_input_t *"),
@@ -64,10 +76,11 @@ def replay(variant: str, seq):
         cin.x, cin.y = x, y
         lib.ap_guidance_step(cp, cst, cin, cout, 0.01)
         rows.append((o, (cout.psi_d, cout.depth_d, cout.leg, cout.reached, cout.e_m,
-                         bool(cout.done)),
-                     (st.leg, st.x0, st.y0, st.started, st.psi_d, st.depth_d, st.nan_count),
+                         bool(cout.done), bool(cout.holding)),
+                     (st.leg, st.x0, st.y0, st.started, st.psi_d, st.depth_d, st.nan_count,
+                      st.holding, st.held_s),
                      (cst.leg, cst.x0, cst.y0, bool(cst.started), cst.psi_d, cst.depth_d,
-                      cst.nan_count)))
+                      cst.nan_count, bool(cst.holding), cst.held_s)))
     return rows
 
 
@@ -78,7 +91,7 @@ def test_c_double_guidance_equals_python_bit_for_bit():
     assert reached[:4] == [0, 1, 2, 3]  # the sequence flies the whole square
     assert rows[-1][2][6] == 20  # the non-finite inputs were counted
     for k, (o, c, s, cs) in enumerate(rows):
-        py = (o.psi_d, o.depth_d, o.leg, o.reached, o.e_m, o.done)
+        py = (o.psi_d, o.depth_d, o.leg, o.reached, o.e_m, o.done, o.holding)
         assert py == c, (k, py, c)
         assert s == cs, (k, s, cs)
     # the functions alone, over a sweep of arguments
@@ -91,10 +104,33 @@ def test_c_double_guidance_equals_python_bit_for_bit():
         assert lib.ap_guidance_sqrt(abs(x)) == G.sqrt(abs(x))
 
 
+def test_c_double_hold_times_and_radii_equal_python_bit_for_bit():
+    """Corner 1 held 6 s inside a 4 m circle, corner 3 held 2.5 s inside 1 m (the loiter
+    flown by the recorded vehicle, perturbed as above): every output and state equal."""
+    rows = replay("c-double", recorded(14000, holds=True), holds=True)
+    holding = [k for k, (o, *_) in enumerate(rows) if o.holding]
+    assert len(holding) > 600  # the 6 s and 2.5 s holds at 100 Hz (NaN steps hold too)
+    assert [o.reached for o, *_ in rows if o.reached >= 0][:4] == [0, 1, 2, 3]
+    for k, (o, c, s, cs) in enumerate(rows):
+        py = (o.psi_d, o.depth_d, o.leg, o.reached, o.e_m, o.done, o.holding)
+        assert py == c, (k, py, c)
+        assert s == cs, (k, s, cs)
+
+
 @pytest.mark.parametrize("variant", ["c-float"])
-def test_c_float_guidance_follows_python(variant):
-    rows = replay(variant, recorded(6000))
+@pytest.mark.parametrize("holds", [False, True])
+def test_c_float_guidance_follows_python(variant, holds):
+    """Same legs and reached events, headings within 1e-4 rad; a hold's float clock (600
+    float32 sums of 0.01) may end it one step apart: that step is not compared, the legs'
+    changes are at most one step apart."""
+    rows = replay(variant, recorded(6000, holds=holds), holds=holds)
+    changes_py = [k for k in range(1, len(rows)) if rows[k][0].leg != rows[k - 1][0].leg]
+    changes_c = [k for k in range(1, len(rows)) if rows[k][1][2] != rows[k - 1][1][2]]
+    assert len(changes_py) == len(changes_c) >= 2
+    assert all(abs(a - b) <= (1 if holds else 0) for a, b in zip(changes_py, changes_c))
     for k, (o, c, _, _) in enumerate(rows):
-        assert (o.leg, o.reached, o.done) == (c[2], c[3], c[5]), k
+        if o.leg != c[2]:  # the step a hold ends on one side only
+            continue
+        assert (o.reached, o.done) == (c[3], c[5]), k
         d = (o.psi_d - c[0] + math.pi) % (2 * math.pi) - math.pi
         assert abs(d) < 1e-4 and abs(o.depth_d - c[1]) < 1e-5, (k, o, c)

@@ -1,7 +1,8 @@
 """Waypoint following (issue 9 item 4): the LOS guidance unit (autopilot/guidance.py) alone, and
 a square of four NAV_WAYPOINT items at 5 m depth uploaded through the mission protocol and
 flown in process (Python controllers, the REMUS plant) until each is reached within WP_RADIUS;
-frames, MISSION_CURRENT / MISSION_ITEM_REACHED, refusals."""
+hold times, acceptance radii and NAV_LOITER_TIME flown; frames, MISSION_CURRENT /
+MISSION_ITEM_REACHED, refusals."""
 
 from __future__ import annotations
 
@@ -131,12 +132,92 @@ def test_global_frames_about_the_documented_home():
     assert ned_of(wp(12.5, -3.25, 7.0), gcs) == (12.5, -3.25, 7.0)
 
 
+def test_hold_time_and_acceptance_radius_of_the_guidance():
+    """wp 0 held 2 s within its own 5 m circle; the hold steers at the waypoint outside the
+    circle and keeps the heading inside; the next leg starts the step the time is up."""
+    p = G.params_for(8.0, 2.0, [(100.0, 0.0, 5.0), (100.0, 100.0, 10.0)], [2.0, 0.0],
+                     [5.0, 0.0])
+    assert G.radius_of(p, 0) == 5.0 and G.radius_of(p, 1) == 2.0
+    st = G.init(p)
+    G.step(p, st, G.GuidanceInput(0.0, 0.0), 0.01)
+    assert G.step(p, st, G.GuidanceInput(94.9, 0.0), 0.01).reached == -1
+    out = G.step(p, st, G.GuidanceInput(95.1, 0.0), 0.01)  # inside 5 m (not 2 m): reached
+    assert (out.reached, out.leg, out.holding, out.depth_d) == (0, 0, True, 5.0)
+    psi_in = out.psi_d
+    out = G.step(p, st, G.GuidanceInput(101.0, 1.0), 0.01)  # inside: the heading kept
+    assert out.psi_d == psi_in and out.holding and out.reached == -1
+    out = G.step(p, st, G.GuidanceInput(110.0, 0.0), 0.01)  # outside: straight back at it
+    assert out.psi_d == G.atan2(0.0, -10.0) == math.pi and out.holding and out.leg == 0
+    assert G.step(p, st, G.GuidanceInput(math.nan, 0.0), 0.01).holding  # NaN: nothing moved
+    steps = 3
+    while G.step(p, st, G.GuidanceInput(100.0, 0.0), 0.01).holding:
+        steps += 1
+    assert steps == 200 and st.leg == 1 and not st.holding  # 2 s at 100 Hz after the arrival
+    with pytest.raises(ValueError):
+        G.params_for(8.0, 2.0, [(1.0, 1.0, 1.0)], [-1.0], [0.0])
+    with pytest.raises(ValueError):
+        G.params_for(8.0, 2.0, [(1.0, 1.0, 1.0)], [0.0, 0.0], [0.0])
+
+
+def test_square_with_a_hold_a_radius_and_a_loiter_time_flown():
+    """The 30 m square with corner 2 held 10 s (NAV_WAYPOINT param1), corner 1's acceptance
+    radius 5 m (param2) and a NAV_LOITER_TIME of 8 s at corner 3: each reached within its
+    radius, each hold as long as asked (the mission goes on no sooner, two ticks later at
+    most), near the waypoint and at its depth meanwhile; MISSION_ITEM_REACHED of a held
+    waypoint once its hold is over (as ArduPilot)."""
+    side, depth = 30.0, 5.0
+    corner1 = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, 0.0, 5.0, x=round(side * 1e4),
+                   y=0, z=depth)
+    corner2 = Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, 10.0, x=round(side * 1e4),
+                   y=round(side * 1e4), z=depth)
+    loiter = Item(M.MAV_CMD_NAV_LOITER_TIME, M.MAV_FRAME_LOCAL_NED, 8.0, x=0,
+                  y=round(side * 1e4), z=6.0)
+    items = [home_item(40.9, 29.1, 0.0), SPEED, corner1, corner2, loiter, wp(0.0, 0.0, depth)]
+    sc, v, s = vehicle(gcs=GcsConfig(arm_at_start=False))
+    g = Gcs()
+    assert upload(s, g, items)[-1].type == M.MAV_MISSION_ACCEPTED
+    arm = g(g.mav.command_long_encode(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0,
+                                      0, 0))
+    assert replies(s.handle(arm, 0.0))[0].result == M.MAV_RESULT_ACCEPTED
+    reached, ticks = {}, []
+
+    def each(k, t):
+        for m in s.poll(t):
+            if m.get_type() == "MISSION_ITEM_REACHED":
+                reached[m.seq] = (t, v.last_state)
+        last = v.waypoints.last
+        if last is not None:  # the guidance's output of the tick before, and its state
+            ticks.append((t, last.leg, last.holding, v.last_state))
+
+    fly(sc, v, s, 125.0, each)
+    assert sorted(reached) == [2, 3, 4, 5] and v.waypoints.done
+    dt = 1.0 / sc.autopilot.rate_hz
+    for seq, (x, y), r in ((2, (side, 0.0), 5.0), (5, (0.0, 0.0), 2.0)):
+        st = reached[seq][1]  # the state of the tick that entered the circle
+        assert math.hypot(st[0] - x, st[1] - y) <= r, (seq, st[:3])
+    assert math.hypot(reached[2][1][0] - side, reached[2][1][1]) > 2.0  # 5 m, not WP_RADIUS
+    for seq, leg, hold, (x, y, z) in ((3, 1, 10.0, (side, side, depth)),
+                                      (4, 2, 8.0, (0.0, side, 6.0))):
+        t_in, _, _, st = next(row for row in ticks if row[1] == leg and row[2])
+        assert math.hypot(st[0] - x, st[1] - y) <= 2.0, (seq, st[:3])
+        t_out = next(t for t, lg, _, _ in ticks if lg > leg)
+        assert hold <= t_out - t_in <= hold + 2 * dt, (seq, t_in, t_out)
+        assert t_out <= reached[seq][0] <= t_out + 2 * dt  # reached once the hold is over
+        held = [st for t, lg, _, st in ticks if t_in + 2.0 < t < t_out]
+        assert max(math.hypot(st[0] - x, st[1] - y) for st in held) < 15.0
+        assert max(abs(st[2] - z) for st in held[200:]) < 0.5, seq
+
+
 @pytest.mark.parametrize("items, result", [
-    ([SPEED, wp(10, 0, 5), Item(M.MAV_CMD_NAV_LOITER_TIME, M.MAV_FRAME_LOCAL_NED, 5.0, z=1.0)],
+    ([SPEED, wp(10, 0, 5), Item(M.MAV_CMD_CONDITION_YAW, M.MAV_FRAME_LOCAL_NED, 30.0)],
      M.MAV_MISSION_UNSUPPORTED),
     ([wp(10, 0, 5)], M.MAV_MISSION_ERROR),  # no speed first
     ([SPEED, wp(10, 0, 150.0)], M.MAV_MISSION_INVALID_PARAM7),
-    ([SPEED, Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, 3.0, z=5.0)],
+    ([SPEED, Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, -3.0, z=5.0)],
+     M.MAV_MISSION_INVALID_PARAM1),
+    ([SPEED, Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_LOCAL_NED, 0.0, 500.0, z=5.0)],
+     M.MAV_MISSION_INVALID_PARAM2),
+    ([SPEED, wp(10, 0, 5), Item(M.MAV_CMD_NAV_LOITER_TIME, M.MAV_FRAME_LOCAL_NED, 0.0, z=1.0)],
      M.MAV_MISSION_INVALID_PARAM1),
     ([SPEED, Item(M.MAV_CMD_NAV_WAYPOINT, M.MAV_FRAME_BODY_FRD, z=5.0)],
      M.MAV_MISSION_UNSUPPORTED_FRAME),

@@ -1,10 +1,13 @@
 """Waypoint missions: NAV_WAYPOINT items after the home, and how the vehicle flies them.
 
 A mission with a MAV_CMD_NAV_WAYPOINT after item 0 (the home) is a waypoint mission: its items
-are NAV_WAYPOINT and MAV_CMD_DO_CHANGE_SPEED (param2 m/s, in force for the waypoints after it;
-one before the first waypoint), nothing else (a schedule's LOITER_TIME / CONDITION_YAW items
-are refused in it with MAV_MISSION_UNSUPPORTED). A waypoint's position, in the plant's NED
-frame (x north, y east, depth down):
+are NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME and MAV_CMD_DO_CHANGE_SPEED (param2 m/s, in force
+for the waypoints after it; one before the first waypoint), nothing else (a schedule's
+CONDITION_YAW items are refused in it with MAV_MISSION_UNSUPPORTED). A NAV_WAYPOINT's param1
+is its hold time (s, 0..3600: loitered at once reached) and param2 its acceptance radius (m,
+0..100; 0: WP_RADIUS); a NAV_LOITER_TIME is a waypoint held param1 s (> 0, up to 3600) within
+WP_RADIUS: loiter at its position and depth for that time. A waypoint's position, in the
+plant's NED frame (x north, y east, depth down):
 
 * MAV_FRAME_LOCAL_NED: x, y in m (MISSION_ITEM_INT carries them * 1e4, as the MAVLink spec
   says), z the depth;
@@ -14,15 +17,18 @@ frame (x north, y east, depth down):
 * MAV_FRAME_GLOBAL_RELATIVE_ALT(_INT): the same with z above the home: depth = -z.
 
 The uploaded item 0 is not the home (the home is the ``[gcs]`` parameter, as the vehicle
-reports it); param1 (hold time) must be 0; param2-4 (acceptance radius, pass radius, yaw) are
-not flown: the acceptance radius is WP_RADIUS for every waypoint.
+reports it); NAV_WAYPOINT's param3-4 (pass radius, yaw) and LOITER_TIME's param2-4 are not
+flown.
 
 Flown (:class:`WaypointFlight`, AUTO, Python controllers): each tick, the LOS guidance of
 :mod:`autopilot.guidance` (WP_LOOKAHEAD, WP_RADIUS) turns the position into the heading and
 depth of a one-segment schedule at the speed in force; the first leg starts where the vehicle
-is when the mission starts; after the last waypoint its depth and the last heading are held.
-The vehicle's "segment" is the guidance leg, so MISSION_CURRENT names the target waypoint and
-MISSION_ITEM_REACHED is sent when a waypoint's circle of acceptance is entered.
+is when the mission starts; a held waypoint is loitered at (its depth; the last heading inside
+its circle, straight at it outside) for its hold time; after the last waypoint its depth and
+the last heading are held. The vehicle's "segment" is the guidance leg, so MISSION_CURRENT
+names the target waypoint (the held one while it is held) and MISSION_ITEM_REACHED is sent
+when the vehicle is done with a waypoint: its circle of acceptance entered, or, for a held
+one, its hold over (as ArduPilot's).
 """
 
 from __future__ import annotations
@@ -43,6 +49,8 @@ _GLOBAL_AMSL = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 _GLOBAL_REL = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 _LOCAL_SCALE = 1e4  # MISSION_ITEM_INT x, y of a local frame: m * 1e4
 _FAR = 1e9
+MAX_HOLD_S = 3600.0  # a waypoint's hold or a loiter's time, s
+MAX_RADIUS_M = 100.0  # a waypoint's acceptance radius, m
 
 
 @dataclass(frozen=True)
@@ -50,6 +58,8 @@ class WaypointMission:
     points: tuple[tuple[float, float, float], ...]  # x north, y east, depth (m)
     speeds: tuple[float, ...]  # m/s per waypoint (the speed flown towards it)
     seqs: tuple[int, ...]  # the item index of each waypoint
+    holds: tuple[float, ...] = ()  # s held at each once reached (0: none; () all 0)
+    radii: tuple[float, ...] = ()  # m, each one's acceptance radius (0: WP_RADIUS; () all 0)
 
 
 def is_waypoint_mission(items: list) -> bool:
@@ -76,7 +86,7 @@ def ned_of(it, gcs: GcsConfig) -> tuple[float, float, float]:
 def waypoints_from_items(items: list, gcs: GcsConfig) -> WaypointMission:
     """The waypoint mission of ``items`` (module docstring); MissionError names the bad item."""
     from autopilot.gcs.mission import MissionError
-    points, speeds, seqs = [], [], []
+    points, speeds, seqs, holds, radii = [], [], [], [], []
     u = None
     for i, it in enumerate(items):
         if i == 0 and it.command == M.MAV_CMD_NAV_WAYPOINT:
@@ -89,11 +99,21 @@ def waypoints_from_items(items: list, gcs: GcsConfig) -> WaypointMission:
                 raise MissionError(f"item {i}: speed {u} m/s outside [0, 3]",
                                    M.MAV_MISSION_INVALID_PARAM2)
             continue
-        if it.command != M.MAV_CMD_NAV_WAYPOINT:
+        if it.command == M.MAV_CMD_NAV_LOITER_TIME:
+            hold, radius = decimal32(it.param1), 0.0
+            if not 0.0 < hold <= MAX_HOLD_S:
+                raise MissionError(f"item {i}: loiter time {hold} s outside (0, {MAX_HOLD_S}]",
+                                   M.MAV_MISSION_INVALID_PARAM1)
+        elif it.command == M.MAV_CMD_NAV_WAYPOINT:
+            hold, radius = decimal32(it.param1), decimal32(it.param2)
+            if not 0.0 <= hold <= MAX_HOLD_S:
+                raise MissionError(f"item {i}: hold time {hold} s outside [0, {MAX_HOLD_S}]",
+                                   M.MAV_MISSION_INVALID_PARAM1)
+            if not 0.0 <= radius <= MAX_RADIUS_M:
+                raise MissionError(f"item {i}: acceptance radius {radius} m outside "
+                                   f"[0, {MAX_RADIUS_M}]", M.MAV_MISSION_INVALID_PARAM2)
+        else:
             raise MissionError(f"item {i}: command {it.command} not in a waypoint mission")
-        if it.param1 != 0.0:
-            raise MissionError(f"item {i}: waypoint hold time not flown (param1 0)",
-                               M.MAV_MISSION_INVALID_PARAM1)
         if u is None:
             raise MissionError(f"item {i}: DO_CHANGE_SPEED first", M.MAV_MISSION_ERROR)
         x, y, z = ned_of(it, gcs)
@@ -103,11 +123,14 @@ def waypoints_from_items(items: list, gcs: GcsConfig) -> WaypointMission:
         points.append((x, y, z))
         speeds.append(u)
         seqs.append(i)
+        holds.append(hold)
+        radii.append(radius)
     if not points:
         raise MissionError("no waypoint", M.MAV_MISSION_ERROR)
     if len(points) > guidance.WP_MAX:
         raise MissionError(f"more than {guidance.WP_MAX} waypoints", M.MAV_MISSION_NO_SPACE)
-    return WaypointMission(tuple(points), tuple(speeds), tuple(seqs))
+    return WaypointMission(tuple(points), tuple(speeds), tuple(seqs), tuple(holds),
+                           tuple(radii))
 
 
 class WaypointFlight:
@@ -116,7 +139,8 @@ class WaypointFlight:
     def __init__(self, mission: WaypointMission, gcs: GcsConfig) -> None:
         self.mission = mission
         self.params = guidance.params_for(gcs.wp_lookahead_m, gcs.wp_radius_m,
-                                          list(mission.points))
+                                          list(mission.points), list(mission.holds) or None,
+                                          list(mission.radii) or None)
         self.state = guidance.init(self.params)
         self.speeds = list(mission.speeds)
         self.last: guidance.GuidanceOutput | None = None

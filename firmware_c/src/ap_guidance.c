@@ -121,9 +121,17 @@ bool ap_guidance_params_valid(const ap_guidance_params_t *params)
               finite_r(params->lookahead_m) && finite_r(params->radius_m) &&
               (params->lookahead_m > AP_R(0.0)) && (params->radius_m > AP_R(0.0));
     for (uint32_t i = 0U; ok && (i < params->n_wp); ++i) {
-        ok = finite_r(params->wp_x[i]) && finite_r(params->wp_y[i]) && finite_r(params->wp_z[i]);
+        ok = finite_r(params->wp_x[i]) && finite_r(params->wp_y[i]) && finite_r(params->wp_z[i]) &&
+             finite_r(params->wp_hold_s[i]) && (params->wp_hold_s[i] >= AP_R(0.0)) &&
+             finite_r(params->wp_radius_m[i]) && (params->wp_radius_m[i] >= AP_R(0.0));
     }
     return ok;
+}
+
+ap_real_t ap_guidance_radius_of(const ap_guidance_params_t *params, uint32_t k)
+{
+    const ap_real_t r = params->wp_radius_m[k];
+    return (r > AP_R(0.0)) ? r : params->radius_m;
 }
 
 void ap_guidance_init(const ap_guidance_params_t *params, ap_guidance_state_t *state)
@@ -140,6 +148,8 @@ void ap_guidance_reset(ap_guidance_state_t *state)
     state->x0 = AP_R(0.0);
     state->y0 = AP_R(0.0);
     state->started = false;
+    state->holding = false;
+    state->held_s = AP_R(0.0);
 }
 
 static void hold(const ap_guidance_state_t *state, ap_guidance_output_t *out, int32_t reached)
@@ -149,6 +159,7 @@ static void hold(const ap_guidance_state_t *state, ap_guidance_output_t *out, in
     out->leg = state->leg;
     out->reached = reached;
     out->e_m = AP_R(0.0);
+    out->holding = state->holding;
 }
 
 /* the LOS heading towards wp[leg] from (x, y) into the state; returns the cross-track error */
@@ -194,22 +205,54 @@ void ap_guidance_step(const ap_guidance_params_t *params, ap_guidance_state_t *s
         const ap_real_t x = inp->x;
         const ap_real_t y = inp->y;
         int32_t reached = -1;
+        bool loiter = false;
         if (!state->started) {
             state->x0 = x;
             state->y0 = y;
             state->started = true;
         }
         if (state->leg < n) {
-            const ap_real_t dx = params->wp_x[state->leg] - x;
-            const ap_real_t dy = params->wp_y[state->leg] - y;
-            if (((dx * dx) + (dy * dy)) <= (params->radius_m * params->radius_m)) {
-                reached = (int32_t)state->leg;
-                state->x0 = params->wp_x[state->leg];
-                state->y0 = params->wp_y[state->leg];
+            const uint32_t k = state->leg;
+            const ap_real_t dx = params->wp_x[k] - x;
+            const ap_real_t dy = params->wp_y[k] - y;
+            const ap_real_t r = ap_guidance_radius_of(params, k);
+            const bool inside = ((dx * dx) + (dy * dy)) <= (r * r);
+            const ap_real_t hold_s = params->wp_hold_s[k];
+            bool advance = false;
+            if (state->holding) {
+                state->held_s += dt;
+                advance = state->held_s >= hold_s;
+            } else if (inside) {
+                reached = (int32_t)k;
+                if (hold_s > AP_R(0.0)) {
+                    state->holding = true;
+                    state->held_s = AP_R(0.0);
+                } else {
+                    advance = true;
+                }
+            } else {
+                /* on the way */
+            }
+            if (advance) {
+                state->holding = false;
+                state->held_s = AP_R(0.0);
+                state->x0 = params->wp_x[k];
+                state->y0 = params->wp_y[k];
                 state->leg += 1U;
+            } else if (state->holding) {
+                if (!inside) { /* loiter: straight at it outside, the last heading inside */
+                    state->psi_d = ap_guidance_atan2(dy, dx);
+                }
+                state->depth_d = params->wp_z[k];
+                loiter = true;
+            } else {
+                /* on the way */
             }
         }
-        if (state->leg >= n) {
+        if (loiter) {
+            hold(state, out, reached);
+            out->done = false;
+        } else if (state->leg >= n) {
             if (n > 0U) {
                 state->depth_d = params->wp_z[n - 1U];
             }

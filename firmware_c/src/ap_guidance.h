@@ -6,7 +6,11 @@
  *   leg p0 -> p1 = wp[leg],  alpha = atan2(y1 - y0, x1 - x0)
  *   e = -(x - x0) sin(alpha) + (y - y0) cos(alpha)   (as the leg's cross product / length)
  *   psi_d = wrap(alpha + atan(-e / lookahead_m)) in [-pi, pi)
- *   reached when (x_k - x)^2 + (y_k - y)^2 <= radius_m^2; the next leg starts at wp[leg]
+ *   reached when (x_k - x)^2 + (y_k - y)^2 <= R_k^2, R_k = wp_radius_m[k] (0: radius_m);
+ *   a waypoint with wp_hold_s[k] > 0 is then loitered at (the depth its own, the heading the
+ *   last inside the circle, straight at the waypoint outside it) until held_s, the sum of the
+ *   steps' dt since the arrival, reaches wp_hold_s[k] (MAV_CMD_NAV_LOITER_TIME, NAV_WAYPOINT
+ *   param1); the next leg then starts at wp[leg]
  *
  * Units: x north, y east, z depth (down), all m; psi_d rad. The first leg starts where the
  * vehicle is at the first step; a leg of no length steers straight at its target; after the
@@ -34,6 +38,8 @@ typedef struct {
     ap_real_t wp_x[AP_GUIDANCE_WP_MAX]; /* north, m */
     ap_real_t wp_y[AP_GUIDANCE_WP_MAX]; /* east, m */
     ap_real_t wp_z[AP_GUIDANCE_WP_MAX]; /* depth (down), m */
+    ap_real_t wp_hold_s[AP_GUIDANCE_WP_MAX];   /* loiter this long once reached, s (0: none) */
+    ap_real_t wp_radius_m[AP_GUIDANCE_WP_MAX]; /* circle of acceptance, m (0: radius_m) */
     uint32_t n_wp;                      /* 1..AP_GUIDANCE_WP_MAX */
 } ap_guidance_params_t;
 
@@ -49,6 +55,7 @@ typedef struct {
     int32_t reached;   /* the index of the waypoint reached at this step, else -1 */
     ap_real_t e_m;     /* cross-track error */
     bool done;
+    bool holding;      /* loitering at the target (its hold time not over) */
 } ap_guidance_output_t;
 
 typedef struct {
@@ -59,9 +66,12 @@ typedef struct {
     ap_real_t psi_d;
     ap_real_t depth_d;
     uint32_t nan_count;
+    bool holding;     /* reached wp[leg], its hold time running */
+    ap_real_t held_s; /* the time held so far, s */
 } ap_guidance_state_t;
 
 bool ap_guidance_params_valid(const ap_guidance_params_t *params);
+ap_real_t ap_guidance_radius_of(const ap_guidance_params_t *params, uint32_t k);
 void ap_guidance_init(const ap_guidance_params_t *params, ap_guidance_state_t *state);
 void ap_guidance_reset(ap_guidance_state_t *state);
 void ap_guidance_step(const ap_guidance_params_t *params, ap_guidance_state_t *state,
