@@ -72,8 +72,10 @@ def telemetry(mav: mavlink.MAVLink, s: PlantSample, fins: FinCommand | FinFeedba
               rho_kg_m3: float = RHO_WATER_KG_M3) -> list[mavlink.MAVLink_message]:
     """ATTITUDE, LOCAL_POSITION_NED, SCALED_PRESSURE and SERVO_OUTPUT_RAW of one sample.
 
-    time_boot_ms / time_usec are the sample's sim time. Servo 1..4 = upper rudder, lower
-    rudder, port stern, starboard stern; servo 5 = thruster; 6..8 = 0 (unused)."""
+    time_boot_ms / time_usec are the sample's sim time (SERVO_OUTPUT_RAW's time_usec is a
+    uint32 of microseconds: it wraps every 2^32 us, 71.6 min; time_boot_ms carries 49.7 days).
+    Servo 1..4 = upper rudder, lower rudder, port stern, starboard stern; servo 5 = thruster;
+    6..8 = 0 (unused)."""
     t_us = usec("tick.sim_time_s", s.tick.sim_time_s)
     t_ms = int_in("time_boot_ms", t_us // 1000, 0, 2**32 - 1)
     a, r = s.attitude, s.rates
@@ -90,7 +92,7 @@ def telemetry(mav: mavlink.MAVLink, s: PlantSample, fins: FinCommand | FinFeedba
         t_ms, f32("press_abs", p / 100.0), f32("press_diff", (p - P_ATM_PA) / 100.0),
         i16("temperature", temperature_c, 100.0))
     servo = mav.servo_output_raw_encode(
-        int_in("time_usec", t_us, 0, 2**32 - 1), 0,
+        t_us % 2**32, 0,  # uint32 us: wraps every 71.6 min, as MAVLink's 32-bit stamps do
         fin_pwm_us(fins.upper_rudder_rad), fin_pwm_us(fins.lower_rudder_rad),
         fin_pwm_us(fins.port_stern_rad), fin_pwm_us(fins.stbd_stern_rad),
         thruster_pwm_us(x_prop_n), 0, 0, 0)
