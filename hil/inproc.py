@@ -128,6 +128,10 @@ def run_inproc(scenario: Scenario, link=None, controllers: str = "py",
     except ArithmeticError as exc:  # SingularAttitudeError and the like: the run ends here
         tr.truncate(k)
         tr.meta["error"] = f"{type(exc).__name__} at t = {k * dt:.2f} s: {exc}"
+    except ConnectionError as exc:  # the PIL target (QEMU) stopped answering: the run failed
+        tr.truncate(k)
+        tr.meta["error"] = f"at t = {k * dt:.2f} s: {exc}"
+        tr.meta["crashed"] = True  # hil run: EXIT_RUN_FAILED
     tr.current = plant.current_history(tr.n)  # None without an ocean current
     tr.meta["wall_time_s"] = time.perf_counter() - t_wall
     tr.meta["nan_count"] = ap.nan_count

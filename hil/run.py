@@ -138,7 +138,9 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
         prog.done()
         summary = build_summary(tr, scenario, "inproc", {"mode": "lockstep",
                                                           "quantize": quantize or "none"})
-        crashed = False
+        crashed = bool(tr.meta.get("crashed"))  # the PIL target lost (hil/inproc.py)
+        if crashed:
+            print(f"hil run: {tr.meta['error']}", file=sys.stderr)
     else:
         from hil.orchestrate import TransportUnavailable, run_processes
 

@@ -123,6 +123,23 @@ def build_summary(tr: Trajectory, scenario: Scenario, transport: str,
     return out
 
 
+def target_line(t: dict[str, Any]) -> str:
+    """The ``target`` block of a PIL run (hil/pil/stats.py) in one line: machine, variant,
+    image sha256, instructions per ap_step mean / p99 / max against the budget, and the time
+    per step at the clock for the CPI range."""
+    per, us = t["instructions_per_step"], t["time_per_step_us"]
+    cpi_lo, cpi_hi = t["cpi_range"]
+    budget = t.get("instruction_budget_max")
+    verdict = (f"budget {budget}: {'within' if t.get('within_budget') else 'OVER'}"
+               if budget is not None else "no budget")
+    return (f"target {t['machine']} ({t.get('cpu', 'Cortex-M4')}), {t['variant']} image "
+            f"sha256 {t['image_sha256'][:16]}...: instructions per ap_step mean "
+            f"{per['mean']:.0f} / p99 {per['p99']:.0f} / max {per['max']} over {t['steps']} "
+            f"steps ({verdict}); at {t['clock_hz'] / 1e6:g} MHz, CPI {cpi_lo:g}-{cpi_hi:g}: "
+            f"mean {us['mean'][0]:.1f}-{us['mean'][1]:.1f} us, "
+            f"max {us['max'][0]:.1f}-{us['max'][1]:.1f} us")
+
+
 def summary_markdown(s: dict[str, Any]) -> str:
     acc = s["acceptance"]
     lines = [
@@ -156,6 +173,8 @@ def summary_markdown(s: dict[str, Any]) -> str:
         lines += ["", f"Run ended early: {s['error']}"]
     if "link_loss" in s:
         lines += ["", f"Link loss: {s['link_loss']['effect']}."]
+    if "target" in s:
+        lines += ["", "T" + target_line(s["target"])[1:] + "."]
     if "failsafe" in s:
         lines += ["", f"Failsafe: {s['failsafe']['text']}."]
     for key in ("processes", "bus", "loop"):
@@ -186,4 +205,6 @@ def format_console(s: dict[str, Any]) -> str:
         out.append(f"  failsafe: {s['failsafe']['text']}")
     if "link_loss" in s:
         out.append(f"  link loss: {s['link_loss']['effect']}")
+    if "target" in s:
+        out.append(f"  {target_line(s['target'])}")
     return "\n".join(out)

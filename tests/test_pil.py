@@ -9,9 +9,12 @@ netduinoplus2, stepped in lockstep by hil/pil/.
 * float: within ap_tolerances.h of Python on the vectors; Table 7.2 passes;
 * instructions per ap_step within the target budgets over the Table 7.2 mission flown closed
   loop (fixed <= 3000, float <= 1200 max);
+* the summary's ``target`` block in summary.md and on the console;
 * QEMU killed mid-run across processes: the autopilot reports a failed link (exit 5) and
-  stops commanding, the supervisor stops the plant mid-run, ``hil run`` exits 3, no hang, no
-  QEMU left; in process PilTargetLost at once; Ctrl-C or SIGKILL of ``hil run``: no QEMU left;
+  stops commanding, the plant's actuators go neutral on its command timeout (its records say
+  so) before the supervisor stops it mid-run, ``hil run`` exits 3, no hang, no QEMU left; in
+  process PilTargetLost at once, and ``hil run`` says so in one line and exits 3; Ctrl-C or
+  SIGKILL of ``hil run``: no QEMU left;
 * a clear error when QEMU or the image is missing.
 """
 
@@ -289,6 +292,23 @@ def test_table_7_2_closed_loop_float_passes(images, flown):
     assert 0 < t["instructions_per_step"]["mean"] <= t["instructions_per_step"]["max"]
 
 
+def test_the_target_block_is_in_summary_md_and_on_the_console(flown):
+    from hil.summary import format_console, summary_markdown
+
+    s = flown["pil-fixed"]
+    t, per = s["target"], s["target"]["instructions_per_step"]
+    md, console = summary_markdown(s), format_console(s)
+    for text, head in ((md, "Target"), (console, "target")):
+        line = next(ln for ln in text.splitlines() if ln.strip().startswith(head + " "))
+        assert f"{head} netduinoplus2 ({t['cpu']}), fixed image sha256 " in line
+        assert t["image_sha256"][:16] in line
+        assert f"mean {per['mean']:.0f} / p99 {per['p99']:.0f} / max {per['max']}" in line
+        assert "budget 3000" in line and "at 168 MHz, CPI 1-1.5" in line
+        lo, hi = t["time_per_step_us"]["max"]
+        assert f"max {lo:.1f}-{hi:.1f} us" in line
+    assert "target" not in format_console(flown["c-fixed"])
+
+
 @pytest.mark.parametrize("variant", ("fixed", "float"))
 def test_instructions_per_step_within_the_target_budget(variant, flown):
     """The budget of issue 10, max over the Table 7.2 mission on the target: fixed <= 3000,
@@ -378,8 +398,46 @@ def test_killed_target_across_processes_is_a_failed_link_and_exit_3(images, tmp_
     assert "PIL target lost" in (out / "autopilot.stderr.log").read_text()
     plant = json.loads((out / "plant.json").read_text())
     assert 0 < plant["ticks"] < plant["ticks_planned"]  # stopped mid-run, not at the end
+    # the plant saw the commands stop: both actuator nodes neutral (TIMEOUT_NEUTRAL = 1), the
+    # event with the cause, and no command in force from then on (the supervisor waited)
+    assert plant["actuator_state"] == {"fin": 1, "thr": 1}, plant["actuator_state"]
+    (ev,) = [e for e in plant["events"] if e["event"] == "commands stopped: neutral"]
+    assert ev["fin"] == ev["thr"] == "TIMEOUT_NEUTRAL" and 0 < ev["tick"] < plant["ticks"]
+    arrays = np.load(out / "plant.npz")
+    cmd = arrays["cmd_rx"]  # the commands in force per tick: neutral from the event on
+    assert np.all(cmd[ev["tick"]:plant["ticks"]] == 0.0) and np.any(cmd[ev["tick"] - 1] != 0.0)
     assert summary["target"]["steps"] < plant["ticks_planned"]
     assert _qemus(str(tmp_path)) == []
+
+
+def test_killed_target_in_hil_run_in_process_is_one_line_and_exit_3(images, tmp_path):
+    out = tmp_path / "run"
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    cmd = [sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--controllers", "pil-fixed",
+           "--out", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        pids = _wait_for(lambda: _qemus(str(tmp_path)), 60.0)
+        assert pids, "QEMU never started"
+        time.sleep(1.0)  # mid-run
+        os.kill(pids[0], 9)
+        text, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 3, err[-2000:]  # EXIT_RUN_FAILED: the run did not finish
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if "PIL target lost" in ln]
+    assert len(lines) == 1 and lines[0].startswith("hil run: at t = "), err[-2000:]
+    assert "QEMU exited with -9" in lines[0]
+    summary = json.loads((out / "summary.json").read_text())
+    assert "PIL target lost" in summary["error"]
+    assert 0 < summary["target"]["steps"] < 18000
+    assert "target netduinoplus2" in text and "Target netduinoplus2" in (
+        out / "summary.md").read_text()
+    assert _wait_for(lambda: _qemus(str(tmp_path)) == [], 5.0)
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGKILL"])

@@ -156,6 +156,21 @@ def compile_packages() -> None:
             compileall.compile_dir(str(root / pkg), quiet=1)
 
 
+#: a child failed while the plant runs: how long the plant is given to see the silence (its
+#: actuators go neutral after --command-timeout-s in real time; lockstep: it gives up on its
+#: retries and exits) before it is stopped
+NEUTRAL_WAIT_S = 5.0
+
+
+def _plant_may_go_neutral(procs: dict[str, subprocess.Popen], failed: list[str],
+                          neutral: bool) -> bool:
+    """True while the plant still runs after another child failed and has not said
+    ``neutral``: stopping it now would cut its failsafe short."""
+    plant = procs.get("plant-server")
+    return (not neutral and plant is not None and "plant-server" not in failed
+            and plant.poll() is None)
+
+
 def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: str,
            progress: bool | None, timeout_s: float | None,
            restart: Callable[[str, int, float], bool] | None = None) -> bool:
@@ -174,6 +189,7 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
     start = time.monotonic()
     crashed = False
     sim_s = 0.0
+    neutral, grace = False, 0.0
     while True:
         for _key, _ in sel.select(timeout=0.02):
             chunk = stdout.read() or b""
@@ -181,6 +197,8 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
             *lines, buf = buf.split(b"\n")
             for ln in lines:
                 parts = ln.decode(errors="replace").split()
+                if len(parts) == 2 and parts[0] in ("neutral", "commands"):
+                    neutral = parts[0] == "neutral"  # the plant's actuators, latest
                 if len(parts) == 2 and parts[0] in ("progress", "done"):
                     with contextlib.suppress(ValueError):
                         sim_s = float(parts[1])
@@ -189,6 +207,10 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
         failed = [n for n, c in codes.items() if c not in (None, 0)]
         if failed and restart is not None and all(restart(n, codes[n], sim_s) for n in failed):
             continue
+        if failed and _plant_may_go_neutral(procs, failed, neutral):
+            grace = grace or time.monotonic() + NEUTRAL_WAIT_S
+            if time.monotonic() < grace:
+                continue
         if failed:
             crashed = True
             break

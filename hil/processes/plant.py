@@ -12,7 +12,9 @@ EXIT_LOCKSTEP_LOST.
 
 Real time: the plant runs on its own clock (``--speed`` times wall time), publishes on the DBC
 cycle times and applies the latest valid commands; an actuator whose commands stop for
-``--command-timeout-s`` goes to neutral and reports TIMEOUT_NEUTRAL.
+``--command-timeout-s`` goes to neutral and reports TIMEOUT_NEUTRAL (an event, and the line
+``neutral SIM_S`` on stdout, ``commands SIM_S`` when they come again: the supervisor waits
+for the plant to be neutral before it stops it after the autopilot failed).
 
 Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received commands),
 ``plant.json`` (bus and node statistics), ``plant.rrd`` (rerun), ``bus.log`` (candump) or
@@ -59,6 +61,7 @@ from plant_server.params import ParamsError, default_params
 from plant_server.server import PlantCore
 from protocol.errors import ProtocolError
 from protocol.geometry import euler_to_quaternion
+from protocol.messages import ActuatorState
 
 __all__ = ["PlantServer", "build_parser", "main"]
 
@@ -214,6 +217,8 @@ class PlantServer:
         dt = self.dt
         period = dt / self.args.speed
         t0 = now = last_progress = clock()
+        c = self.node.cmd
+        neutral = True  # before the first command; what counts is going neutral after them
         for k in range(self.n):
             t_k = k * dt
             deadline = t0 + k * period
@@ -232,6 +237,13 @@ class PlantServer:
                     now = clock()
                     self._take(pkts, now)
             cmd = self.node.command_at(now)
+            went = ActuatorState.TIMEOUT_NEUTRAL in (c.fin_state, c.thr_state)
+            if went != neutral:
+                neutral = went
+                if went:  # the commands stopped
+                    self.events.append({"tick": k, "event": "commands stopped: neutral",
+                                        "fin": c.fin_state.name, "thr": c.thr_state.name})
+                say(f"{'neutral' if went else 'commands'} {t_k:.3f}")  # for the supervisor
             self._send(core.packets(k, self._sensed(t_k)), k, t_k)
             core.apply_and_advance(k, cmd)
             now = clock()
