@@ -12,6 +12,8 @@ crashes, wrong accepts, failsafe latency, memory growth, verdict. Three kinds of
   crashes: tests failed or in error), among them the hub's flood tests, the bad-input and
   envelope tests, the process-kill and run-folder tests, and the loss and forged-frame tests
   where they exist (:data:`TEST_PROBES`, globbed: a file not there yet is not a row);
+* failsafe latency: a short mission over can-server with every sensor kind, or every command,
+  silenced (``--fault``): the failsafe must take over within 3 control periods;
 * the soak (:mod:`hil.soak`): a lockstep mission over MAVLink with every process's resident
   memory sampled; its growth from the 10 % mark to the peak after it (target <= 10 %).
 
@@ -235,6 +237,50 @@ def probe_tests(name: str, globs: tuple[str, ...], quick: bool, timeout_s: float
                verdict="pass" if bad == 0 and tests > skip else "FAIL", note=note)
 
 
+# --- failsafe latency ---------------------------------------------------------------------------
+
+NAV_KINDS = ("nav_attitude", "nav_rates", "nav_velocity", "nav_depth", "nav_position")
+#: probe name -> (faults, onset s): every sensor kind, or every command, silenced from 2 s
+FAILSAFE_PROBES = {
+    "failsafe: 100 % sensor loss from 2 s (lockstep, can-server)":
+        ([f"off:{k}:from_s=2" for k in NAV_KINDS], 2.0),
+    "failsafe: 100 % command loss from 2 s (lockstep, can-server)":
+        (["drop:ap_fincmd:from_s=2", "drop:ap_thrustercmd:from_s=2"], 2.0),
+}
+
+
+def probe_failsafe(name: str, faults: list[str], onset_s: float, out: Path,
+                   timeout_s: float) -> Row:
+    """A 4 s mission (smoke_10s's) with ``faults`` from ``onset_s``: the autopilot's failsafe
+    must take over within 3 control periods of the onset (summary.json's ``failsafe``)."""
+    from hil import soak as sk
+
+    out.mkdir(parents=True, exist_ok=True)
+    sc = out / "mission.toml"
+    sc.write_text(sk.scenario_text(4.0))
+    cmd = [sys.executable, "-m", "hil.cli", "run", str(sc), "--transport", "can-server",
+           "--out", str(out / "run"), "--no-plots", "--no-progress",
+           *(x for f in faults for x in ("--fault", f))]
+    try:
+        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return Row(name, verdict="FAIL", note=f"not done in {timeout_s:.0f} s")
+    try:
+        summary = json.loads((out / "run" / "summary.json").read_text())
+    except (OSError, ValueError):
+        return Row(name, 1, "missions", 1, verdict="FAIL", note=p.stderr.strip()[-160:])
+    crashed = int("Traceback" in p.stderr)
+    fs = summary.get("failsafe") or {}
+    dt = 1.0 / float(summary.get("control_rate_hz") or 100.0)
+    if fs.get("t_s") is None:
+        return Row(name, 1, "missions", crashed, verdict="FAIL", note="no failsafe")
+    periods = (fs["t_s"] - onset_s) / dt
+    ok = -1e-9 <= periods <= 3 + 1e-9 and not crashed
+    return Row(name, 1, "missions", crashed, None,
+               failsafe_latency=f"{max(0.0, periods):.0f} periods ({fs['cause']})",
+               verdict="pass" if ok else "FAIL", note=fs.get("text", ""))
+
+
 # --- the soak ----------------------------------------------------------------------------------
 
 def probe_soak(duration_s: float, out: Path, timeout_s: float) -> Row:
@@ -265,6 +311,9 @@ def campaign(quick: bool, out: Path, only: list[str] | None = None) -> list[Row]
                                     240 if quick else 600)),
         *((f"tests:{n}", lambda n=n, g=g: [probe_tests(n, g, quick, 300 if quick else 600)])
           for n, g in TEST_PROBES.items()),
+        *((f"failsafe:{n}", lambda n=n, f=f, t=t, i=i: [probe_failsafe(
+            n, f, t, out / f"failsafe{i}", 120)])
+          for i, (n, (f, t)) in enumerate(FAILSAFE_PROBES.items())),
         ("soak", lambda: [probe_soak(300.0 if quick else 3600.0, out / "soak",
                                      240 if quick else 900)]),
     ]
@@ -305,7 +354,8 @@ def main(argv: list[str] | None = None) -> int:
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="every probe small (make test)")
     ap.add_argument("--only", action="append", metavar="WORD",
-                    help="only the probes whose key has WORD (can, mavlink, fuzz, tests, soak)")
+                    help="only the probes whose key has WORD (can, mavlink, fuzz, tests, "
+                         "failsafe, soak)")
     ap.add_argument("--out", default="runs/reliability", help="folder for the table and soak")
     args = ap.parse_args(argv)
     out = Path(args.out)

@@ -78,3 +78,23 @@ def test_rss_and_children_read_proc():
     assert soak.rss_mb(2 ** 22 + 7) is None
     assert soak.children(os.getpid()) == {}
     assert "duration_s = 3600.0" in soak.scenario_text(3600)
+
+
+@pytest.mark.parametrize("t_s,verdict,latency", [(2.0, "pass", "0 periods"),
+                                                  (2.03, "pass", "3 periods"),
+                                                  (2.05, "FAIL", "5 periods")])
+def test_failsafe_latency_is_counted_in_control_periods_from_the_onset(tmp_path, monkeypatch,
+                                                                       t_s, verdict, latency):
+    import json
+    import subprocess
+
+    def fake_run(cmd, **kw):  # the mission's summary as hil run writes it
+        run = tmp_path / "fs" / "run"
+        run.mkdir(parents=True, exist_ok=True)
+        (run / "summary.json").write_text(json.dumps(
+            {"control_rate_hz": 100, "failsafe": {"t_s": t_s, "cause": "SENSOR_TIMEOUT"}}))
+        return subprocess.CompletedProcess(cmd, 1, "", "")
+
+    monkeypatch.setattr(rel.subprocess, "run", fake_run)
+    row = rel.probe_failsafe("p", ["off:nav_depth:from_s=2"], 2.0, tmp_path / "fs", 10)
+    assert row.verdict == verdict and row.failsafe_latency.startswith(latency), row
