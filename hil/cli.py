@@ -3,7 +3,8 @@ vcan-shell).
 
 Exit codes of ``hil run``: 0 the mission passed its acceptance; 1 it failed it; 2 bad input
 (a scenario, parameter or option that cannot be flown: one line on stderr naming the file and
-the key, no traceback); 3 a process crashed or the run was cut short; 130 interrupted."""
+the key, no traceback); 3 a process crashed or the run was cut short; 8 it timed out (no
+progress for ``--stall-timeout-s``); 130 interrupted."""
 
 from __future__ import annotations
 
@@ -43,7 +44,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        args.fault, None if not args.no_progress else False, args.can_server,
                        gcs=args.gcs, gcs_key=args.gcs_key,
                        restart_on_crash=args.restart_on_crash,
-                       hil_signing_key=args.hil_signing_key)
+                       hil_signing_key=args.hil_signing_key,
+                       overwrite=args.overwrite, stall_timeout_s=args.stall_timeout_s)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -110,6 +112,7 @@ EXIT_CODES = """exit codes (hil run; the processes: hil/processes/exitcodes.py):
   1    the run ended but its acceptance failed
   2    bad input: scenario, parameters, option or fault spec (one line on stderr)
   3    a process crashed or the run did not finish
+  8    timed out: the sim time did not advance for --stall-timeout-s (default 60 s)
   130  interrupted (SIGINT or SIGTERM)"""
 
 RUN_EXAMPLES = """examples:
@@ -193,7 +196,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="lockstep: the plant waits for each tick's command, as fast as the "
                          "machine goes (default); realtime: ticks on the wall clock (a 180 s "
                          "mission takes 180 s)")
-    rn.add_argument("--out", metavar="DIR", help="run folder (default runs/NAME-TRANSPORT)")
+    rn.add_argument("--out", metavar="DIR", help="run folder, used as given (default: a new "
+                    "runs/SCENARIO-TRANSPORT-CONTROLLERS-UTCSTAMP, with runs/latest linked to "
+                    "it)")
+    rn.add_argument("--overwrite", action="store_true",
+                    help="write into a default-named run folder that exists already")
+    rn.add_argument("--stall-timeout-s", type=float, default=60.0, metavar="S",
+                    help="stop a process run whose sim time has not advanced for S wall "
+                         "seconds (3 S for the first tick), exit 8 (default 60)")
     rn.add_argument("--controllers", choices=CONTROLLERS, default="py",
                     help="controller implementation: the Python mirror, a C build, or "
                     "the target binary on QEMU (pil-float, pil-fixed)")

@@ -18,16 +18,21 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import signal
 import sys
 import time
 import uuid
 from pathlib import Path
 
+from hil.capture_time import ENV as EPOCH_ENV
+from hil.capture_time import run_epoch
 from hil.faults import FaultInjector, parse_fault
 from hil.orchestration.collection import collect
 from hil.orchestration.supervision import (
+    STALL_TIMEOUT_S,
     ChildGroup,
+    TimedOut,
     _group_running,
     _killpg,
     compile_packages,
@@ -73,8 +78,12 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                   extra_autopilot: list[str] | None = None,
                   timeout_s: float | None = None,
                   can_server: str = "hub",
-                  restart_on_crash: int = 0) -> tuple[Trajectory, dict, bool]:
+                  restart_on_crash: int = 0,
+                  stall_timeout_s: float = STALL_TIMEOUT_S) -> tuple[Trajectory, dict, bool]:
     """Fly ``scenario`` across processes; return (trajectory, summary, crashed).
+    ``timeout_s``: an overall wall-time limit (None: none); ``stall_timeout_s``: the run is
+    stopped when the plant's sim time has not advanced for so long (the summary then holds
+    ``timed_out``, the line that says so).
     ``restart_on_crash``: an autopilot that dies mid-mission is started again, up to this many
     times (:func:`_restarter`)."""
     reason = transport_reason(transport)
@@ -106,9 +115,12 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     # real time: the processes take their own real-time class for the loop
     spin = SPIN_US if mode == "lockstep" else 0.0
     group = ChildGroup(out_dir, LOCKSTEP_PRIORITY if mode == "lockstep" and not spin else 0)
+    # one run-start epoch for the captures of every process and of the hub (hil.capture_time)
+    epoch_before = os.environ.get(EPOCH_ENV)
+    os.environ[EPOCH_ENV] = str(run_epoch())
     old = {s: signal.signal(s, raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
-    cause = None
+    cause = timed_out = None
     interrupted = None
     t_wall = time.perf_counter()
     pids: dict[str, int] = {}
@@ -147,10 +159,14 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                                                ("--ready-file", str(ready))],
                               restart_on_crash, restarts, t_wall)
                    if restart_on_crash else None)
-        crashed = watch(watched, stdout, scenario, mode, progress, timeout_s, restart)
-        if crashed:  # the codes before stop_all signals the rest: who failed first
+        crashed = watch(watched, stdout, scenario, mode, progress, timeout_s, restart,
+                        stall_timeout_s)
+        if isinstance(crashed, TimedOut):
+            timed_out = str(crashed)
+            cause = timed_out
+        elif crashed:  # the codes before stop_all signals the rest: who failed first
             cause = (failure_cause({n: p.poll() for n, p in group.procs.items()})
-                     or "the run did not finish within hil run's time limit")
+                     or "the run did not finish")
         if transport == "udp-multicast" and (out_dir / "netns.pids").exists():
             plant_pid, ap_pid = json.loads((out_dir / "netns.pids").read_text())
             pids = {"netns": watched["netns"].pid, "plant-server": plant_pid,
@@ -168,6 +184,10 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
+            if epoch_before is None:
+                os.environ.pop(EPOCH_ENV, None)
+            else:
+                os.environ[EPOCH_ENV] = epoch_before
     if interrupted:
         raise KeyboardInterrupt(interrupted)
     wall = time.perf_counter() - t_wall
@@ -182,6 +202,8 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                  faults=faults)
     if crashed:
         extra["crashed"] = True
+    if timed_out:
+        extra["timed_out"] = timed_out
     if restarts:
         extra["supervisor_restarts"] = restarts
         _timeline_restarts(out_dir, run_id, restarts, scenario.autopilot.rate_hz)
@@ -189,7 +211,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     if fs:
         extra["failsafe"] = fs
     summary = build_summary(tr, scenario, transport, extra)
-    return tr, summary, crashed
+    return tr, summary, bool(crashed)
 
 
 def failsafe_block(extra: dict) -> dict | None:

@@ -3,7 +3,8 @@
 The run folder holds ``summary.json`` and ``summary.md`` (segment table, acceptance),
 ``trajectory.npz``, the plots of Figs 7.2-7.6 plus fins and thrust (PNG) and, for runs across
 processes, the rerun recordings and bus captures. The exit code is 0 when the acceptance passes,
-1 when it fails, 2 on a usage or configuration error, 3 when a child process crashed.
+1 when it fails, 2 on a usage or configuration error, 3 when a child process crashed, 8 when
+the run timed out (no progress for ``--stall-timeout-s``).
 """
 
 from __future__ import annotations
@@ -61,12 +62,29 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 faults: list[str] | None = None, progress: bool | None = None,
                 can_server: str = "hub", gcs: list[str] | None = None,
                 gcs_key: str | None = None, restart_on_crash: int = 0,
-                hil_signing_key: str | None = None) -> int:
+                hil_signing_key: str | None = None, overwrite: bool = False,
+                stall_timeout_s: float = 60.0) -> int:
+    """``out``: the run folder as given; None: a new ``runs/SCENARIO-TRANSPORT-CONTROLLERS-
+    STAMP`` (refused when it exists unless ``overwrite``) and ``runs/latest`` linked to it."""
+    import time
+
+    from hil.runfolder import RunFolderExists, default_folder, point_latest, refuse_existing
+
     scenario = load_scenario(scenario_path).with_controllers(**(choices or {}))
     if transport == "auto":
         transport = best_transport()
         print(f"transport: {transport}", file=sys.stderr)
-    out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{transport}"
+    if not stall_timeout_s > 0:
+        print(f"hil run: --stall-timeout-s {stall_timeout_s}: give S > 0", file=sys.stderr)
+        return 2
+    out_dir = Path(out) if out else default_folder(Path("runs"), scenario.name, transport,
+                                                   controllers, time.time())
+    if not out:
+        try:
+            refuse_existing(out_dir, overwrite)
+        except RunFolderExists as exc:
+            print(f"hil run: {exc}", file=sys.stderr)
+            return 2
     if gcs:
         from hil.gcs import parse_url
 
@@ -94,9 +112,14 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
 
     try:  # the folder is this run's alone, and an earlier run's results are gone first
         with claim(out_dir):
+            if not out:
+                try:
+                    point_latest(out_dir)
+                except OSError as exc:
+                    print(f"hil run: runs/latest not updated: {exc}", file=sys.stderr)
             return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
                         quantize, plots, faults, progress, can_server, gcs, gcs_key,
-                        restart_on_crash, hil_signing_key)
+                        restart_on_crash, hil_signing_key, stall_timeout_s)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
@@ -106,7 +129,7 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
          controllers: str, quantize: str | None, plots: bool, faults: list[str] | None,
          progress: bool | None, can_server: str, gcs: list[str] | None,
          gcs_key: str | None, restart_on_crash: int = 0,
-         hil_signing_key: str | None = None) -> int:
+         hil_signing_key: str | None = None, stall_timeout_s: float = 60.0) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if restart_on_crash < 0:
         print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
@@ -160,7 +183,8 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
                                                  extra_plant=sign or None,
                                                  extra_autopilot=[*(extra or []), *sign] or None,
                                                  can_server=can_server,
-                                                 restart_on_crash=restart_on_crash)
+                                                 restart_on_crash=restart_on_crash,
+                                                 stall_timeout_s=stall_timeout_s)
         except TransportUnavailable as exc:
             from hil.vcan_guest import run_hint
 
@@ -172,6 +196,11 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
     write_outputs(out_dir, tr, scenario, summary, plots)
     print(format_console(summary))
     print(f"run folder: {out_dir}")
+    if summary.get("timed_out"):
+        from hil.processes.exitcodes import EXIT_TIMED_OUT
+
+        print(f"hil run: {summary['timed_out']}", file=sys.stderr)
+        return EXIT_TIMED_OUT
     if crashed:
         return 3
     return 0 if summary["acceptance"]["passed"] else 1

@@ -118,3 +118,42 @@ def remove_stale(out_dir: Path) -> list[str]:
             (Path(out_dir) / name).unlink()
             gone.append(name)
     return gone
+
+
+#: the link ``runs/latest`` (to the newest run folder of a default name)
+LATEST = "latest"
+
+
+class RunFolderExists(RuntimeError):
+    """A default-named run folder exists already (the message is the one line to print)."""
+
+
+def default_folder(root: Path, scenario: str, transport: str, controllers: str,
+                   when_s: float) -> Path:
+    """``ROOT/<scenario>-<transport>-<controllers>-<UTC timestamp>``: a new folder per run
+    (``when_s``: the run's start, seconds since 1970), so no run overwrites another."""
+    import time as _time
+
+    stamp = _time.strftime("%Y%m%dT%H%M%SZ", _time.gmtime(when_s))
+    return Path(root) / f"{scenario}-{transport}-{controllers}-{stamp}"
+
+
+def refuse_existing(out_dir: Path, overwrite: bool) -> None:
+    """Raise :class:`RunFolderExists` when ``out_dir`` already exists (``--overwrite``: go on,
+    :func:`claim` removes the earlier results)."""
+    if Path(out_dir).exists() and not overwrite:
+        raise RunFolderExists(f"{out_dir} exists already (another run started in the same "
+                              f"second?): give --overwrite to write over it, or --out DIR")
+
+
+def point_latest(out_dir: Path) -> Path:
+    """Make ``<parent of out_dir>/latest`` a symlink to ``out_dir`` (relative, replaced
+    atomically); the link's path."""
+    out_dir = Path(out_dir)
+    link = out_dir.parent / LATEST
+    tmp = out_dir.parent / f".{LATEST}.{os.getpid()}"
+    with contextlib.suppress(FileNotFoundError):
+        tmp.unlink()
+    os.symlink(out_dir.name, tmp)
+    os.replace(tmp, link)
+    return link

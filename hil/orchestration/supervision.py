@@ -156,6 +156,17 @@ def compile_packages() -> None:
             compileall.compile_dir(str(root / pkg), quiet=1)
 
 
+#: ``hil run --stall-timeout-s``'s default: wall seconds without the plant's sim time advancing
+STALL_TIMEOUT_S = 60.0
+#: the allowance for the first progress line, in stall time-outs (two interpreters start and
+#: import numpy, the codecs and the controllers: tens of seconds on a loaded machine)
+START_STALLS = 3.0
+
+
+class TimedOut(str):
+    """The watch's verdict when the run made no progress: the one line to print."""
+
+
 #: a child failed while the plant runs: how long the plant is given to see the silence (its
 #: actuators go neutral after --command-timeout-s in real time; lockstep: it gives up on its
 #: retries and exits) before it is stopped
@@ -172,9 +183,14 @@ def _plant_may_go_neutral(procs: dict[str, subprocess.Popen], failed: list[str],
 
 
 def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: str,
-           progress: bool | None, timeout_s: float | None,
-           restart: Callable[[str, int, float], bool] | None = None) -> bool:
-    """Wait for the children, show progress; True when one of them failed. ``restart``
+          progress: bool | None, timeout_s: float | None,
+          restart: Callable[[str, int, float], bool] | None = None,
+          stall_s: float = STALL_TIMEOUT_S) -> bool | TimedOut:
+    """Wait for the children, show progress; True when one of them failed, a
+    :class:`TimedOut` (true too) when the plant's sim time did not advance for ``stall_s``
+    wall seconds (``START_STALLS`` times that for the first progress line) or the run took
+    longer than ``timeout_s`` (None: no overall limit), False when every child ended well.
+    A run slowed by faults or load goes on as long as it advances. ``restart``
     (``hil run --restart-on-crash``): called as ``restart(name, exit_code, sim_s)`` for a
     child that failed (``sim_s``: the plant's last progress); when it returns True it has put
     a fresh child into ``procs[name]`` and the watch goes on."""
@@ -185,10 +201,10 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
     sel.register(stdout, selectors.EVENT_READ)
     os.set_blocking(stdout.fileno(), False)
     buf = b""
-    limit = timeout_s or (60.0 + scenario.duration_s * (2.0 if mode == "realtime" else 1.0))
-    start = time.monotonic()
-    crashed = False
+    start = last_advance = time.monotonic()
+    crashed: bool | TimedOut = False
     sim_s = 0.0
+    seen = False
     neutral, grace = False, 0.0
     while True:
         for _key, _ in sel.select(timeout=0.02):
@@ -201,11 +217,15 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
                     neutral = parts[0] == "neutral"  # the plant's actuators, latest
                 if len(parts) == 2 and parts[0] in ("progress", "done"):
                     with contextlib.suppress(ValueError):
-                        sim_s = float(parts[1])
+                        t = float(parts[1])
+                        if t > sim_s or not seen:
+                            last_advance, seen = time.monotonic(), True
+                        sim_s = max(sim_s, t)
                         bar(sim_s)
         codes = {n: p.poll() for n, p in procs.items()}
         failed = [n for n, c in codes.items() if c not in (None, 0)]
         if failed and restart is not None and all(restart(n, codes[n], sim_s) for n in failed):
+            last_advance = time.monotonic()  # the new child's start-up is not a stall
             continue
         if failed and _plant_may_go_neutral(procs, failed, neutral):
             grace = grace or time.monotonic() + NEUTRAL_WAIT_S
@@ -216,8 +236,16 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
             break
         if all(c == 0 for c in codes.values()):
             break
-        if time.monotonic() - start > limit:
-            crashed = True
+        now = time.monotonic()
+        if timeout_s is not None and now - start > timeout_s:
+            crashed = TimedOut(f"timed out after {now - start:.0f} s (the --timeout limit) "
+                               f"at sim time {sim_s:.1f} s of {scenario.duration_s:g} s")
+            break
+        allowed = stall_s if seen else stall_s * START_STALLS
+        if now - last_advance > allowed:
+            what = (f"the plant's sim time to advance past {sim_s:.1f} s of "
+                    f"{scenario.duration_s:g} s" if seen else "the plant's first tick")
+            crashed = TimedOut(f"timed out after {now - last_advance:.0f} s waiting for {what}")
             break
     bar.done()
     sel.close()

@@ -11,6 +11,7 @@ code   name                   meaning
 5      EXIT_TRANSPORT         the bus or link could not be opened or failed mid-run
 6      EXIT_SIM_ERROR         plant: the state went non-finite (or the attitude singular)
 7      EXIT_PLANT_GONE        autopilot: nothing came from the plant for ``--idle-timeout-s``
+8      EXIT_TIMED_OUT         ``hil run``: the sim time did not advance for ``--stall-timeout-s``
 130    EXIT_STOPPED           stopped by SIGINT or SIGTERM (128 + SIGINT, as a shell reports it)
 =====  =====================  ====================================================================
 """
@@ -25,6 +26,7 @@ EXIT_LOCKSTEP_LOST = 4
 EXIT_TRANSPORT = 5
 EXIT_SIM_ERROR = 6
 EXIT_PLANT_GONE = 7
+EXIT_TIMED_OUT = 8
 EXIT_STOPPED = 130
 
 #: code -> name, for messages and the run summary
