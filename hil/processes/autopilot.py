@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import logging
 import math
 import sys
 import time
@@ -46,6 +47,7 @@ from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_autopilot_config, load_scenario_doc, scenario_duration_s
 from hil.gcs import add_gcs_arguments, open_gcs
+from hil.logsetup import setup_logging
 from hil.processes.common import add_link_args, add_loop_args, check_loop_args, open_link
 from hil.processes.exitcodes import (
     EXIT_OK,
@@ -58,6 +60,8 @@ from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordina
 from hil.recording import Timeline
 from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
 from hil.transports.base import TransportError
+
+log = logging.getLogger("autopilot")
 
 __all__ = ["AutopilotProcess", "build_parser", "main"]
 
@@ -338,6 +342,9 @@ class AutopilotProcess:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    setup_logging(args.verbose, args.quiet)  # -v/-q (hil.logsetup)
+    log.info("%s over --link %s, scenario %s, run folder %s", args.mode, args.link,
+             args.scenario, args.out)
     if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
         set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
     quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
@@ -345,10 +352,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         proc = AutopilotProcess(args)
     except (ConfigError, ValueError, FaultError) as exc:
-        print(f"autopilot: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return EXIT_USAGE
     except (TransportError, OSError) as exc:
-        print(f"autopilot: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return EXIT_TRANSPORT
     if args.mode == "realtime":
         proc.timeline.wait_loaded()  # no loading thread beside the real-time loop
@@ -367,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         set_ordinary()  # the records (and rerun's threads) in the ordinary class
         proc.finish(rc, error)
     if error or rc:
-        print(f"autopilot: exit {rc} {error or ''}", file=sys.stderr)
+        log.error("exit %d %s", rc, error or "")
     return rc
 
 

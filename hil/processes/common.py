@@ -25,10 +25,10 @@ __all__ = ["add_link_args", "add_loop_args", "check_loop_args", "hil_signing", "
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
     """--link and the CAN / MAVLink transport flags (``peer``: who is at the other end); also
-    ``--version`` (both processes take these)."""
-    from hil.cli import version
+    ``--version`` and ``-v``/``-q`` (both processes take these; :mod:`hil.logsetup`)."""
+    from hil.logsetup import add_common
 
-    ap.add_argument("--version", action="version", version=f"{ap.prog} (tork-auv) {version()}")
+    add_common(ap, ap.prog)
     ap.add_argument("--link", choices=("can", "mavlink"), default="can",
                     help="the bus to the peer: can (a python-can bus, default) or mavlink "
                          "(UDP on 127.0.0.1)")
@@ -63,14 +63,16 @@ def check_loop_args(args: argparse.Namespace, error: type[Exception] = ValueErro
 
 def open_link(args: argparse.Namespace, side: str):
     """The ``side``'s (``plant`` or ``autopilot``) link adapter and transport for ``args``;
-    on CAN the transport drops the frames the side sends itself (a bus that echoes them)."""
+    on CAN the transport drops the frames the side sends itself (a bus that echoes them; not on
+    the hub, which echoes nothing: a frame of our ids from it is a second node's)."""
     spin_s = args.spin_us * 1e-6
     if args.link == "can":
         if not args.can_interface:
             check_can_config()
         opts = parse_can_options(args.can_option)
         tr = CanTransport(args.can_interface, args.can_channel, spin_s=spin_s, **opts)
-        tr.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == side}
+        if args.can_interface != "torkhub":  # the hub never echoes: our ids from it are
+            tr.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == side}  # a 2nd node
         return CanLink(), tr
     if not args.mavlink_port or not args.mavlink_peer_port:
         raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")

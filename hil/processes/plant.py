@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import math
 import sys
 import time
@@ -36,6 +37,7 @@ import numpy as np
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_params, load_plant_scenario
+from hil.logsetup import setup_logging
 from hil.processes.common import (
     add_link_args,
     add_loop_args,
@@ -62,6 +64,8 @@ from plant_server.server import PlantCore
 from protocol.errors import ProtocolError
 from protocol.geometry import euler_to_quaternion
 from protocol.messages import ActuatorState
+
+log = logging.getLogger("plant-server")
 
 __all__ = ["PlantServer", "build_parser", "main"]
 
@@ -296,6 +300,9 @@ class PlantServer:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    setup_logging(args.verbose, args.quiet)  # -v/-q (hil.logsetup)
+    log.info("%s over --link %s, scenario %s, run folder %s", args.mode, args.link,
+             args.scenario, args.out)
     if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
         set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
     quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
@@ -303,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         server = PlantServer(args)
     except (ValueError, ParamsError, FaultError, TransportError, OSError) as exc:
-        print(f"plant-server: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return EXIT_TRANSPORT if isinstance(exc, TransportError | OSError) else EXIT_USAGE
     rc = EXIT_OK
     if args.start_after:  # the orchestrator's: start once the autopilot is on the bus
@@ -330,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
         set_ordinary()  # the records (and rerun's threads) in the ordinary class
         server.finish(rc)
     if server.error:
-        print(f"plant-server: {server.error}", file=sys.stderr)
+        log.error("%s", server.error)
     say(f"done {server.k_done * server.dt:.3f}")
     return rc
 
