@@ -24,6 +24,8 @@ TESTS = ("common", "fix", "reference", "mixer", "surge", "roll", "depth_switched
          "depth_cascaded", "heading_sims", "heading_cascaded", "autopilot")
 #: ap_math.h's test: the double and float builds only (fixed point has ap_fix, test_fix.c)
 MATH_TESTS = {"double.math", "float.math"}
+#: ap_guidance.h's test (LOS waypoint guidance): the double and float builds only
+MATH_TESTS |= {"double.guidance", "float.guidance"}
 pytestmark = pytest.mark.skipif(not (fwbuild.have("cmake") and fwbuild.have("ctest")),
                                 reason="cmake/ctest not installed")
 

@@ -39,8 +39,11 @@ from protocol.errors import ProtocolError
 from protocol.generated import mavlink_tork as mavlink
 
 XML_DIR = Path(mc.__file__).with_name("mavlink")
-PYMAVLINK_XMLS = sorted(glob.glob(os.path.join(os.path.dirname(pymavlink.__file__),
-                                               "dialects", "v*", "*.xml")))
+# pymavlink's own dialects: tork.xml is ours, installed beside them by `make setup`
+# (hil/dialect.py) so that mavlogdump.py --dialect tork finds it
+PYMAVLINK_XMLS = sorted(p for p in glob.glob(os.path.join(os.path.dirname(pymavlink.__file__),
+                                                          "dialects", "v*", "*.xml"))
+                        if os.path.basename(p) != "tork.xml")
 TORK_RANGE = range(47800, 47900)
 
 
