@@ -16,7 +16,9 @@ The first segment starts at t = 0 (the mission clock). Numbers are float32 on th
 back as the shortest decimal float32 rounds to, so a schedule written by hand (Table 7.2)
 uploads and downloads bit for bit: the schedule flown from an uploaded mission is the
 scenario's. A mission with NAV_WAYPOINT items after the home is a waypoint mission instead
-(:mod:`autopilot.gcs.waypoints`: line-of-sight guidance, Python controllers only). Other items
+(:mod:`autopilot.gcs.waypoints`: line-of-sight guidance; the C builds take its set point per
+tick through ``ap_set_reference``, an autopilot without ``takes_set_points`` (PIL) refuses it
+with a STATUSTEXT). Other items
 (return-to-launch, ...) are refused with MAV_MISSION_UNSUPPORTED.
 
 Transfers (:class:`MissionServer`): an upload (MISSION_COUNT, then MISSION_REQUEST_INT for each
@@ -218,8 +220,8 @@ class MissionServer:
                 try:
                     if not is_waypoint_mission(items):
                         v.set_mission(schedule_from_items(items), items)
-                    elif not v.python:
-                        raise MissionError("waypoints: Python controllers only")
+                    elif not (v.python or getattr(type(v.ap), "takes_set_points", False)):
+                        raise MissionError("waypoints: no set point input (PIL)")
                     else:
                         v.set_waypoints(waypoints_from_items(items, v.gcs), items)
                 except MissionError as exc:

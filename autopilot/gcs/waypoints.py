@@ -20,7 +20,8 @@ The uploaded item 0 is not the home (the home is the ``[gcs]`` parameter, as the
 reports it); NAV_WAYPOINT's param3-4 (pass radius, yaw) and LOITER_TIME's param2-4 are not
 flown.
 
-Flown (:class:`WaypointFlight`, AUTO, Python controllers): each tick, the LOS guidance of
+Flown (:class:`WaypointFlight`, AUTO, any controllers: the C builds take the schedule as their
+reference set point, ``ap_set_reference``): each tick, the LOS guidance of
 :mod:`autopilot.guidance` (WP_LOOKAHEAD, WP_RADIUS) turns the position into the heading and
 depth of a one-segment schedule at the speed in force; the first leg starts where the vehicle
 is when the mission starts; a held waypoint is loitered at (its depth; the last heading inside

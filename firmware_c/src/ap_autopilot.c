@@ -55,6 +55,7 @@ void ap_init(const ap_params_t *params, ap_state_t *state)
     state->restarts = 0U;
     state->implausible_count = 0U;
     state->implausible_index = -1;
+    ap_clear_reference(state);
     ap_surge_fl_init(&params->surge_fl, &state->surge_fl);
     ap_surge_p_init(&params->surge_p, &state->surge_p);
     ap_roll_init(&params->roll, &state->roll);
@@ -97,6 +98,29 @@ void ap_enter_failsafe(ap_state_t *state, int32_t cause)
 {
     state->mode = AP_MODE_FAILSAFE;
     state->failsafe_cause = cause;
+}
+
+bool ap_set_reference(ap_state_t *state, ap_scalar_t u_d, ap_scalar_t depth_d,
+                      ap_scalar_t psi_d)
+{
+    const bool ok = ap_is_finite(u_d) && ap_is_finite(depth_d) && ap_is_finite(psi_d);
+    if (ok) {
+        state->reference.u_d = u_d;
+        state->reference.depth_d = depth_d;
+        state->reference.psi_d = psi_d;
+        state->reference.segment = 0U;
+        state->has_reference = true;
+    }
+    return ok;
+}
+
+void ap_clear_reference(ap_state_t *state)
+{
+    state->has_reference = false;
+    state->reference.u_d = AP_C(0.0);
+    state->reference.depth_d = AP_C(0.0);
+    state->reference.psi_d = AP_C(0.0);
+    state->reference.segment = 0U;
 }
 
 void ap_clear_failsafe(ap_state_t *state)
@@ -315,7 +339,11 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
         state->ticks = ap_count_up(state->ticks);
         const ap_scalar_t dt = params->dt;
         ap_reference_t ref;
-        ap_schedule_at(&params->schedule, t_s, &ref);
+        if (state->has_reference) {
+            ref = state->reference;
+        } else {
+            ap_schedule_at(&params->schedule, t_s, &ref);
+        }
 
         /* surge reference ramp: start from the measured speed, slope <= accel max */
         if (!state->has_u_ref) {

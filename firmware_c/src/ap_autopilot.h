@@ -24,7 +24,9 @@
  *      (implausible_count + 1, implausible_index = the state); the safe setting this tick.
  *      A tick on which no state moved further than AP_PLAUSIBLE_TOL (the limit of 0 s, below
  *      every other) passes on that screen alone: one comparison per state on the target.
- *   3b. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s.
+ *   3b. mode RUNNING, ticks + 1 (saturating); reference = schedule at t_s, or the set point
+ *      of ap_set_reference while one is set (segment 0; the waypoint guidance's heading and
+ *      depth per tick: autopilot/gcs/waypoints.py).
  *   4. surge reference ramp: u_ref starts at the first tick's measured u (0 if non-finite) and
  *      moves toward the schedule's u_d by at most u_ref_step_max = surge_accel_max_m_s2 * dt
  *      per tick; u_ref_dot = du / dt is the feedforward of (4.8). The ramp runs in the
@@ -155,6 +157,8 @@ typedef struct {
     ap_heading_sims_state_t heading_sims;
     ap_heading_cascaded_state_t heading_cascaded;
     ap_telemetry_t telemetry;
+    bool has_reference;       /* ap_set_reference's set point replaces the schedule */
+    ap_reference_t reference; /* u_d m/s, depth_d m, psi_d rad; segment 0 */
 } ap_state_t;
 
 /* AP_OK when params can be flown: the schedule (ap_schedule_check), dt > 0,
@@ -172,6 +176,16 @@ void ap_reset(ap_state_t *state);
 /* Autopilot.enter_failsafe / clear_failsafe (clearing resets the controllers). */
 void ap_enter_failsafe(ap_state_t *state, int32_t cause);
 void ap_clear_failsafe(ap_state_t *state);
+
+/* The reference of the next ticks, instead of the schedule's (step 3b): surge speed u_d
+ * (m/s), depth depth_d (m, down) and heading psi_d (rad), e.g. the waypoint guidance's per
+ * tick; kept by ap_reset and ap_clear_failsafe (the mission's, not the controllers'), until
+ * ap_clear_reference. Non-finite values: refused (false), the reference unchanged. */
+bool ap_set_reference(ap_state_t *state, ap_scalar_t u_d, ap_scalar_t depth_d,
+                      ap_scalar_t psi_d);
+
+/* Back to the schedule's reference (ap_init starts so). */
+void ap_clear_reference(ap_state_t *state);
 
 /* One tick (see the top of this file). */
 void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,

@@ -17,6 +17,13 @@ saturated at +-32768) and maps a non-finite value to AP_FIX_NAN (INT32_MIN), whi
 controller counts in its nan_count exactly as the Python one counts a NaN. A parameter that
 does not fit the format (or a schedule longer than AP_MAX_SEGMENTS) raises ValueError.
 
+The schedule is the C struct's, fixed when built. Assigning ``ap.schedule`` a one-segment
+schedule (the waypoint guidance's heading and depth per tick, ALT_HOLD's hold: a segment for
+all time) sets that segment's speed, depth and heading as the reference of the next ticks
+(``ap_set_reference``, firmware_c/src/ap_autopilot.h); assigning the built schedule back
+clears it (``ap_clear_reference``); any other schedule raises ValueError (a new CAutopilot
+flies it).
+
 The build (cdef, sources, cffi cache): :mod:`hil.cbinding.build`.
 """
 
@@ -129,11 +136,14 @@ def fill_params(ffi, lib, variant: str, config: AutopilotConfig, schedule: Sched
 class CAutopilot:
     """The C autopilot, duck-typing :class:`autopilot.Autopilot` as the runners use it."""
 
+    takes_set_points = True  # a one-segment schedule per tick (ap_set_reference): waypoints
+
     def __init__(self, config: AutopilotConfig, schedule: Schedule, variant: str = "c-double",
                  model: DesignModel | None = None) -> None:
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {tuple(VARIANTS)}, got {variant!r}")
-        self.config, self.schedule, self.variant = config, schedule, variant
+        self.config, self.variant = config, variant
+        self._schedule = self._built = schedule
         self.model = model or load_design_model(config.design_model, config.design_speed_m_s)
         self.dt = 1.0 / config.rate_hz  # as Autopilot's
         designed = registry.design_all(config, self.model)  # every unit, once
@@ -144,6 +154,7 @@ class CAutopilot:
                                   designed)
         self.state = self.ffi.new("ap_state_t *")
         self.lib.ap_init(self.params, self.state)
+        self._conv = Converter(variant, self.lib)
         self._st = self.ffi.new("double[12]")
         self._meas = self.ffi.new("double[4]")
         self._out = self.ffi.new("double[8]")
@@ -152,6 +163,28 @@ class CAutopilot:
     @property
     def rate_hz(self) -> float:
         return self.config.rate_hz
+
+    @property
+    def schedule(self) -> Schedule:
+        return self._schedule
+
+    @schedule.setter
+    def schedule(self, schedule: Schedule) -> None:
+        """The built schedule (the reference cleared) or a one-segment set point (module
+        docstring); ValueError for another schedule or a set point the format cannot hold."""
+        if schedule is self._built or schedule == self._built:
+            self.lib.ap_clear_reference(self.state)
+        elif len(schedule.segments) == 1:
+            seg, conv = schedule.segments[0], self._conv
+            if not self.lib.ap_set_reference(self.state, conv(seg.u_m_s, "u_m_s"),
+                                             conv(seg.depth_m, "depth_m"),
+                                             conv(seg.heading_rad, "heading_rad")):
+                raise ValueError(f"set point not finite: {seg}")
+        else:
+            raise ValueError(f"the {self.variant} autopilot flies the schedule it was built "
+                             "with or a one-segment set point, not another schedule of "
+                             f"{len(schedule.segments)} segments")
+        self._schedule = schedule
 
     @property
     def mode(self) -> Mode:
