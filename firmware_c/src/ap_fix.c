@@ -132,7 +132,11 @@ ap_fix_t ap_fix_tanh(ap_fix_t x)
         const int64_t e = exp_neg_q30(ax + ax);  /* ax < 6.5: no overflow */
         const int64_t num = Q30_ONE - e;
         const int64_t den = Q30_ONE + e;
-        r = (ap_fix_t)(((num * (int64_t)AP_FIX_ONE) + (den / 2)) / den); /* num >= 0 */
+        /* num >= 0, den in (2^30, 2^31]: the quotient (<= 2^16) by the 64-by-32 division of
+         * ap_fix_udiv (UDIV on the target), the same floor as the 64-bit division it replaces
+         * (libgcc's __aeabi_ldivmod, the last 64-bit division in the per-tick path) */
+        const int64_t scaled = (num * (int64_t)AP_FIX_ONE) + (den / 2);
+        r = (ap_fix_t)ap_fix_udiv((uint64_t)scaled, (uint32_t)den);
     }
     return (x < 0) ? -r : r;
 }
