@@ -47,7 +47,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        gcs=args.gcs, gcs_key=args.gcs_key,
                        restart_on_crash=args.restart_on_crash,
                        hil_signing_key=args.hil_signing_key,
-                       overwrite=args.overwrite, stall_timeout_s=args.stall_timeout_s)
+                       overwrite=args.overwrite, stall_timeout_s=args.stall_timeout_s,
+                       view=args.view)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -165,6 +166,12 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--out", metavar="DIR", help="run folder, used as given (default: a new "
                     "runs/SCENARIO-TRANSPORT-CONTROLLERS-UTCSTAMP, with runs/latest linked to "
                     "it)")
+    rn.add_argument("--view", nargs="?", const="web", default=None, metavar="URL",
+                    help="stream the processes' timelines live while the run goes: alone, "
+                         "to rerun's web viewer started on 127.0.0.1 (its URL printed; it "
+                         "serves on after the run until Ctrl-C); with a URL, to a running "
+                         "viewer's gRPC proxy, e.g. rerun+http://127.0.0.1:9876/proxy (a "
+                         "native `rerun` viewer). Not with --transport inproc")
     rn.add_argument("--overwrite", action="store_true",
                     help="write into a default-named run folder that exists already")
     rn.add_argument("--stall-timeout-s", type=float, default=60.0, metavar="S",

@@ -50,6 +50,7 @@ from hil.orchestration.transport_args import (
 )
 from hil.orchestration.transport_args import link_args as _link_args
 from hil.realtime import LOCKSTEP_PRIORITY
+from hil.recording import LIVE_ENV
 from hil.records import RECORD_FILES
 from hil.scenario import Scenario
 from hil.summary import build_summary
@@ -79,11 +80,14 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                   timeout_s: float | None = None,
                   can_server: str = "hub",
                   restart_on_crash: int = 0,
-                  stall_timeout_s: float = STALL_TIMEOUT_S) -> tuple[Trajectory, dict, bool]:
+                  stall_timeout_s: float = STALL_TIMEOUT_S,
+                  view_url: str | None = None) -> tuple[Trajectory, dict, bool]:
     """Fly ``scenario`` across processes; return (trajectory, summary, crashed).
     ``timeout_s``: an overall wall-time limit (None: none); ``stall_timeout_s``: the run is
     stopped when the plant's sim time has not advanced for so long (the summary then holds
-    ``timed_out``, the line that says so).
+    ``timed_out``, the line that says so). ``view_url``: a rerun gRPC proxy URL
+    (``rerun+http://127.0.0.1:PORT/proxy``) the processes stream their timelines to while the
+    run goes (``hil run --view``), beside their ``.rrd`` files.
     ``restart_on_crash``: an autopilot that dies mid-mission is started again, up to this many
     times (:func:`_restarter`)."""
     reason = transport_reason(transport)
@@ -118,6 +122,9 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     # one run-start epoch for the captures of every process and of the hub (hil.capture_time)
     epoch_before = os.environ.get(EPOCH_ENV)
     os.environ[EPOCH_ENV] = str(run_epoch())
+    live_before = os.environ.pop(LIVE_ENV, None)
+    if view_url:
+        os.environ[LIVE_ENV] = view_url
     old = {s: signal.signal(s, raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
     cause = timed_out = None
@@ -184,10 +191,11 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
-            if epoch_before is None:
-                os.environ.pop(EPOCH_ENV, None)
-            else:
-                os.environ[EPOCH_ENV] = epoch_before
+            for name, before in ((EPOCH_ENV, epoch_before), (LIVE_ENV, live_before)):
+                if before is None:
+                    os.environ.pop(name, None)
+                else:
+                    os.environ[name] = before
     if interrupted:
         raise KeyboardInterrupt(interrupted)
     wall = time.perf_counter() - t_wall

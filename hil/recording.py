@@ -20,6 +20,7 @@ sim time.
 from __future__ import annotations
 
 import contextlib
+import os
 import struct
 import threading
 from pathlib import Path
@@ -60,6 +61,9 @@ COLOURS = {
 }
 
 
+#: the environment variable naming a viewer's gRPC URL to stream to (``hil run --view``)
+LIVE_ENV = "TORK_RERUN_URL"
+
 #: rows per send_columns call of a long series (then flushed to the file)
 SLICE_ROWS = 20_000
 
@@ -70,6 +74,9 @@ class Timeline:
     def __init__(self, run_id: str, path: Path, enabled: bool = True) -> None:
         self.enabled = enabled
         self.rec = None
+        #: a viewer's gRPC URL (``$TORK_RERUN_URL``, set by ``hil run --view``): the rows are
+        #: streamed to it while the run goes, beside the file
+        self.live_url = (os.environ.get(LIVE_ENV, "").strip() or None) if enabled else None
         self.path = path
         self._sent: dict[str, int] = {}
         self._attitude: dict[str, np.ndarray] = {}  # degrees, for the pose of every tick
@@ -101,7 +108,11 @@ class Timeline:
         if self.rec is None:
             self._loader.join()
             self.rec = self._rr.RecordingStream(APP_ID, recording_id=self._run_id)
-            self.rec.save(str(self.path))
+            if self.live_url:  # hil run --view: to the file and, live, to the viewer
+                self.rec.set_sinks(self._rr.FileSink(str(self.path)),
+                                   self._rr.GrpcSink(self.live_url))
+            else:
+                self.rec.save(str(self.path))
         return self._rr
 
     def scalars(self, entity: str, ticks: np.ndarray, t_s: np.ndarray,

@@ -9,7 +9,9 @@ the run timed out (no progress for ``--stall-timeout-s``).
 
 from __future__ import annotations
 
+import contextlib
 import json
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -63,9 +65,11 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 can_server: str = "hub", gcs: list[str] | None = None,
                 gcs_key: str | None = None, restart_on_crash: int = 0,
                 hil_signing_key: str | None = None, overwrite: bool = False,
-                stall_timeout_s: float = 60.0) -> int:
+                stall_timeout_s: float = 60.0, view: str | None = None) -> int:
     """``out``: the run folder as given; None: a new ``runs/SCENARIO-TRANSPORT-CONTROLLERS-
-    STAMP`` (refused when it exists unless ``overwrite``) and ``runs/latest`` linked to it."""
+    STAMP`` (refused when it exists unless ``overwrite``) and ``runs/latest`` linked to it.
+    ``view``: stream live to a viewer (``"web"``: rerun's web viewer started here and served
+    on after the run until Ctrl-C; else a rerun gRPC proxy URL)."""
     import time
 
     from hil.runfolder import RunFolderExists, default_folder, point_latest, refuse_existing
@@ -74,6 +78,15 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
     if transport == "auto":
         transport = best_transport()
         print(f"transport: {transport}", file=sys.stderr)
+    if view and transport == "inproc":
+        print("hil run: --view streams from the plant and autopilot processes: use "
+              "--transport can-server, mavlink, ...", file=sys.stderr)
+        return 2
+    if view and view != "web" and not view.startswith(("rerun://", "rerun+http://",
+                                                       "rerun+https://")):
+        print(f"hil run: --view {view}: want rerun+http://HOST:PORT/proxy (or --view alone)",
+              file=sys.stderr)
+        return 2
     if not stall_timeout_s > 0:
         print(f"hil run: --stall-timeout-s {stall_timeout_s}: give S > 0", file=sys.stderr)
         return 2
@@ -117,19 +130,50 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                     point_latest(out_dir)
                 except OSError as exc:
                     print(f"hil run: runs/latest not updated: {exc}", file=sys.stderr)
-            return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
-                        quantize, plots, faults, progress, can_server, gcs, gcs_key,
-                        restart_on_crash, hil_signing_key, stall_timeout_s)
+            with _live_viewer(view) as view_url:
+                return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
+                            quantize, plots, faults, progress, can_server, gcs, gcs_key,
+                            restart_on_crash, hil_signing_key, stall_timeout_s, view_url)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
+
+
+@contextlib.contextmanager
+def _live_viewer(view: str | None):
+    """``hil run --view``: the gRPC URL to stream to (None: no live view). ``"web"``: rerun's
+    web viewer started on 127.0.0.1 (hil.view.start_web), its URL printed; after the run it
+    serves on until Ctrl-C, then stops."""
+    if view != "web":
+        yield view
+        return
+    from hil.view import grpc_url_of, start_web
+
+    proc, url = start_web(None, timeout_s=240.0)
+    print(f"live viewer: {url}", file=sys.stderr, flush=True)
+    try:
+        yield grpc_url_of(url)
+        print(f"live viewer: {url} serves the run on (Ctrl-C to stop)", file=sys.stderr,
+              flush=True)
+        with contextlib.suppress(KeyboardInterrupt):
+            assert proc.stdout is not None
+            for _ in proc.stdout:  # keep reading so rerun never blocks on its log
+                pass
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_dir: Path,
          controllers: str, quantize: str | None, plots: bool, faults: list[str] | None,
          progress: bool | None, can_server: str, gcs: list[str] | None,
          gcs_key: str | None, restart_on_crash: int = 0,
-         hil_signing_key: str | None = None, stall_timeout_s: float = 60.0) -> int:
+         hil_signing_key: str | None = None, stall_timeout_s: float = 60.0,
+         view_url: str | None = None) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if restart_on_crash < 0:
         print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
@@ -184,7 +228,8 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
                                                  extra_autopilot=[*(extra or []), *sign] or None,
                                                  can_server=can_server,
                                                  restart_on_crash=restart_on_crash,
-                                                 stall_timeout_s=stall_timeout_s)
+                                                 stall_timeout_s=stall_timeout_s,
+                                                 view_url=view_url)
         except TransportUnavailable as exc:
             from hil.vcan_guest import run_hint
 

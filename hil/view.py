@@ -6,7 +6,9 @@ otherwise, so it is started with ``--bind 127.0.0.1`` (rerun-cli 0.41, the pinne
 the option; a rerun without it refuses to start instead of listening on every interface).
 ``--web`` runs ``rerun --serve-web`` (an HTTP server with the web viewer and a gRPC server that
 serves the recordings), both on loopback, on the ports asked for (0: free ports chosen by
-rerun), and prints the URL to open once rerun says it is listening.
+rerun), and prints the URL to open once rerun says it is listening. ``hil run --view`` starts
+the same server empty and the processes stream into it while the run goes
+(:data:`hil.recording.LIVE_ENV`).
 """
 
 from __future__ import annotations
@@ -58,12 +60,25 @@ def web_url(line: str) -> str | None:
     return m.group(1).replace("localhost", BIND)
 
 
-def start_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0,
+def grpc_url_of(web: str) -> str:
+    """The gRPC proxy URL an SDK streams to, from the web viewer's URL (its ``url=`` query)."""
+    from urllib.parse import parse_qs, urlparse
+
+    (grpc,) = parse_qs(urlparse(web).query)["url"]
+    return grpc.replace("localhost", BIND)
+
+
+def start_web(run_dir: Path | None, web_port: int = 0, grpc_port: int = 0,
               timeout_s: float = 60.0, env: dict | None = None) -> tuple[subprocess.Popen, str]:
     """Start the web viewer; returns the process and the URL once rerun is listening (a
-    RuntimeError, the process stopped, when it does not say so within ``timeout_s``)."""
-    proc = subprocess.Popen(web_command(run_dir, web_port, grpc_port), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env)
+    RuntimeError, the process stopped, when it does not say so within ``timeout_s``).
+    ``run_dir`` None: an empty viewer that SDKs stream into (``hil run --view``, the gRPC URL
+    from :func:`grpc_url_of`)."""
+    cmd = web_command(run_dir, web_port, grpc_port) if run_dir is not None else [
+        rerun_exe(), "--bind", BIND, "--serve-web", "--web-viewer-port", str(int(web_port)),
+        "--port", str(int(grpc_port))]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)
     deadline = time.monotonic() + timeout_s
     seen: list[str] = []
     assert proc.stdout is not None

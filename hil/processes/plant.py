@@ -197,6 +197,14 @@ class PlantServer:
 
     def progress(self, t_s: float) -> None:
         say(f"progress {t_s:.3f}")
+        self.stream_live()
+
+    def stream_live(self) -> None:
+        """``hil run --view``: the state rows since the last progress line to the viewer."""
+        if self.timeline.live_url:
+            self.core.record()  # the last tick's rows, written now rather than at the next
+            for path, (ticks, t, v) in self.core.series().items():
+                self.timeline.scalars(path, ticks, t, v)
 
     # --- the loops -----------------------------------------------------------------------------
     def run_lockstep(self) -> int:
@@ -253,6 +261,7 @@ class PlantServer:
             now = clock()
             if now - last_progress > 0.5:
                 say(f"progress {t_k + dt:.3f}")
+                self.stream_live()
                 last_progress = now
         return EXIT_OK
 
