@@ -9,7 +9,12 @@ the latest actuator feedback (FIN_/THR_Feedback as ``measured`` [X_prop K_prop d
 NaN where none came: what :meth:`autopilot.Autopilot.step_values` takes for its anti-windup);
 the tick events; and the commands and status it sends. E2E
 statuses are counted by the adapter; a repeated counter is ignored (a stale duplicate), a
-counter jump is used (frames were lost before it). What the node's owner does with a tick:
+counter jump is used (frames were lost before it). A second talker is counted (issue 14): a
+valid frame of an id this node sends (AP_FinCmd, AP_ThrusterCmd, AP_Status: another commanding
+node on the bus) in ``foreign_own``; a tick marker whose time went back without the restart
+handshake (a restarted plant starts again with tick 0 at sim time 0) in ``forged_ticks``; an end
+marker (``end_tick``, set by the owner) that does not follow tick ``end_tick - 1`` in
+``forged_ends``: those two are dropped. What the node's owner does with a tick:
 :mod:`autopilot.pilot`; the protocol: protocol/README.md ("Lockstep protocol").
 """
 
@@ -30,6 +35,7 @@ from protocol.messages import (
     ApStatus,
     DecodeStatus,
     FailsafeCause,
+    FinCommand,
     FinFeedback,
     ThrusterCommand,
     ThrusterFeedback,
@@ -125,6 +131,10 @@ class AutopilotNode:
         self.invalid: Counter = Counter()  # per sensor kind: frames that failed E2E or range
         self.not_used = 0  # messages decoded that the autopilot has no use for
         self.wrong_version = 0
+        self.foreign_own = 0  # valid frames of this node's own ids from another sender
+        self.forged_ticks = 0  # tick markers back in time without the restart handshake
+        self.forged_ends = 0  # end markers out of the plant's sequence
+        self.end_tick: int | None = None  # the mission's end marker (tick n), when known
         #: [X_prop K_prop delta_s delta_r] the actuators report (NaN: never heard), and the
         #: tick count (SensorCache.ticks_seen) when the thruster's and the fins' last came
         self._measured = [NAN] * 4
@@ -175,10 +185,20 @@ class AutopilotNode:
                     self.wrong_version += 1
                     continue
                 restarted = self._last_time is not None and m.sim_time_s < self._last_time
+                if restarted and not (m.tick == 0 and m.sim_time_s == 0.0):
+                    self.forged_ticks += 1  # back in time, not a restart: a second talker
+                    continue
+                end = self.end_tick
+                if (end is not None and m.tick >= end and not restarted
+                        and (self.last_tick is None or self.last_tick.tick < end - 1)):
+                    self.forged_ends += 1  # an end marker that does not follow tick n - 1
+                    continue
                 self._last_time = m.sim_time_s
                 cache.on_tick(m.sim_time_s)
                 self.last_tick = m
                 event = TickEvent(m.tick, m.sim_time_s, restarted)
+            elif t is FinCommand or t is ThrusterCommand or t is ApStatus:
+                self.foreign_own += 1  # our ids from another sender
             else:
                 self.not_used += 1
         return event
@@ -249,4 +269,6 @@ class AutopilotNode:
     def stats(self) -> dict:
         return {"rx": {s.value: n for s, n in self.link.counts.items()},
                 "invalid_sensor_frames": dict(self.invalid), "tx_errors": self.tx_errors,
-                "not_used": self.not_used, "wrong_version": self.wrong_version}
+                "not_used": self.not_used, "wrong_version": self.wrong_version,
+                "foreign_own_frames": self.foreign_own, "forged_ticks": self.forged_ticks,
+                "forged_ends": self.forged_ends}

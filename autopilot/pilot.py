@@ -11,6 +11,10 @@ with a tick marker (protocol/README.md, "Lockstep protocol", steps 2, 4, 5 and 7
   that tick, and no tick is declined for it again until it comes back.
 * **Re-asked answers**: the same answered tick asked for :data:`REASK_LIMIT` times means the
   answers do not reach the plant: FAILSAFE with LOCKSTEP_LOST (at that tick's sim time).
+* **Second talker**: frames of the autopilot's own ids from another sender (more than
+  :data:`FOREIGN_TOLERANCE`), a tick marker back in time without the restart handshake, or an
+  end marker out of the plant's sequence (the node counts and drops those two): FAILSAFE with
+  DUPLICATE_SOURCE at the next tick (:meth:`Pilot.check_sources`).
 * **Start-up grace**: the staleness failsafe arms once every sensor kind has been received, or
   ``start_timeout_s`` after the first check (real time: a control step before the first
   NAV_Position must not latch SENSOR_TIMEOUT for the whole run).
@@ -50,8 +54,8 @@ from protocol.kinds import SENSOR_NAMES
 from protocol.messages import ApErrorFlags, ApMode, FailsafeCause
 from protocol.packet import Packet
 
-__all__ = ["DECLINE_LIMIT", "FIN_MISMATCH_RAD", "REASK_LIMIT", "START_TIMEOUT_S",
-           "STATUS_PERIOD_S", "THR_MISMATCH_N", "Action", "Answer", "Pilot"]
+__all__ = ["DECLINE_LIMIT", "FIN_MISMATCH_RAD", "FOREIGN_TOLERANCE", "REASK_LIMIT",
+           "START_TIMEOUT_S", "STATUS_PERIOD_S", "THR_MISMATCH_N", "Action", "Answer", "Pilot"]
 
 STATUS_PERIOD_S = 0.1  # AP_Status / TORK_AP_STATUS every 100 ms of sim time
 #: feedback this far from the command the actuators were executing sets FIN_MISMATCH /
@@ -66,6 +70,7 @@ DECLINE_LIMIT = 8
 #: the same answered tick asked again this often: the answers are lost (LOCKSTEP_LOST); at
 #: 20 % loss of each command frame an answer is lost 12 times in a row once in 200,000 ticks
 REASK_LIMIT = 12
+FOREIGN_TOLERANCE = 2  # frames of our own ids from elsewhere tolerated (none are expected)
 START_TIMEOUT_S = 2.0  # the staleness failsafe arms at the latest this long after the start
 
 
@@ -96,6 +101,7 @@ class Pilot:
                  ) -> None:
         self.ap = autopilot
         self.node = node
+        node.end_tick = n_ticks
         self.n_ticks = n_ticks
         self.sensor_timeout_s = sensor_timeout_s
         self.start_timeout_s = start_timeout_s
@@ -120,6 +126,7 @@ class Pilot:
     # --- lockstep ---------------------------------------------------------------------------
     def on_tick(self, ev: TickEvent) -> Action:
         """The decision for lockstep tick marker ``ev`` (a restart is handled first)."""
+        self.check_sources(ev.tick, ev.sim_time_s)
         if ev.restarted:
             self.restart(ev.tick, ev.sim_time_s)
         elif ev.tick >= self.n_ticks:
@@ -148,6 +155,24 @@ class Pilot:
         self.check_sensors(ev.tick, ev.sim_time_s)
         return Action.STEP
 
+    def check_sources(self, k: int, t_s: float) -> dict | None:
+        """FAILSAFE with DUPLICATE_SOURCE when the node saw a second talker (see the module
+        docstring); the event, or None."""
+        node = self.node
+        if (node.foreign_own <= FOREIGN_TOLERANCE and not node.forged_ticks
+                and not node.forged_ends):
+            return None
+        if self.ap.failsafe_cause == FailsafeCause.DUPLICATE_SOURCE:
+            return None
+        ev = {"tick": k, "t_s": t_s, "event": "duplicate source",
+              "foreign_own_frames": node.foreign_own, "forged_ticks": node.forged_ticks,
+              "forged_ends": node.forged_ends}
+        self.events.append(ev)
+        if self.ap.mode == ApMode.FAILSAFE:  # another cause came first: the safe state holds
+            return ev
+        return self.fail(k, t_s, FailsafeCause.DUPLICATE_SOURCE, **{
+            n: v for n, v in ev.items() if n not in ("tick", "t_s", "event")})
+
     def declare_lost(self, k: int, t_s: float, kinds: set[str]) -> dict | None:
         """Kinds ``kinds`` still missing after :data:`DECLINE_LIMIT` declines of tick ``k``:
         lost (no tick waits for them again until they come), FAILSAFE SENSOR_INVALID when
@@ -171,6 +196,8 @@ class Pilot:
         """Fail safe on stale sensors: at sim time ``t_s`` (lockstep) or, given ``now_s``, on
         the caller's clock (real time). Returns the failsafe event, or None."""
         ap, node = self.ap, self.node
+        if now_s is not None:  # real time: the second-talker check goes with each step
+            self.check_sources(k, t_s)
         now = t_s if now_s is None else now_s
         if not self._armed:  # start-up grace: every kind seen, or the start time-out
             if self._first_check is None:

@@ -9,12 +9,19 @@ FIN and THR nodes: E2E and wire range by the link adapter, mechanical limits her
 and ignored; the previous one stays in force. ``command_ready(k)``: the answer to tick k is
 complete (lockstep); ``command_at(now)``: the latest commands with the command timeout (real
 time). The protocol it serves: protocol/README.md ("Lockstep protocol").
+
+A second commanding node (issue 14) shows in the counter discipline of the CAN command frames:
+of the last :data:`DISCIPLINE_WINDOW` command frames, :data:`DISCIPLINE_LIMIT` or more with an
+alive counter repeated or moved by more than :data:`MAX_LOST` + 1 (two interleaved sequences;
+loss alone skips 3 frames in a row once in 8,000 frames at 5 %, once in 600 at 20 %) latch
+``duplicate_tick``: from then on the FIN and THR nodes are at neutral, whatever comes
+(status FAULT), and the answers only pace the lockstep.
 """
 
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass, field
 from operator import attrgetter, itemgetter
 
@@ -40,12 +47,18 @@ from protocol.messages import (
     Tick,
     tick_echo_of,
 )
-from protocol.packet import LinkAdapter, Packet
+from protocol.packet import Link, LinkAdapter, Packet
 
-__all__ = ["FIN_TOLERANCE_RAD", "CommandState", "PlantNode"]
+__all__ = ["DISCIPLINE_LIMIT", "DISCIPLINE_WINDOW", "FIN_TOLERANCE_RAD", "MAX_LOST", "CommandState",
+           "PlantNode"]
+
+DISCIPLINE_WINDOW = 16  # command frames looked at
+DISCIPLINE_LIMIT = 4  # of them with a repeated or far-jumped alive counter: a second source
+MAX_LOST = 2  # frames lost in a row that a counter jump may stand for
 
 FIN_TOLERANCE_RAD = 1e-4  # half a wire LSB (0.01 deg) above the limit is still the limit
 _REPEATED, _OUT_OF_RANGE = DecodeStatus.REPEATED_COUNTER, DecodeStatus.OUT_OF_RANGE
+_OK, _JUMP = DecodeStatus.OK, DecodeStatus.COUNTER_JUMP
 #: the actuator node each command kind's fault component addresses
 _NODE_OF_COMPONENT = {kind("fin_command").component: "fin",
                       kind("thruster_command").component: "thr"}
@@ -69,11 +82,12 @@ class CommandState:
     #: per node: its latest command failed its checks (E2E or range) and no valid one came
     #: since; its status says FAULT (unless it went neutral: TIMEOUT_NEUTRAL says more)
     faulted: dict = field(default_factory=lambda: {"fin": False, "thr": False})
+    duplicate: bool = False  # a second commanding node seen: neutral from then on
 
     def reported(self, node: str) -> ActuatorState:
         """The state node ``node`` ("fin", "thr") reports in its status."""
         st = self.fin_state if node == "fin" else self.thr_state
-        if st is ActuatorState.OK and self.faulted[node]:
+        if st is ActuatorState.OK and (self.faulted[node] or self.duplicate):
             return ActuatorState.FAULT
         return st
 
@@ -124,6 +138,9 @@ class PlantNode:
         self._statuses = any(self._period[n] for n in (
             "fin_status", "thruster_status", "nav_status", "sim_status"))
         self._fin_limit = params.fin_max_rad + FIN_TOLERANCE_RAD
+        self._discipline: deque = deque(maxlen=DISCIPLINE_WINDOW)  # 1: counter repeated/jumped
+        self.duplicate_tick: int | None = None  # the tick a second source was seen at
+        self._last_counter: dict[str, int] = {}  # per command component (CAN)
 
     def _due(self, name: str, k: int) -> bool:
         p = self._period[name]
@@ -193,6 +210,9 @@ class PlantNode:
         E2E or range is counted against the node(s) whose commands it carries."""
         for d in self.link.decode(packet):
             status = d.status
+            if d.counter is not None and packet.link is Link.CAN and (
+                    status is _OK or status is _JUMP or status is _REPEATED):
+                self._discipline_of(packet, d.counter)
             if status in USABLE:
                 m = d.message
                 t = type(m)
@@ -220,6 +240,24 @@ class PlantNode:
                         counts[node] += 1
                         self.cmd.faulted[node] = True
 
+    def _discipline_of(self, packet: Packet, counter: int) -> None:
+        """One CAN frame's alive counter: for a command frame, its verdict into the window."""
+        comps = self.link.components(packet)
+        comp = comps[0] if len(comps) == 1 else ""
+        if comp not in _NODE_OF_COMPONENT:
+            return
+        last = self._last_counter.get(comp)
+        self._last_counter[comp] = counter
+        if last is None:
+            return
+        step = (counter - last) % 16
+        bad = int(step == 0 or step > MAX_LOST + 1)
+        w = self._discipline
+        w.append(bad)
+        if bad and self.duplicate_tick is None and sum(w) >= DISCIPLINE_LIMIT:
+            self.duplicate_tick = self.tick
+            self.cmd.duplicate = True
+
     def fins_ok(self, f: FinCommand) -> bool:
         """Every fin within the mechanical limit (plus half a wire LSB)."""
         lim = self._fin_limit
@@ -239,8 +277,10 @@ class PlantNode:
                 and c.thrust_tick == k and c.thrust.tick_echo == tick_echo_of(k))
 
     def command_now(self) -> ActuatorCommand:
-        """The latest accepted commands (neutral where none came yet)."""
-        return _actuator_command(self.cmd, True, True)
+        """The latest accepted commands (neutral where none came yet, and everywhere once a
+        second commanding node was seen)."""
+        on = not self.cmd.duplicate
+        return _actuator_command(self.cmd, on, on)
 
     def command_at(self, now_s: float) -> ActuatorCommand:
         """Real time: the latest commands, each node at neutral after ``timeout_s`` without
@@ -250,7 +290,7 @@ class PlantNode:
         thr_on = now_s - c.thrust_time <= self.timeout_s
         c.fin_state = ActuatorState.OK if fins_on else ActuatorState.TIMEOUT_NEUTRAL
         c.thr_state = ActuatorState.OK if thr_on else ActuatorState.TIMEOUT_NEUTRAL
-        return _actuator_command(c, fins_on, thr_on)
+        return _actuator_command(c, fins_on and not c.duplicate, thr_on and not c.duplicate)
 
     def go_neutral(self) -> None:
         """The safe state of the FIN and THR nodes: no command in force (fins neutral, no
@@ -286,7 +326,8 @@ class PlantNode:
         c = self.cmd
         return {"rx": {s.value: n for s, n in self.link.counts.items()},
                 "rejected_e2e": dict(c.rejected_e2e), "rejected_range": dict(c.rejected_range),
-                "tx_errors": dict(self.tx_errors), "lockstep_timeouts": self.lockstep_timeouts}
+                "tx_errors": dict(self.tx_errors), "lockstep_timeouts": self.lockstep_timeouts,
+                "duplicate_source_tick": self.duplicate_tick}
 
 
 def _actuator_command(c: CommandState, fins_on: bool, thrust_on: bool) -> ActuatorCommand:

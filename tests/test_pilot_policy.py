@@ -248,7 +248,25 @@ def test_the_end_marker_ends_the_run_and_a_restart_does_not():
     b2 = Bench(n_ticks=5)
     for k in range(3):
         b2.step(k)
-    assert b2.step(5, t_s=0.0) is Action.STEP  # tick 5 back in time: a restart, not the end
+    assert b2.step(0) is Action.STEP and b2.pilot.restarts == 1  # tick 0 at 0 s: a restart
+
+
+def test_forged_ticks_and_end_markers_are_dropped_and_fail_safe_as_a_duplicate_source():
+    """Time going back is a restart only as tick 0 at 0 s (the plant's start); an end marker
+    only right after tick n - 1: others are a second talker's (DUPLICATE_SOURCE)."""
+    b = Bench(n_ticks=50)
+    for k in range(20):
+        b.ask(k)
+    assert b.tick(5, t_s=0.05) is None and b.pilot.node.forged_ticks == 1  # back in time
+    assert b.tick(50) is None and b.pilot.node.forged_ends == 1  # not after tick 49
+    assert b.ask(20) is Action.STEP  # the genuine plant goes on; nothing restarted
+    assert b.pilot.restarts == 0 and b.ap.failsafe_cause == FailsafeCause.DUPLICATE_SOURCE
+    (ev,) = [e for e in b.pilot.events if e["event"] == "failsafe"]
+    assert ev["tick"] == 20 and ev["forged_ticks"] == 1 and ev["forged_ends"] == 1
+    ok = Bench(n_ticks=3)
+    for k in range(3):
+        ok.ask(k)
+    assert ok.step(3) is Action.END and ok.pilot.node.forged_ends == 0
 
 
 def test_the_status_goes_with_the_answer_every_100_ms_of_sim_time():

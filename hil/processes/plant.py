@@ -270,6 +270,9 @@ class PlantServer:
         """Close the transport, then write ``plant.rrd``, ``plant.npz`` and ``plant.json``."""
         core = self.core
         core.record()  # a run stopped between a tick's advance and its rows
+        if self.node.duplicate_tick is not None:  # a second commanding node: neutral since
+            k = self.node.duplicate_tick
+            self.events.append({"tick": k, "event": "duplicate source: actuators neutral"})
         self.transport.close()  # first: the hub writes its capture while we write ours
         n, tl = core.k_done, self.timeline
         if tl.enabled:
