@@ -340,6 +340,12 @@ def bench_signing(quick: bool = False) -> list[Row]:
     return run(quick)
 
 
+def bench_loss(quick: bool = False) -> list[Row]:
+    """Table 7.2 in lockstep with 5 % sensor or command loss, per transport (hil/bench_loss.py)."""
+    from hil.bench_loss import bench_loss as run
+    return run(quick)
+
+
 SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "model": bench_model,
     "mission": bench_mission,
@@ -350,6 +356,7 @@ SECTIONS: dict[str, Callable[[bool], list[Row]]] = {
     "sil": bench_sil,
     "montecarlo": bench_montecarlo,
     "signing": bench_signing,
+    "loss": bench_loss,
 }
 
 
