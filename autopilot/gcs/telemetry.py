@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+from autopilot import guidance
+from autopilot.controllers import detmath
 from autopilot.gcs.settings import GcsConfig
 from autopilot.gcs.vehicle import Vehicle
 from protocol.errors import ProtocolError
@@ -61,7 +63,7 @@ def global_position(t_s: float, st: list[float], home: GcsConfig
     x, y, z = st[0], st[1], st[2]
     lat0 = math.radians(home.home_lat_deg)
     lat = home.home_lat_deg + math.degrees(x / EARTH_RADIUS_M)
-    lon = home.home_lon_deg + math.degrees(y / (EARTH_RADIUS_M * max(math.cos(lat0), 1e-6)))
+    lon = home.home_lon_deg + math.degrees(y / (EARTH_RADIUS_M * max(detmath.cos(lat0), 1e-6)))
     vn, ve, vd = _ned_velocity(st)
     hdg = math.degrees(st[5]) % 360.0
     return mavlink.MAVLink_global_position_int_message(
@@ -85,7 +87,8 @@ def vfr_hud(st: list[float], gamma, thrust_max_n: float) -> mavlink.MAVLink_vfr_
     vn, ve, vd = _ned_velocity(st)
     thr = 100.0 * gamma[0] / thrust_max_n if thrust_max_n > 0 else 0.0
     return mavlink.MAVLink_vfr_hud_message(
-        float(st[6]), float(math.hypot(vn, ve)), _clamp(math.degrees(st[5]) % 360.0, 0, 359),
+        float(st[6]), float(guidance.sqrt(vn * vn + ve * ve)),
+        _clamp(math.degrees(st[5]) % 360.0, 0, 359),
         _clamp(thr, 0, 100), float(-st[2]), float(-vd))
 
 

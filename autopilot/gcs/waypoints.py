@@ -38,6 +38,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot import guidance
+from autopilot.controllers import detmath
 from autopilot.gcs.paramproto import decimal32
 from autopilot.gcs.settings import GcsConfig
 from autopilot.reference import Schedule, Segment
@@ -76,7 +77,7 @@ def ned_of(it, gcs: GcsConfig) -> tuple[float, float, float]:
         lat0 = math.radians(gcs.home_lat_deg)
         north = math.radians(it.x / 1e7 - gcs.home_lat_deg) * EARTH_RADIUS_M
         east = math.radians(it.y / 1e7 - gcs.home_lon_deg) * EARTH_RADIUS_M * \
-            max(math.cos(lat0), 1e-6)
+            max(detmath.cos(lat0), 1e-6)  # the same bits on every CPU
         z = decimal32(it.z)
         depth = gcs.home_alt_m - z if it.frame in _GLOBAL_AMSL else -z
         return north, east, float(depth)
