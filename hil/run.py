@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import subprocess
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -147,7 +147,7 @@ def _live_viewer(view: str | None):
     if view != "web":
         yield view
         return
-    from hil.view import grpc_url_of, start_web
+    from hil.view import grpc_url_of, start_web, stop_web
 
     proc, url = start_web(None, timeout_s=240.0)
     print(f"live viewer: {url}", file=sys.stderr, flush=True)
@@ -155,17 +155,19 @@ def _live_viewer(view: str | None):
         yield grpc_url_of(url)
         print(f"live viewer: {url} serves the run on (Ctrl-C to stop)", file=sys.stderr,
               flush=True)
-        with contextlib.suppress(KeyboardInterrupt):
-            assert proc.stdout is not None
-            for _ in proc.stdout:  # keep reading so rerun never blocks on its log
-                pass
-    finally:
-        proc.terminate()
+        def stop(signum, frame):
+            raise KeyboardInterrupt(f"signal {signum}")
+
+        old = signal.signal(signal.SIGTERM, stop)  # SIGTERM too stops the viewer with us
         try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+            with contextlib.suppress(KeyboardInterrupt):
+                assert proc.stdout is not None
+                for _ in proc.stdout:  # keep reading so rerun never blocks on its log
+                    pass
+        finally:
+            signal.signal(signal.SIGTERM, old)
+    finally:
+        stop_web(proc)
 
 
 def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_dir: Path,

@@ -77,8 +77,10 @@ def start_web(run_dir: Path | None, web_port: int = 0, grpc_port: int = 0,
     cmd = web_command(run_dir, web_port, grpc_port) if run_dir is not None else [
         rerun_exe(), "--bind", BIND, "--serve-web", "--web-viewer-port", str(int(web_port)),
         "--port", str(int(grpc_port))]
+    # a session of its own: the `rerun` wrapper script runs the viewer binary as its child,
+    # so stopping means signalling the group (stop_web)
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env)
+                            env=env, start_new_session=True)
     deadline = time.monotonic() + timeout_s
     seen: list[str] = []
     assert proc.stdout is not None
@@ -90,13 +92,27 @@ def start_web(run_dir: Path | None, web_port: int = 0, grpc_port: int = 0,
         url = web_url(line)
         if url:
             return proc, url
-    proc.terminate()
-    try:
-        proc.wait(5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+    stop_web(proc)
     tail = _ANSI.sub("", "".join(seen[-10:]))
     raise RuntimeError(f"rerun's web viewer did not start within {timeout_s:g} s:\n{tail}")
+
+
+def stop_web(proc: subprocess.Popen, grace_s: float = 5.0) -> None:
+    """Stop a viewer of :func:`start_web` and its child (SIGTERM to its group, then SIGKILL)."""
+    import os
+    import signal
+
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            break
+        try:
+            proc.wait(grace_s)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    proc.wait()
 
 
 def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
@@ -109,9 +125,5 @@ def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
             pass
         return proc.wait()
     except KeyboardInterrupt:
-        proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_web(proc)
         return 0

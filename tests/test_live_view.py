@@ -43,7 +43,8 @@ def test_a_realtime_run_streams_to_the_viewer_while_it_goes(tmp_path):
     live = tmp_path / "live.rrd"
     log = open(tmp_path / "rerun.log", "w+")
     srv = subprocess.Popen([exe, "--bind", "127.0.0.1", "--port", str(port), "--save",
-                            str(live)], stdout=log, stderr=subprocess.STDOUT)
+                            str(live)], stdout=log, stderr=subprocess.STDOUT,
+                           start_new_session=True)  # the wrapper and its binary: one group
     samples: list[tuple[float, int]] = []
     stop = threading.Event()
 
@@ -64,8 +65,9 @@ def test_a_realtime_run_streams_to_the_viewer_while_it_goes(tmp_path):
         assert not crashed, s.get("error")
     finally:
         stop.set()
-        srv.terminate()
-        srv.wait(30)
+        from hil.view import stop_web
+
+        stop_web(srv, 30.0)
         log.close()
     plant = json.loads((out / "plant.json").read_text())
     loop_end = plant["epoch_loop_start"] + plant["loop_wall_s"]

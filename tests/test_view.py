@@ -171,11 +171,9 @@ def web(tmp_path):
 
     threading.Thread(target=lambda: proc.stdout.read(), daemon=True).start()  # drain its log
     yield proc, url
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+    from hil.view import stop_web
+
+    stop_web(proc, 10.0)  # the wrapper and the viewer binary under it
 
 
 def test_web_viewer_serves_on_loopback_and_prints_the_url(web):
