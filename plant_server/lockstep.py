@@ -6,8 +6,10 @@ with fake packets and times; :mod:`hil.processes.plant` gives it the transport.
 
 Before the first answer the autopilot may still be starting: tick 0 is published again every
 ``start_retry_s`` until ``start_timeout_s``. A later tick is asked for again ``retry_s`` after
-it went out (10 ms: an answer takes a fraction of a millisecond, so a lost frame costs about
-a control period of wall time, not the old 0.5 s), then after twice as long each time, up to
+it went out (3 ms: an answer takes a fraction of a millisecond, so a lost frame costs a few
+milliseconds of wall time, not the old 0.5 s), at once when the frame that closes the answer
+came without the rest (``PlantIO.closed``: the rest was lost), then after twice as long each
+time, up to
 ``timeout_s`` between asks, ``retries`` times; a re-ask that was not needed costs nothing but
 time (the autopilot answers it from its cache).
 The timer is the wait's own timeout: the clock is read only when packets came that did not
@@ -23,7 +25,7 @@ __all__ = ["PROGRESS_EVERY", "RETRY_S", "START_RETRY_S", "WAIT_TIMED_EVERY", "An
            "PlantIO", "PlantLockstep"]
 
 START_RETRY_S = 0.2  # tick 0 again while the autopilot starts
-RETRY_S = 0.01  # the first re-ask of a tick; doubled each time up to the timeout
+RETRY_S = 0.003  # the first re-ask of a tick; doubled each time up to the timeout
 WAIT_TIMED_EVERY = 10  # the wait for the answer is timed on these ticks (nan between)
 PROGRESS_EVERY = 32  # ticks between looks at the clock for the progress line
 
@@ -46,6 +48,9 @@ class PlantIO(Protocol):
 
     def ready(self, k: int) -> bool:
         """The complete answer to tick ``k`` is in."""
+
+    def closed(self, k: int) -> bool:
+        """(Optional) the frame that closes the answer to ``k`` came, the answer incomplete."""
 
     def advance(self, k: int, wait_s: float) -> None:
         """Apply the answer and integrate [t_k, t_k+1] (``wait_s``: how long the answer took,
@@ -140,7 +145,8 @@ class PlantLockstep:
             if io.receive(w.timeout):
                 if io.ready(k):
                     return True
-                if w.heard(io.clock()):
+                closed = getattr(io, "closed", None)  # the closing frame alone: ask at once
+                if not (k > 0 and closed is not None and closed(k)) and w.heard(io.clock()):
                     continue
             more = w.expired()
             if k > 0:

@@ -276,6 +276,13 @@ class PlantNode:
         return (c.fins is not None and c.thrust is not None and c.fins_tick == k
                 and c.thrust_tick == k and c.thrust.tick_echo == tick_echo_of(k))
 
+    def command_closed(self, k: int) -> bool:
+        """The thruster command echoing ``k`` (it closes the answer) came since tick k was
+        published, but the answer is not complete (its fin command was lost)."""
+        c = self.cmd
+        return (c.thrust is not None and c.thrust_tick == k
+                and c.thrust.tick_echo == tick_echo_of(k) and not self.command_ready(k))
+
     def command_now(self) -> ActuatorCommand:
         """The latest accepted commands (neutral where none came yet, and everywhere once a
         second commanding node was seen)."""

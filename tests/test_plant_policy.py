@@ -94,14 +94,23 @@ def test_a_lost_answer_is_asked_for_again_after_the_timeout():
 
 
 def test_a_lost_answer_is_asked_for_again_within_a_control_period_then_less_often():
-    """The first re-ask 10 ms after the tick went out (the old wait was 0.5 s), then after
+    """The first re-ask 3 ms after the tick went out (the old wait was 0.5 s), then after
     twice as long each time, never more than the timeout apart."""
     io = ScriptedIO({3: ["lost"] * 8 + ["ok"]})
     assert PlantLockstep(6, 0.01, timeout_s=0.5).run(io)
     waits = [e[2] for e in io.kinds("wait") if e[1] == 3]
-    assert waits == [0.01, 0.02, 0.04, 0.08, 0.16, 0.32, 0.5, 0.5, 0.5]
-    assert io.kinds("republish")[0] == ("republish", 3, 100.01)
+    assert waits == [0.003, 0.006, 0.012, 0.024, 0.048, 0.096, 0.192, 0.384, 0.5]
+    assert io.kinds("republish")[0] == ("republish", 3, 100.003)
     assert len(io.kinds("republish")) == 8
+
+
+def test_an_answer_closed_without_the_rest_is_asked_again_at_once():
+    """The thruster command (which closes the answer) came, the fin command did not: lost."""
+    io = ScriptedIO({2: ["part", "ok"]}, part_s=0.0)
+    io.closed = lambda k: k == 2
+    assert PlantLockstep(4, 0.01).run(io)
+    assert io.kinds("republish") == [("republish", 2, 100.0)]
+    assert [e[2] for e in io.kinds("wait") if e[1] == 2] == [0.003, 0.006]
 
 
 def test_the_retries_run_out_and_say_where():

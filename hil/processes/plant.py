@@ -82,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--lockstep-timeout-s", type=float, default=0.5)
     ap.add_argument("--lockstep-retries", type=int, default=20)
     ap.add_argument("--lockstep-retry-s", type=float, default=RETRY_S,
-                    help="the first re-ask of an unanswered tick after this long (doubling)")
+                    help="the first re-ask of an unanswered tick after this long (doubling; at "
+                    "once when the closing command came alone)")
     ap.add_argument("--command-timeout-s", type=float, default=0.25,
                     help="actuators to neutral when commands stop for this long")
     ap.add_argument("--start-timeout-s", type=float, default=20.0,
@@ -186,6 +187,9 @@ class PlantServer:
 
     def ready(self, k: int) -> bool:
         return self.node.command_ready(k)
+
+    def closed(self, k: int) -> bool:
+        return self.node.command_closed(k)
 
     def advance(self, k: int, wait_s: float) -> None:
         self.node.lockstep_answered()
