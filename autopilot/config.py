@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from functools import cache
 from typing import Any
 
-from autopilot import registry
+from autopilot import registry, specs
 from autopilot.params import (
     ConfigError,
     Param,
@@ -29,15 +29,6 @@ from autopilot.params import (
     walk,
 )
 from autopilot.reference import Schedule, ScheduleError, Segment
-from autopilot.specs import (
-    DepthCascadedSpec,
-    DepthSwitchedSpec,
-    HeadingCascadedSpec,
-    HeadingSIMSSpec,
-    RollSpec,
-    SurgeFLSpec,
-    SurgePSpec,
-)
 from autopilot.vehicle_model import SOURCES
 
 __all__ = ["AutopilotConfig", "ConfigError", "autopilot_config", "parameters",
@@ -113,13 +104,13 @@ class AutopilotConfig:
         "implementation choice: Table 7.2 reaches 1.54 m/s from rest in 6.2 s; five times "
         "that", "envelope failsafe: the minimum-speed check starts this long after the first "
         "tick (the start from rest)", c_field="fs_grace_s")
-    surge_fl: SurgeFLSpec = spec_field(SurgeFLSpec)
-    surge_p: SurgePSpec = spec_field(SurgePSpec)
-    roll_bs: RollSpec = spec_field(RollSpec)
-    depth_switched: DepthSwitchedSpec = spec_field(DepthSwitchedSpec)
-    depth_cascaded: DepthCascadedSpec = spec_field(DepthCascadedSpec)
-    heading_cascaded: HeadingCascadedSpec = spec_field(HeadingCascadedSpec)
-    heading_sims: HeadingSIMSSpec = spec_field(HeadingSIMSSpec)
+    surge_fl: specs.SurgeFLSpec = spec_field(specs.SurgeFLSpec)
+    surge_p: specs.SurgePSpec = spec_field(specs.SurgePSpec)
+    roll_bs: specs.RollSpec = spec_field(specs.RollSpec)
+    depth_switched: specs.DepthSwitchedSpec = spec_field(specs.DepthSwitchedSpec)
+    depth_cascaded: specs.DepthCascadedSpec = spec_field(specs.DepthCascadedSpec)
+    heading_cascaded: specs.HeadingCascadedSpec = spec_field(specs.HeadingCascadedSpec)
+    heading_sims: specs.HeadingSIMSSpec = spec_field(specs.HeadingSIMSSpec)
 
     def __post_init__(self) -> None:
         check_fields(self, "autopilot")
