@@ -68,6 +68,18 @@ LIVE_ENV = "TORK_RERUN_URL"
 SLICE_ROWS = 20_000
 
 
+def quaternions_zyx(rpy: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w) of rows (phi, theta, psi), rad: yaw, pitch, roll about z,
+    y', x'' (intrinsic ZYX), as scipy's ``Rotation.from_euler("ZYX", rpy[:, ::-1]).as_quat()``
+    to within 1 ulp, without importing scipy.spatial (about 1 s at the end of each run)."""
+    h = 0.5 * np.asarray(rpy, dtype=np.float64)
+    c, s = np.cos(h), np.sin(h)
+    cr, cp, cy = c[:, 0], c[:, 1], c[:, 2]
+    sr, sp, sy = s[:, 0], s[:, 1], s[:, 2]
+    return np.column_stack((sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy))
+
+
 class Timeline:
     """A process's rerun recording: columns from arrays, sent in slices."""
 
@@ -143,8 +155,6 @@ class Timeline:
                         start)
 
     def _poses(self, entity: str, ticks, t_s, xyz, rpy, start: int) -> None:
-        from scipy.spatial.transform import Rotation
-
         n = len(ticks)
         if n <= start:
             return
@@ -152,7 +162,7 @@ class Timeline:
         for a in range(start, n, SLICE_ROWS):  # in slices, as _columns
             b = min(n, a + SLICE_ROWS)
             # NED body attitude: yaw, pitch, roll about z, y', x'' (intrinsic ZYX)
-            quat = Rotation.from_euler("ZYX", rpy[a:b, ::-1]).as_quat()  # x, y, z, w
+            quat = quaternions_zyx(rpy[a:b])  # x, y, z, w
             rr.send_columns(
                 entity,
                 indexes=[rr.TimeColumn("tick", sequence=np.asarray(ticks[a:b], dtype=np.int64)),
