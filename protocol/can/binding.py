@@ -7,28 +7,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from protocol.messages import (
-    ActuatorState,
-    ApMode,
-    ApStatus,
-    Attitude,
-    BodyVelocity,
-    Depth,
-    FailsafeCause,
-    FinCommand,
-    FinFeedback,
-    FinStatus,
-    NavState,
-    NavStatus,
-    PlantState,
-    Position,
-    Rates,
-    SimStatus,
-    ThrusterCommand,
-    ThrusterFeedback,
-    ThrusterStatus,
-    Tick,
-)
+from protocol import messages as m
 
 __all__ = ["BINDINGS", "Bind", "Conversion"]
 
@@ -67,53 +46,53 @@ _FINS = (
     Bind("stbd_stern_rad", "StbdStern", _D),
 )
 _ACTUATOR_STATUS = (
-    _E("state", "State", ActuatorState),
+    _E("state", "State", m.ActuatorState),
     Bind("rejected_e2e_count", "RejectedE2ECount", _I),
     Bind("rejected_range_count", "RejectedRangeCount", _I),
 )
 
 #: the binds of every CAN message type, in the dataclass's field order (checked at load)
 BINDINGS: dict[type, tuple[Bind, ...]] = {
-    Tick: (
+    m.Tick: (
         Bind("tick", "TickCounter", _I),
         Bind("sim_time_s", "SimTime", _S),
         Bind("version", "ProtocolVersion", _I),
     ),
-    FinCommand: _FINS,
-    ThrusterCommand: (
+    m.FinCommand: _FINS,
+    m.ThrusterCommand: (
         Bind("x_prop_n", "XProp", _S),
         Bind("k_prop_nm", "KProp", _S),
         Bind("tick_echo", "TickEcho", _I),
     ),
-    Attitude: (
+    m.Attitude: (
         Bind("phi_rad", "Phi", _W),
         Bind("theta_rad", "Theta", _D),
         Bind("psi_rad", "Psi", _W),
     ),
-    Rates: (Bind("p_rad_s", "P", _D), Bind("q_rad_s", "Q", _D), Bind("r_rad_s", "R", _D)),
-    BodyVelocity: (Bind("u_m_s", "U", _S), Bind("v_m_s", "V", _S), Bind("w_m_s", "W", _S)),
-    Depth: (Bind("depth_m", "Depth", _S),),
-    Position: (Bind("x_m", "X", _S), Bind("y_m", "Y", _S)),
-    FinFeedback: _FINS,
-    ThrusterFeedback: (Bind("x_prop_n", "XProp", _S), Bind("k_prop_nm", "KProp", _S)),
-    ApStatus: (
-        _E("mode", "Mode", ApMode),
-        _E("failsafe_cause", "FailsafeCause", FailsafeCause),
+    m.Rates: (Bind("p_rad_s", "P", _D), Bind("q_rad_s", "Q", _D), Bind("r_rad_s", "R", _D)),
+    m.BodyVelocity: (Bind("u_m_s", "U", _S), Bind("v_m_s", "V", _S), Bind("w_m_s", "W", _S)),
+    m.Depth: (Bind("depth_m", "Depth", _S),),
+    m.Position: (Bind("x_m", "X", _S), Bind("y_m", "Y", _S)),
+    m.FinFeedback: _FINS,
+    m.ThrusterFeedback: (Bind("x_prop_n", "XProp", _S), Bind("k_prop_nm", "KProp", _S)),
+    m.ApStatus: (
+        _E("mode", "Mode", m.ApMode),
+        _E("failsafe_cause", "FailsafeCause", m.FailsafeCause),
         Bind("error_flags", "ErrorFlags", _I),
         Bind("overrun_count", "OverrunCount", _I),
     ),
-    FinStatus: _ACTUATOR_STATUS,
-    ThrusterStatus: _ACTUATOR_STATUS,
-    NavStatus: (
-        _E("state", "State", NavState),
+    m.FinStatus: _ACTUATOR_STATUS,
+    m.ThrusterStatus: _ACTUATOR_STATUS,
+    m.NavStatus: (
+        _E("state", "State", m.NavState),
         Bind("attitude_valid", "AttitudeValid", _B),
         Bind("rates_valid", "RatesValid", _B),
         Bind("velocity_valid", "VelocityValid", _B),
         Bind("depth_valid", "DepthValid", _B),
         Bind("position_valid", "PositionValid", _B),
     ),
-    SimStatus: (
-        _E("state", "State", PlantState),
+    m.SimStatus: (
+        _E("state", "State", m.PlantState),
         Bind("lockstep_timeouts", "LockstepTimeouts", _I),
     ),
 }
