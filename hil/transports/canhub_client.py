@@ -25,18 +25,7 @@ from typing import Any
 
 import can
 
-from hil.transports.canhub_wire import (
-    EXT_FLAG,
-    HOST,
-    ID_MASK,
-    RECORD,
-    RECORD_SIZE,
-    RECV_SIZE,
-    RTR_FLAG,
-    pack,
-    unix_name,
-    unpack,
-)
+from hil.transports import canhub_wire as wire
 
 
 def _connect(port: int, local: bool) -> socket.socket:
@@ -46,12 +35,12 @@ def _connect(port: int, local: bool) -> socket.socket:
         with contextlib.suppress(OSError, AttributeError):
             s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
             try:
-                s.connect(unix_name(port))
+                s.connect(wire.unix_name(port))
                 return s
             except OSError:
                 s.close()
                 raise
-    s = socket.create_connection((HOST, port), timeout=1.0)
+    s = socket.create_connection((wire.HOST, port), timeout=1.0)
     s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     return s
 
@@ -83,7 +72,7 @@ class CanHubBus(can.BusABC):
         self._batch = 0
         self.tx_timeout_s = float(tx_timeout_s)  # longest wait for a hub that does not read
         self._lost: str | None = None  # why the connection is unusable
-        self.channel_info = f"torkhub {HOST}:{port}"
+        self.channel_info = f"torkhub {wire.HOST}:{port}"
         super().__init__(channel=channel, **kwargs)
 
     def fileno(self) -> int:
@@ -103,7 +92,7 @@ class CanHubBus(can.BusABC):
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         """Queue ``msg`` and, outside a batch, write it (``timeout``: at most that long
         waiting for the hub, default ``tx_timeout_s``)."""
-        self._tx.append(pack(msg))
+        self._tx.append(wire.pack(msg))
         if not self._batch:
             self.write_queued(timeout)
 
@@ -112,8 +101,8 @@ class CanHubBus(can.BusABC):
     def send_raw(self, frames, timestamp: float = 0.0) -> None:
         """Send standard-id data frames in one write: (id, data) pairs or anything whose last
         two items are the id and the data (a :class:`protocol.packet.Packet`)."""
-        rec = RECORD.pack
-        self._tx.extend([rec(timestamp, f[-2] & ID_MASK, len(f[-1]), f[-1]) for f in frames])
+        rec = wire.RECORD.pack
+        self._tx.extend([rec(timestamp, f[-2] & wire.ID_MASK, len(f[-1]), f[-1]) for f in frames])
         if not self._batch:
             self.write_queued()
 
@@ -121,11 +110,11 @@ class CanHubBus(can.BusABC):
         """The next standard-id data frame as (id, data), or None after ``timeout``; extended
         and remote frames are passed over."""
         while True:
-            if len(self._rx) < RECORD_SIZE and not self._fill(timeout):
+            if len(self._rx) < wire.RECORD_SIZE and not self._fill(timeout):
                 return None
-            _, aid, dlc, data = RECORD.unpack_from(self._rx)
-            del self._rx[:RECORD_SIZE]
-            if not aid & (EXT_FLAG | RTR_FLAG):
+            _, aid, dlc, data = wire.RECORD.unpack_from(self._rx)
+            del self._rx[:wire.RECORD_SIZE]
+            if not aid & (wire.EXT_FLAG | wire.RTR_FLAG):
                 return aid, data[:min(dlc, 8)]
 
     def drain_raw(self) -> tuple[list[tuple[int, bytes]], bool]:
@@ -137,7 +126,7 @@ class CanHubBus(can.BusABC):
         elif self._lost is not None:
             raise can.CanOperationError(self._lost)
         try:
-            chunk = self._sock.recv(RECV_SIZE)
+            chunk = self._sock.recv(wire.RECV_SIZE)
         except BlockingIOError:
             chunk = b"" if self._rx else None  # records left by recv_raw come first
             if chunk is None:
@@ -147,18 +136,18 @@ class CanHubBus(can.BusABC):
         else:
             if not chunk:
                 raise self._fail("CAN hub closed the connection")
-        more = len(chunk) == RECV_SIZE
+        more = len(chunk) == wire.RECV_SIZE
         if self._rx:
             self._rx += chunk
             chunk = bytes(self._rx)
             self._rx.clear()
-        n = len(chunk) - len(chunk) % RECORD_SIZE
+        n = len(chunk) - len(chunk) % wire.RECORD_SIZE
         if n != len(chunk):
             self._rx += chunk[n:]
             chunk = chunk[:n]
-        skip = EXT_FLAG | RTR_FLAG
+        skip = wire.EXT_FLAG | wire.RTR_FLAG
         return [(aid, data if dlc >= 8 else data[:dlc])
-                for _, aid, dlc, data in RECORD.iter_unpack(chunk) if not aid & skip], more
+                for _, aid, dlc, data in wire.RECORD.iter_unpack(chunk) if not aid & skip], more
 
     def _fill(self, timeout: float | None) -> bool:
         """Read what the hub sent (after flushing ours), polling ``spin_s`` first; False on
@@ -189,7 +178,7 @@ class CanHubBus(can.BusABC):
         if not chunk:
             raise self._fail("CAN hub closed the connection")
         self._rx += chunk
-        return len(self._rx) >= RECORD_SIZE
+        return len(self._rx) >= wire.RECORD_SIZE
 
     def _fail(self, why: str) -> can.CanOperationError:
         """Mark the connection unusable (every later call raises) and say why."""
@@ -230,10 +219,10 @@ class CanHubBus(can.BusABC):
             raise self._fail(f"CAN hub connection lost: {exc}") from exc
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
-        if len(self._rx) < RECORD_SIZE and not self._fill(timeout):
+        if len(self._rx) < wire.RECORD_SIZE and not self._fill(timeout):
             return None, False
-        msg = unpack(memoryview(self._rx)[:RECORD_SIZE])
-        del self._rx[:RECORD_SIZE]
+        msg = wire.unpack(memoryview(self._rx)[:wire.RECORD_SIZE])
+        del self._rx[:wire.RECORD_SIZE]
         return msg, False
 
     def shutdown(self) -> None:
