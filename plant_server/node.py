@@ -83,6 +83,12 @@ class CommandState:
     #: since; its status says FAULT (unless it went neutral: TIMEOUT_NEUTRAL says more)
     faulted: dict = field(default_factory=lambda: {"fin": False, "thr": False})
     duplicate: bool = False  # a second commanding node seen: neutral from then on
+    #: command frames received so far, and the count when the fins / thrust last came: an
+    #: answer pairs a thruster command with the fin command right before it (a late repeat's
+    #: fin command is no part of the next tick's answer)
+    n_cmds: int = 0
+    fins_n: int = -1
+    thrust_n: int = -1
 
     def reported(self, node: str) -> ActuatorState:
         """The state node ``node`` ("fin", "thr") reports in its status."""
@@ -217,7 +223,10 @@ class PlantNode:
                 m = d.message
                 t = type(m)
                 c = self.cmd
+                if t is FinCommand or t is ThrusterCommand:
+                    c.n_cmds += 1
                 if t is FinCommand:
+                    c.fins_n = c.n_cmds
                     if self.fins_ok(m):
                         c.fins, c.fins_tick, c.fins_time = m, self.tick, now_s
                         c.faulted["fin"] = False
@@ -225,6 +234,7 @@ class PlantNode:
                         c.rejected_range["fin"] += 1
                         c.faulted["fin"] = True
                 elif t is ThrusterCommand:
+                    c.thrust_n = c.n_cmds
                     if self.thrust_ok(m):
                         c.thrust, c.thrust_tick, c.thrust_time = m, self.tick, now_s
                         c.faulted["thr"] = False
@@ -271,10 +281,12 @@ class PlantNode:
 
     def command_ready(self, k: int) -> bool:
         """The complete answer to tick ``k``: a fin and a thruster command, both received
-        since tick k was published, the thruster command echoing k."""
+        since tick k was published, the fin command right before the thruster command, which
+        echoes k."""
         c = self.cmd
         return (c.fins is not None and c.thrust is not None and c.fins_tick == k
-                and c.thrust_tick == k and c.thrust.tick_echo == tick_echo_of(k))
+                and c.thrust_tick == k and c.thrust.tick_echo == tick_echo_of(k)
+                and c.fins_n == c.thrust_n - 1)
 
     def command_closed(self, k: int) -> bool:
         """The thruster command echoing ``k`` (it closes the answer) came since tick k was
