@@ -11,9 +11,9 @@ import pytest
 from autopilot.config import ConfigError
 from hil.processes.autopilot import AutopilotProcess
 from hil.processes.autopilot import build_parser as ap_parser
-from hil.scenario import load_scenario
 from hil.processes.plant import PlantServer
 from hil.processes.plant import build_parser as plant_parser
+from hil.scenario import load_scenario
 
 SMOKE = Path(__file__).resolve().parents[1] / "hil" / "scenarios" / "smoke_10s.toml"
 MAV = ["--link", "mavlink", "--mavlink-port", "1", "--mavlink-peer-port", "2"]
