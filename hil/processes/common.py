@@ -6,13 +6,16 @@ orchestrator is gone)."""
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import os
 import sys
 import time
 from pathlib import Path
 
-from hil.realtime import LOCKSTEP_PRIORITY
+from hil.logsetup import setup_logging
+from hil.realtime import LOCKSTEP_PRIORITY, quick_gil_handoff, set_ordinary
+from hil.stopping import install_stop_handlers
 from hil.transports.can_link import CanTransport, parse_can_options
 from hil.transports.mavlink_udp import UdpTransport, udp_port
 from protocol import kinds
@@ -20,7 +23,7 @@ from protocol.can import CanLink
 from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
 
 __all__ = ["add_link_args", "add_loop_args", "check_loop_args", "hil_signing", "open_link", "say",
-           "wait_for"]
+           "start_process", "wait_for"]
 
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
@@ -112,6 +115,18 @@ def check_can_config() -> None:
         raise ValueError("no CAN interface: pass --can-interface (e.g. socketcan with "
                          "--can-channel vcan0, or torkhub with --can-channel 127.0.0.1:PORT) "
                          "or configure python-can (~/.canrc, or CAN_INTERFACE/CAN_CHANNEL)")
+
+
+def start_process(args: argparse.Namespace, log: logging.Logger) -> None:
+    """The start of both processes' ``main``: logging (-v/-q), the first log line, the
+    scheduling class, the GIL hand-off and the stop-signal handlers."""
+    setup_logging(args.verbose, args.quiet)  # -v/-q (hil.logsetup)
+    log.info("%s over --link %s, scenario %s, run folder %s", args.mode, args.link,
+             args.scenario, args.out)
+    if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
+        set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
+    quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
+    install_stop_handlers()
 
 
 def wait_for(path: Path, timeout_s: float) -> None:

@@ -37,13 +37,13 @@ import numpy as np
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_params, load_plant_scenario
-from hil.logsetup import setup_logging
 from hil.processes.common import (
     add_link_args,
     add_loop_args,
     check_loop_args,
     open_link,
     say,
+    start_process,
     wait_for,
 )
 from hil.processes.exitcodes import (
@@ -54,9 +54,9 @@ from hil.processes.exitcodes import (
     EXIT_TRANSPORT,
     EXIT_USAGE,
 )
-from hil.realtime import quick_gil_handoff, realtime_setup, set_fifo, set_ordinary
+from hil.realtime import realtime_setup, set_fifo, set_ordinary
 from hil.recording import CandumpWriter, Timeline, TlogWriter
-from hil.stopping import Stop, ignore_stop_signals, install_stop_handlers
+from hil.stopping import Stop, ignore_stop_signals
 from hil.transports.base import TappedTransport, TransportError
 from plant_server.lockstep import RETRY_S, PlantLockstep
 from plant_server.params import ParamsError, default_params
@@ -316,13 +316,7 @@ class PlantServer:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    setup_logging(args.verbose, args.quiet)  # -v/-q (hil.logsetup)
-    log.info("%s over --link %s, scenario %s, run folder %s", args.mode, args.link,
-             args.scenario, args.out)
-    if args.mode == "lockstep" and (args.rt_priority == 0 or args.spin_us):
-        set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
-    quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
-    install_stop_handlers()
+    start_process(args, log)
     try:
         server = PlantServer(args)
     except (ValueError, ParamsError, FaultError, TransportError, OSError) as exc:
