@@ -46,9 +46,8 @@ def lag_step(y: float, cmd: float, dt: float, tau_s: float, lo: float, hi: float
 
 
 @dataclass(frozen=True, slots=True)
-class ActuatorOutputs:
-    """What the actuators deliver now: four fins (rad) and propulsion (N, N m). (The state a
-    node reports, OK / TIMEOUT_NEUTRAL / FAULT, is :class:`protocol.messages.ActuatorState`.)"""
+class _Channels:
+    """The six actuator channels: four fins (rad) and propulsion (N, N m)."""
 
     upper_rudder_rad: float = 0.0
     lower_rudder_rad: float = 0.0
@@ -56,6 +55,12 @@ class ActuatorOutputs:
     stbd_stern_rad: float = 0.0
     x_prop_n: float = 0.0
     k_prop_nm: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorOutputs(_Channels):
+    """What the actuators deliver now: four fins (rad) and propulsion (N, N m). (The state a
+    node reports, OK / TIMEOUT_NEUTRAL / FAULT, is :class:`protocol.messages.ActuatorState`.)"""
 
     def gamma(self) -> tuple[float, float, float, float]:
         """Gamma of (3.72) seen by the hull: [X_prop, K_prop, delta_s, delta_r], the paired
@@ -66,13 +71,8 @@ class ActuatorOutputs:
 
 
 @dataclass(frozen=True, slots=True)
-class ActuatorCommand:
-    upper_rudder_rad: float = 0.0
-    lower_rudder_rad: float = 0.0
-    port_stern_rad: float = 0.0
-    stbd_stern_rad: float = 0.0
-    x_prop_n: float = 0.0
-    k_prop_nm: float = 0.0
+class ActuatorCommand(_Channels):
+    """What the actuators are told: the same six channels as :class:`ActuatorOutputs`."""
 
     @staticmethod
     def from_gamma(x_prop_n: float, k_prop_nm: float, delta_s_rad: float,
