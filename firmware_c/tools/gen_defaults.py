@@ -11,7 +11,6 @@ byte-identical to what hil/cbinding/ fills for the same scenario in every varian
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from dataclasses import fields, is_dataclass
@@ -20,6 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from gen_common import check_or_write  # noqa: E402
 
 from autopilot import registry  # noqa: E402
 from autopilot.vehicle_model import load_design_model  # noqa: E402
@@ -116,21 +117,9 @@ def render(scenario: Path = SCENARIO) -> tuple[str, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="exit 1 if the files are stale")
-    args = ap.parse_args(argv)
-    header, source = render()
-    stale = []
-    for suffix, text in ((".h", header), (".c", source)):
-        path = OUT_DIR / f"{NAME}{suffix}"
-        if not path.exists() or path.read_text(encoding="utf-8") != text:
-            stale.append(path)
-            if not args.check:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(text, encoding="utf-8")
-    for path in stale:
-        print(f"{'stale' if args.check else 'wrote'}: {path.relative_to(ROOT)}")
-    return 1 if (args.check and stale) else 0
+    return check_or_write(__doc__.splitlines()[0],
+                          lambda: zip((OUT_DIR / f"{NAME}.h", OUT_DIR / f"{NAME}.c"), render()),
+                          argv)
 
 
 if __name__ == "__main__":
