@@ -66,18 +66,18 @@ def _fmt(c: float) -> str:
     return repr(float(c))
 
 
+def _term(c: float, expr: str) -> str:
+    """``c*(expr)``, written ``(expr)`` or ``-(expr)`` for c = 1 or -1."""
+    if c == 1.0:
+        return f"({expr})"
+    if c == -1.0:
+        return f"-({expr})"
+    return f"{_fmt(c)}*({expr})"
+
+
 def _sum(terms: list[tuple[float, str]]) -> str:
     """Sum of coefficient*expression terms, zero coefficients dropped."""
-    parts = []
-    for c, expr in terms:
-        if c == 0.0:
-            continue
-        if c == 1.0:
-            parts.append(f"({expr})")
-        elif c == -1.0:
-            parts.append(f"-({expr})")
-        else:
-            parts.append(f"{_fmt(c)}*({expr})")
+    parts = [_term(c, expr) for c, expr in terms if c != 0.0]
     return " + ".join(parts) if parts else "0.0"
 
 
@@ -325,12 +325,8 @@ def _c_sum(terms: list, index: dict[str, int]) -> str:
         if isinstance(c, str):
             if c in index:
                 parts.append(f"k[{index[c]}]*({expr})")
-        elif c == 1.0:
-            parts.append(f"({expr})")
-        elif c == -1.0:
-            parts.append(f"-({expr})")
         else:
-            parts.append(f"{_fmt(c)}*({expr})")
+            parts.append(_term(c, expr))
     return " + ".join(parts) if parts else "0.0"
 
 
