@@ -143,9 +143,7 @@ def render() -> tuple[str, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return check_or_write(__doc__.splitlines()[0],
-                          lambda: zip((OUT_DIR / f"{NAME}.h", OUT_DIR / f"{NAME}.c"), render()),
-                          argv)
+    return check_or_write(__doc__, OUT_DIR / NAME, render, argv)
 
 
 if __name__ == "__main__":
