@@ -7,7 +7,8 @@ in one cffi API-mode extension per autopilot variant.
   parameter set (a Monte Carlo draw changes the array, not the code).
 * ``sil_mission.c`` (beside this file) is the mission loop: actuators, RK4, sensors, current,
   and ``ap_step`` of the firmware library, compiled with the sources, flags and defines
-  :mod:`hil.cbinding` uses for that variant; its cdef is the binding's plus ours.
+  :mod:`hil.cbinding` uses for that variant; its cdef is the binding's plus the one
+  :func:`sil_cdef` reads out of ``sil_mission.h``.
 * The build lands in ``build/sil/<variant>-<content hash>/`` (built and cached by
   :func:`hil.protocol_tools.cbuild.build_cached`) (the hash covers the generated
   kernel text, the C sources here, the firmware sources through the binding's own hash, this
@@ -17,6 +18,7 @@ in one cffi API-mode extension per autopilot variant.
 from __future__ import annotations
 
 import hashlib
+import re
 import sys
 from functools import cache
 from pathlib import Path
@@ -30,34 +32,23 @@ HERE = Path(__file__).resolve().parent
 BUILD_DIR = cb.REPO_ROOT / "build" / "sil"
 KERNEL_C = "tork_plant_kernel.c"
 
-SIL_CDEF = """
-#define SIL_OK ...
-#define SIL_NONFINITE ...
-#define SIL_SINGULAR ...
-typedef struct {
-    double dt; int32_t substeps; int32_t n_ticks; int32_t actuator_dynamics;
-    double fin_max_rad; double fin_rate_max_rad_s; double thrust_tau_s; double x_prop_min_n;
-    double x_prop_max_n; double k_prop_tau_s; double k_prop_max_nm;
-    double dist_amp_rad; double dist_freq_hz;
-    int32_t has_fin_bias; double fin_bias_s_rad; double fin_bias_r_rad;
-    int32_t has_noise; double noise_bias[12];
-    int32_t has_current; int32_t current_varying; double current_speed_m_s;
-    double current_direction_rad; double gm_a; double gm_b_speed; double gm_b_direction;
-} sil_options_t;
-typedef struct {
-    double *state; double *cmd; double *gamma; double *ref; int8_t *depth_mode;
-    double *sigma; double *current;
-} sil_record_t;
-int32_t sil_run(const double *k, const sil_options_t *o, const ap_params_t *ap,
-                ap_state_t *st, const double *x0, const double *noise,
-                const double *gm_draws, const sil_record_t *rec, int32_t *n_done,
-                double *err_value);
-int tork_rhs(const double *k, const double *s, const double *g_in, double *out);
-int tork_rhs_current(const double *k, const double *s, const double *g_in, const double *c,
-                     double *out);
-int32_t sil_rk4(const double *k, const double *s, const double *g, const double *c, double h,
-                double *out, double *err_value);
-"""
+def sil_cdef() -> str:
+    """The cdef of ``sil_mission.h`` read from the header itself: its ``SIL_*`` macros (as
+    ``...``), structs and prototypes, comments and other preprocessor lines dropped."""
+    text = re.sub(r"/\*.*?\*/", "", (HERE / "sil_mission.h").read_text(encoding="utf-8"),
+                  flags=re.S)
+    lines = []
+    for line in text.splitlines():
+        if line.lstrip().startswith("#"):
+            m = re.match(r"#define (SIL_\w+) ", line)
+            if m and not m.group(1).endswith("_H"):
+                lines.append(f"#define {m.group(1)} ...")
+        elif line.strip():
+            lines.append(line)
+    return "\n" + "\n".join(lines) + "\n"
+
+
+SIL_CDEF = sil_cdef()
 
 #: compile flags: the binding's (-O2, no FMA contraction: the Python arithmetic, op for op)
 FLAGS = (*cb.COMPILE_FLAGS, "-Wall", "-Wextra")
