@@ -93,6 +93,9 @@ if(CMAKE_CROSSCOMPILING)
   # the fixed library has no C library either: its loops stay loops (GCC would turn a zeroing
   # loop into a call of memset, which the fixed images do not have)
   target_compile_options(ap_fixed PRIVATE -fno-tree-loop-distribute-patterns)
+  # the float library for size: fewer instructions per ap_step than -O2 on the Table 7.2
+  # mission (1242 max against 1280) and the same bits (IEEE operations, -ffp-contract=off)
+  target_compile_options(ap_float PRIVATE -Os)
   # the fixed image links without any C library or libm: only libgcc's integer helpers
   # the float image: nano libc, no libm (sin, cos, tanh and fmod are src/ap_math.c); the PIL
   # images link as their flight image

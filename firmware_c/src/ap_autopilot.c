@@ -1,7 +1,6 @@
 /* ap_autopilot.c - one autopilot tick (autopilot/core.py Autopilot.step_values). */
 #include "ap_autopilot.h"
 
-#include <string.h>
 
 int32_t ap_params_check(const ap_params_t *params)
 {
@@ -321,7 +320,20 @@ void ap_step(const ap_params_t *params, ap_state_t *state, const ap_input_t *in,
                                                 : -1;
             state->has_prev = true;
             state->prev_t = t_s;
-            (void)memcpy(state->prev, in->state, sizeof state->prev);
+            /* written out: 12 load/store pairs, no copy loop (its counter and branch) */
+            const ap_scalar_t *st = in->state;
+            state->prev[0] = st[0];
+            state->prev[1] = st[1];
+            state->prev[2] = st[2];
+            state->prev[3] = st[3];
+            state->prev[4] = st[4];
+            state->prev[5] = st[5];
+            state->prev[6] = st[6];
+            state->prev[7] = st[7];
+            state->prev[8] = st[8];
+            state->prev[9] = st[9];
+            state->prev[10] = st[10];
+            state->prev[11] = st[11];
             if (bad >= 0) {
                 state->implausible_count = ap_count_up(state->implausible_count);
                 state->implausible_index = bad;
