@@ -50,42 +50,35 @@ int32_t pil_sh_open(const char *name, uint32_t mode)
     return call(SYS_OPEN, (uintptr_t)block);
 }
 
-int32_t pil_sh_read_all(int32_t fd, void *buf, uint32_t len)
+/* SYS_READ or SYS_WRITE of len bytes at addr until all are moved: 0, or -1 when a call
+ * fails or moves nothing (for SYS_READ: end of file). The result of each call is the bytes
+ * NOT moved. */
+static int32_t transfer_all(uint32_t op, int32_t fd, uintptr_t addr, uint32_t len)
 {
-    uint8_t *p = (uint8_t *)buf;
+    uintptr_t p = addr;
     uint32_t left = len;
     int32_t status = 0;
     while ((left > 0U) && (status == 0)) {
-        const uintptr_t block[3] = {(uintptr_t)fd, (uintptr_t)p, (uintptr_t)left};
-        /* the result: the bytes NOT read; all of them means end of file (or an error) */
-        const int32_t r = call(SYS_READ, (uintptr_t)block);
+        const uintptr_t block[3] = {(uintptr_t)fd, p, (uintptr_t)left};
+        const int32_t r = call(op, (uintptr_t)block);
         if ((r < 0) || ((uint32_t)r >= left)) {
             status = -1;
         } else {
-            p += left - (uint32_t)r;
+            p += (uintptr_t)(left - (uint32_t)r);
             left = (uint32_t)r;
         }
     }
     return status;
 }
 
+int32_t pil_sh_read_all(int32_t fd, void *buf, uint32_t len)
+{
+    return transfer_all(SYS_READ, fd, (uintptr_t)buf, len);
+}
+
 int32_t pil_sh_write_all(int32_t fd, const void *buf, uint32_t len)
 {
-    const uint8_t *p = (const uint8_t *)buf;
-    uint32_t left = len;
-    int32_t status = 0;
-    while ((left > 0U) && (status == 0)) {
-        const uintptr_t block[3] = {(uintptr_t)fd, (uintptr_t)p, (uintptr_t)left};
-        /* the result: the bytes NOT written */
-        const int32_t r = call(SYS_WRITE, (uintptr_t)block);
-        if ((r < 0) || ((uint32_t)r >= left)) {
-            status = -1;
-        } else {
-            p += left - (uint32_t)r;
-            left = (uint32_t)r;
-        }
-    }
-    return status;
+    return transfer_all(SYS_WRITE, fd, (uintptr_t)buf, len);
 }
 
 void pil_sh_puts(const char *text)
