@@ -31,6 +31,25 @@ typedef struct {
     ap_scalar_t sigma; /* sliding variable (SIMS) or yaw-rate error (cascaded), for logs */
 } ap_heading_output_t;
 
+/* The non-finite input guard of both heading laws: when psi, psi_d, psi_d_dot, v, r or dt is
+ * not finite, out holds last_delta_r (not saturated, sigma 0), *nan_count + 1 and true; else
+ * false, out untouched. */
+static inline bool ap_heading_hold_on_nan(const ap_heading_input_t *inp, ap_scalar_t dt,
+                                          ap_scalar_t last_delta_r, uint32_t *nan_count,
+                                          ap_heading_output_t *out)
+{
+    const bool bad = !(ap_is_finite(inp->psi) && ap_is_finite(inp->psi_d) &&
+                       ap_is_finite(inp->psi_d_dot) && ap_is_finite(inp->v) &&
+                       ap_is_finite(inp->r) && ap_is_finite(dt));
+    if (bad) {
+        *nan_count = ap_count_up(*nan_count);
+        out->delta_r = last_delta_r;
+        out->saturated = false;
+        out->sigma = AP_C(0.0);
+    }
+    return bad;
+}
+
 typedef struct {
     ap_scalar_t K_psi; /* 1/s */
     ap_scalar_t r_max; /* rad/s */

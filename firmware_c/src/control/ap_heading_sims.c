@@ -18,13 +18,7 @@ void ap_heading_sims_step(const ap_heading_sims_params_t *params, ap_heading_sim
                           const ap_heading_input_t *inp, ap_heading_output_t *out,
                           ap_scalar_t dt)
 {
-    if (!(ap_is_finite(inp->psi) && ap_is_finite(inp->psi_d) && ap_is_finite(inp->psi_d_dot) &&
-          ap_is_finite(inp->v) && ap_is_finite(inp->r) && ap_is_finite(dt))) {
-        state->nan_count = ap_count_up(state->nan_count);
-        out->delta_r = state->last_delta_r;
-        out->saturated = false;
-        out->sigma = AP_C(0.0);
-    } else {
+    if (!ap_heading_hold_on_nan(inp, dt, state->last_delta_r, &state->nan_count, out)) {
         const ap_scalar_t v = inp->v;
         const ap_scalar_t r = inp->r;
         const ap_scalar_t e_psi = ap_wrap_pi(ap_sub(inp->psi, inp->psi_d));
