@@ -559,9 +559,11 @@ static ap_real_t expm1_dd(ap_real_t x0, ap_real_t *lo_out)
             lo = (K_ONE - hi) + x;
             const ap_real_t h2 = hi + hxs;
             lo += (((hi - h2) + hxs) + ehxs) - e1;
-            const ap_real_t ys = scale2(h2, k);
+            /* 2^k once: y * 2^k is scale2(y, k) (y / 2^-k), the same exact value rounded once */
+            const ap_real_t p2k = (k == -2) ? K_QUARTER : scale2(K_ONE, k);
+            const ap_real_t ys = h2 * p2k;
             hi = ys - K_ONE;
-            lo = ((-K_ONE - hi) + ys) + scale2(lo, k);
+            lo = ((-K_ONE - hi) + ys) + (lo * p2k);
         }
     }
     const ap_real_t h = hi + lo;
