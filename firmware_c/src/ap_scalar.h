@@ -53,18 +53,7 @@ typedef double ap_integ_t;
 #define AP_C(x) (x)
 #define AP_INTEG_C(x) (x)
 
-static inline ap_scalar_t ap_add(ap_scalar_t a, ap_scalar_t b) { return a + b; }
-static inline ap_scalar_t ap_sub(ap_scalar_t a, ap_scalar_t b) { return a - b; }
-static inline ap_scalar_t ap_mul(ap_scalar_t a, ap_scalar_t b) { return a * b; }
-static inline ap_scalar_t ap_div(ap_scalar_t a, ap_scalar_t b) { return a / b; }
-static inline ap_scalar_t ap_neg(ap_scalar_t a) { return -a; }
 static inline ap_scalar_t ap_abs(ap_scalar_t a) { return fabs(a); }
-static inline ap_scalar_t ap_sin(ap_scalar_t a) { return ap_math_sin(a); }
-static inline ap_scalar_t ap_cos(ap_scalar_t a) { return ap_math_cos(a); }
-static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
-static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
-static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
-static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
 static inline bool ap_apart(ap_scalar_t a, ap_scalar_t b, ap_scalar_t m) { return m < fabs(a - b); }
 static inline ap_integ_t ap_integ_zero(void) { return 0.0; }
 static inline ap_integ_t ap_integ_from(ap_scalar_t x) { return x; }
@@ -94,18 +83,7 @@ typedef struct {
 #define AP_C(x) ((float)(x))
 #define AP_INTEG_C(x) {(float)(x), (float)((x) - (double)(float)(x))}
 
-static inline ap_scalar_t ap_add(ap_scalar_t a, ap_scalar_t b) { return a + b; }
-static inline ap_scalar_t ap_sub(ap_scalar_t a, ap_scalar_t b) { return a - b; }
-static inline ap_scalar_t ap_mul(ap_scalar_t a, ap_scalar_t b) { return a * b; }
-static inline ap_scalar_t ap_div(ap_scalar_t a, ap_scalar_t b) { return a / b; }
-static inline ap_scalar_t ap_neg(ap_scalar_t a) { return -a; }
 static inline ap_scalar_t ap_abs(ap_scalar_t a) { return fabsf(a); }
-static inline ap_scalar_t ap_sin(ap_scalar_t a) { return ap_math_sin(a); }
-static inline ap_scalar_t ap_cos(ap_scalar_t a) { return ap_math_cos(a); }
-static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
-static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
-static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
-static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
 static inline bool ap_apart(ap_scalar_t a, ap_scalar_t b, ap_scalar_t m)
 {
     return m < fabsf(a - b);
@@ -208,6 +186,21 @@ static inline ap_scalar_t ap_integ_div(ap_integ_t a, ap_scalar_t b) { return ap_
 
 #else
 #error "define exactly one of AP_SCALAR_DOUBLE, AP_SCALAR_FLOAT, AP_SCALAR_FIXED"
+#endif
+
+#if !defined(AP_SCALAR_FIXED)
+/* double and float alike: the IEEE operators and the deterministic math of ap_math.c */
+static inline ap_scalar_t ap_add(ap_scalar_t a, ap_scalar_t b) { return a + b; }
+static inline ap_scalar_t ap_sub(ap_scalar_t a, ap_scalar_t b) { return a - b; }
+static inline ap_scalar_t ap_mul(ap_scalar_t a, ap_scalar_t b) { return a * b; }
+static inline ap_scalar_t ap_div(ap_scalar_t a, ap_scalar_t b) { return a / b; }
+static inline ap_scalar_t ap_neg(ap_scalar_t a) { return -a; }
+static inline ap_scalar_t ap_sin(ap_scalar_t a) { return ap_math_sin(a); }
+static inline ap_scalar_t ap_cos(ap_scalar_t a) { return ap_math_cos(a); }
+static inline ap_scalar_t ap_tanh(ap_scalar_t a) { return ap_math_tanh(a); }
+static inline ap_scalar_t ap_fmod(ap_scalar_t a, ap_scalar_t m) { return ap_math_fmod(a, m); }
+static inline bool ap_is_finite(ap_scalar_t a) { return isfinite(a) != 0; }
+static inline bool ap_lt(ap_scalar_t a, ap_scalar_t b) { return a < b; }
 #endif
 
 #endif /* AP_SCALAR_H */
