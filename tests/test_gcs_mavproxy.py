@@ -170,3 +170,34 @@ def test_mavproxy_fetches_sets_names_modes_and_arms(mavproxy, tmp_path):
     assert np.array_equal(flown, baseline(seconds, cfg=cfg))  # the set gain, bit for bit
     assert not np.array_equal(flown, baseline(seconds))
     assert "mu2 = 2.0" in (tmp_path / "gcs_params.toml").read_text()
+
+
+def test_mavproxy_shows_a_failsafe_as_a_mode_change(mavproxy, tmp_path):
+    """A depth sensor that jumps in flight (80 m more from 1 s on, beyond what the vehicle can
+    move in a tick): the autopilot's plausibility failsafe reaches MAVProxy as the mode
+    SURFACE."""
+    (port,) = free_udp_ports(1)
+    sim = Sim([f"udpout:127.0.0.1:{port}"], 4.0, GcsConfig(arm_at_start=False),
+              tick_s=0.002, start_when_armed=True)
+    step = sim.vehicle.step_values
+
+    def corrupted(t_s, state, *args, **kwargs):
+        state = list(state)
+        if t_s >= 1.0:
+            state[2] += 80.0  # z, the depth sensor's state
+        return step(t_s, state, *args, **kwargs)
+
+    sim.vehicle.step_values = corrupted
+    sim.start()
+    con = Console(mavproxy, port, tmp_path / "home")
+    try:
+        con.expect("Detected vehicle 1:1")
+        con.expect("Mode AUTO")
+        con.send("arm throttle")
+        con.expect("COMPONENT_ARM_DISARM: ACCEPTED")
+        con.expect("Mode SURFACE", timeout=30.0)
+    finally:
+        con.close()
+        sim.stop()
+    assert sim.error is None
+    assert sim.vehicle.failsafe_cause.name == "SENSOR_IMPLAUSIBLE"
