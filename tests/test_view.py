@@ -210,7 +210,7 @@ def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
     if browser is None:
         pytest.skip("chromium absent (apt-get install chromium)")
     _, url = web
-    wait_s = 25.0
+    wait = {"s": 25.0}  # a second try waits longer: the viewer loads slowly on a busy machine
 
     class Page(http.server.BaseHTTPRequestHandler):
         def log_message(self, *a):
@@ -218,7 +218,7 @@ def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
 
         def do_GET(self):
             if self.path == "/hold":
-                time.sleep(wait_s)
+                time.sleep(wait["s"])
                 body, kind = b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", "image/gif"
             else:
                 body = (f'<html><body style="margin:0"><iframe src="{url}" style="border:0;'
@@ -232,16 +232,19 @@ def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
 
     srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
     threading.Thread(target=srv.serve_forever, daemon=True).start()
-    shot = tmp_path / "shot.png"
     try:
-        subprocess.run([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                        "--enable-unsafe-swiftshader", f"--screenshot={shot}",
-                        "--window-size=1280,800", f"--user-data-dir={tmp_path / 'chrome'}",
-                        f"http://127.0.0.1:{srv.server_address[1]}/"],
-                       capture_output=True, timeout=300)
+        for wait["s"] in (25.0, 75.0):
+            shot = tmp_path / f"shot-{wait['s']:.0f}.png"
+            subprocess.run([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                            "--enable-unsafe-swiftshader", f"--screenshot={shot}",
+                            "--window-size=1280,800", f"--user-data-dir={tmp_path / 'chrome'}",
+                            f"http://127.0.0.1:{srv.server_address[1]}/"],
+                           capture_output=True, timeout=300)
+            img = np.asarray(Image.open(shot).convert("L"), dtype=float)
+            if img.std() > 12.0:
+                break
     finally:
         srv.shutdown()
-    img = np.asarray(Image.open(shot).convert("L"), dtype=float)
     # the loaded viewer: panels and text, not the blank or "Loading" page
     assert img.std() > 12.0, img.std()  # measured: blank 1.1, loading 6.1, loaded 20.8
     assert len(np.unique(img)) > 16
