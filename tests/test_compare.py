@@ -120,13 +120,16 @@ def test_missing_markers_are_named(tmp_path):
 
 def test_an_aborted_run_loses():
     """conclusions() reads each run's completed flag: a run that aborts loses, whatever its
-    IAE until the abort. The far-mode setting mu_t = (0.7, 1.0) at 2.5 m/s pitches to -89 deg
-    and aborts at 5.4 s with a quarter of the cascade's IAE."""
+    IAE until the abort. The far-mode setting mu_t = (0.7, 1.0) at 2.5 m/s used to pitch to
+    -89 deg and abort at 5.4 s with a quarter of the cascade's IAE (those figures are the
+    aborted run below); since the envelope failsafe (FS_PITCH_MAX, issue 14) it no longer
+    reaches the model's limit: it completes, surfacing, and loses on its IAE."""
     far = compare.Case("switched, u0 = 2.5", "switched", 2.5, 0.0, {"mu1_t": 0.7, "mu2_t": 1.0})
     (run,) = compare._run_cases("depth", [far], 30.0, 120.0)
-    m = run["metrics"]
-    assert not m["completed"] and m["aborted_at_s"] == pytest.approx(5.44, abs=0.02)
-    assert np.degrees(run["trajectory"].state[:, 4].min()) < -88.0
+    flown = run["metrics"]
+    assert flown["completed"] and np.degrees(run["trajectory"].state[:, 4].min()) > -88.0
+    assert flown["iae"] > 600  # worse than the cascade's 577 on its own IAE
+    m = dict(flown, completed=False, aborted_at_s=5.44, iae=152.0)  # the run as it aborted
     r57, r66 = _metrics(non=500, lin=600, sch=550, sims=400, cas=500, rob=100)
     assert m["iae"] < 600
     r57[1] = {"metrics": m}
