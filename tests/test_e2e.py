@@ -410,10 +410,11 @@ def test_mavlink_faults_hit_only_the_message_they_name(smoke, tmp_path):
                         "inproc")["trajectory_sha256"]
     for fault, same in (("drop:ap_status", True), ("drop:fin_feedback", False)):
         out = tmp_path / fault.split(":")[1]
-        # a lockstep timeout ten times the default: a retransmit then means a missing answer,
-        # not a busy machine that held a process up for half a second
+        # the first re-ask and the lockstep timeout at 5 s (defaults 3 ms and 0.5 s): a
+        # retransmit then means a missing answer, not a busy machine that held a process up
         _, s, crashed = run_processes(sc, "mavlink", "lockstep", out, progress=False,
-                                      faults=[fault], extra_plant=["--lockstep-timeout-s", "5"])
+                                      faults=[fault], extra_plant=["--lockstep-timeout-s", "5",
+                                                                   "--lockstep-retry-s", "5"])
         assert not crashed
         pj = json.loads((out / "plant.json").read_text())
         aj = json.loads((out / "autopilot.json").read_text())
