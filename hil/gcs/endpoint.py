@@ -8,8 +8,11 @@ answers on the socket's own port; ``udpin:HOST:PORT`` listens, and answers every
 sent to it (several scripts on one port). HOST is 127.0.0.1 by default (``--gcs-port PORT`` is
 ``--gcs udpout:127.0.0.1:PORT``), and a udpout socket is bound to 127.0.0.1 before it sends.
 **The HOST of ``--gcs`` is the one place a user may widen the link** (a ground station on
-another machine: ``udpout:192.168.2.1:14550``, or ``udpin:0.0.0.0:14550``): the vehicle then
-takes commands from that network, and the GCS link has no signing yet.
+another machine: ``udpout:192.168.2.1:14550``, or ``udpin:192.168.2.2:14550`` on one named
+interface address): the vehicle then takes commands from that network (sign the link:
+``--gcs-key``). The wildcard address (0.0.0.0, ::, an empty host) is refused: a socket of this
+project never listens on every interface, and a udpout socket binds the one local address its
+route to HOST leaves from before it sends.
 
 Per tick: :meth:`GcsEndpoint.poll` reads what arrived (at most ``max_datagrams`` per socket and
 ``budget_s`` of reading per call, so that a flood costs bounded time per tick: the rest waits
@@ -32,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import socket
 import struct
 import time
 from collections import Counter
@@ -49,6 +53,7 @@ __all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_
 
 DEFAULT_URL = "udpout:127.0.0.1:14550"
 LOOPBACK = ("127.0.0.1", "localhost")
+WILDCARD = ("0.0.0.0", "::", "*", "[::]")
 
 
 def parse_url(url: str) -> tuple[str, str, int]:
@@ -59,7 +64,18 @@ def parse_url(url: str) -> tuple[str, str, int]:
     if kind not in ("udpout", "udpin") or not host or not port.isdigit() \
             or not 0 < int(port) < 65536:
         raise ValueError(f"--gcs {url!r}: expected udpout:HOST:PORT or udpin:HOST:PORT")
+    if host in WILDCARD:
+        raise ValueError(f"--gcs {url!r}: the wildcard address listens on every interface; "
+                         "name one local address (127.0.0.1 by default)")
     return kind, host, int(port)
+
+
+def _source_address(host: str, port: int) -> str:
+    """The local address a datagram to (host, port) leaves from (a connected UDP socket sends
+    nothing; the kernel only picks the route)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.connect((host, port))
+        return probe.getsockname()[0]
 
 
 class GcsEndpoint:
@@ -109,8 +125,8 @@ class GcsEndpoint:
         s = self.session
         conn = mavutil.mavlink_connection(f"{kind}:{host}:{port}", source_system=s.sysid,
                                           source_component=1, input=kind == "udpin")
-        if kind == "udpout":  # bind before the first send (an unbound send binds 0.0.0.0)
-            conn.port.bind(("127.0.0.1" if host in LOOPBACK else "", 0))
+        if kind == "udpout":  # bind before the first send (an unbound send binds the wildcard)
+            conn.port.bind(("127.0.0.1" if host in LOOPBACK else _source_address(host, port), 0))
         mav = mavlink.MAVLink(conn, s.sysid, 1)
         mav.robust_parsing = True
         conn.mav = mav

@@ -74,10 +74,13 @@ class CanTransport(Transport):
                                            if v is not None})
         iface = cfg.get("interface")
         if iface == "udp_multicast":  # only in a private netns, and with hop_limit = 0
+            if options.get("hop_limit", 0) != 0:
+                raise TransportError(f"udp_multicast hop_limit={options['hop_limit']!r}: only 0 "
+                                     "(never routed off this host)")
             if not multicast_allowed():
                 raise TransportError("udp_multicast outside a private netns would leave the "
                                      "host: run it through hil.transports.netns")
-            options.setdefault("hop_limit", 0)  # never routed off this host
+            options["hop_limit"] = 0
             options.setdefault("fd", False)
         try:
             self.bus = can.Bus(interface=iface, channel=cfg.get("channel"), **options)
