@@ -220,8 +220,8 @@ class MissionServer:
                 try:
                     if not is_waypoint_mission(items):
                         v.set_mission(schedule_from_items(items), items)
-                    elif not (v.python or getattr(type(v.ap), "takes_set_points", False)):
-                        raise MissionError("waypoints: no set point input (PIL)")
+                    elif not v.takes_set_points:
+                        raise MissionError("waypoints: no set point input")
                     else:
                         v.set_waypoints(waypoints_from_items(items, v.gcs), items)
                 except MissionError as exc:

@@ -88,6 +88,12 @@ class GcsSession:
         clean = "".join(c if 32 <= ord(c) < 127 else "?" for c in text)[:50]
         return self.mav.statustext_encode(severity, clean.encode("ascii"))
 
+    def _failsafe_text(self, text: str, report: bool = True):
+        """A CRITICAL STATUSTEXT to every GCS, on the run's timeline too (``report``: at the
+        step it reports on, else at the step it acts on: autopilot.gcs.vehicle)."""
+        self.vehicle.report("statustext", report, text=text, severity="CRITICAL")
+        return self.text(text, M.MAV_SEVERITY_CRITICAL)
+
     def heartbeat(self, finished: bool = False):
         v = self.vehicle
         return heartbeat(v.shown_mode, v.armed and not finished,
@@ -219,8 +225,8 @@ class GcsSession:
             return False, f"mode {NAMES.get(custom, custom)} not supported"
         if v.mode == ApMode.FAILSAFE and mode is not FlightMode.SURFACE:
             return False, f"failsafe {v.failsafe_cause.name}: mode locked"
-        if mode is FlightMode.ALT_HOLD and not v.python:
-            return False, "ALT_HOLD needs the Python controllers"
+        if mode is FlightMode.ALT_HOLD and not v.takes_set_points:
+            return False, "ALT_HOLD: no set point input"
         if mode in _GCS_DRIVEN:
             self.last_manual = now_s
             if self.last_gcs_heartbeat is None:
@@ -305,7 +311,7 @@ class GcsSession:
         if v.armed and v.flight_mode is FlightMode.MANUAL and self.last_manual is not None \
                 and now_s - self.last_manual > g.pilot_timeout_s:
             v.set_mode(FlightMode.SURFACE, "pilot input lost")
-            out.append(self.text("Failsafe: pilot input lost", M.MAV_SEVERITY_CRITICAL))
+            out.append(self._failsafe_text("Failsafe: pilot input lost", report=False))
         if g.gcs_loss_s > 0 and v.armed and v.flight_mode in _GCS_DRIVEN \
                 and self.last_gcs_heartbeat is not None \
                 and now_s - self.last_gcs_heartbeat > g.gcs_loss_s:
@@ -313,16 +319,18 @@ class GcsSession:
                 v.arm(False)
             else:
                 v.set_mode(FlightMode.SURFACE, "gcs lost")
-            out.append(self.text(f"Failsafe: GCS lost, {g.gcs_loss_action}",
-                                 M.MAV_SEVERITY_CRITICAL))
-        out += self.missions.poll(now_s) + self.missions.reached(v)
+            out.append(self._failsafe_text(f"Failsafe: GCS lost, {g.gcs_loss_action}",
+                                           report=False))
+        reached = self.missions.reached(v)
+        for m in reached:
+            v.report("mission item reached", seq=int(m.seq))
+        out += self.missions.poll(now_s) + reached
         self.params.flush(now_s)
         shown = (v.shown_mode, v.armed, v.failsafe_cause, v.mode)
         if shown != self._shown:
             if v.mode == ApMode.FAILSAFE and (self._shown is None or self._shown[2] !=
                                               v.failsafe_cause):
-                out.append(self.text(f"Failsafe: {v.failsafe_cause.name}",
-                                     M.MAV_SEVERITY_CRITICAL))
+                out.append(self._failsafe_text(f"Failsafe: {v.failsafe_cause.name}"))
             elif v.mode != ApMode.INIT:
                 out.append(self.text(f"{v.shown_mode.name} {'armed' if v.armed else 'disarmed'}"
                                      f", autopilot {ApMode(v.mode).name}"))

@@ -10,15 +10,25 @@ the process shell and :class:`autopilot.pilot.Pilot` drive it unchanged. What it
 * AUTO: the autopilot on its schedule at mission time ``t - t_start`` (``t_start`` = 0 when
   armed at the first tick, as every run without a ground station: bit for bit the same);
   MISSION_START, or arming in AUTO before the mission ran, starts the mission clock at the
-  next tick; a waypoint mission (:mod:`autopilot.gcs.waypoints`, Python controllers) sets the
-  schedule each tick from the line-of-sight guidance, its legs being the "segments";
+  next tick; a waypoint mission (:mod:`autopilot.gcs.waypoints`) sets the schedule each tick
+  from the line-of-sight guidance, its legs being the "segments";
 * ALT_HOLD: the autopilot on a one-segment schedule holding the depth and heading of mode
-  entry at the current speed reference (Python controllers only);
+  entry at the current speed reference;
 * MANUAL: x (-1000..1000) * MAN_THR_MAX thrust, r * MAN_FIN_MAX rudder, z (0..1000, 500
   neutral) stern plane, roll moment zero;
 * SURFACE (abort, GCS or pilot-input loss, and the autopilot's own failsafe on stale or
   invalid sensors, which shows as SURFACE): FS_SURF_THR thrust, FS_SURF_PITCH stern plane,
   roll moment and rudder zero; the defaults (0 N, 0 deg) are the autopilot's safe setting.
+
+Waypoints and ALT_HOLD need an autopilot that takes a set point per tick
+(:attr:`Vehicle.takes_set_points`): the Python controllers (their schedule is replaced), the C
+builds (``ap_set_reference``) and the PIL target (its SET_REFERENCE frame).
+
+Events (``events``: arming, modes, missions, parameter sets, mission items reached, failsafe
+texts) carry the tick and sim time of the run's timeline: a command at the tick of the first
+step it acts on (a command between steps k - 1 and k: tick k; :meth:`Vehicle.at_tick` names
+it, else the next step does), a report (an item reached, a failsafe) at the tick of the step
+that it reports on. A command after the last step is at the tick after it, ``"flown": False``.
 
 A parameter set is applied at the start of the next step: with the same controllers, their
 gains are re-designed from the new specs and their states kept (the Python controllers); a
@@ -110,6 +120,9 @@ class Vehicle:
             self.mission_items, self.segment_seq = [self.home], []
         self.has_mission = True
         self.waypoints: WaypointFlight | None = None
+        self.last_tick: int | None = None  # the timeline tick of the last step
+        self._next: tuple[int, float] | None = None  # (tick, t_s) of the next step
+        self._unplaced: list[dict] = []  # command events waiting for the next step's tick
 
     # --- the autopilot's surface -----------------------------------------------------------
     def __getattr__(self, name: str):  # telemetry, config, schedule, nan_count, rate_hz, ...
@@ -137,6 +150,11 @@ class Vehicle:
         return isinstance(self.ap, Autopilot)
 
     @property
+    def takes_set_points(self) -> bool:
+        """The autopilot flies a one-segment schedule set per tick (module docstring)."""
+        return self.python or bool(getattr(type(self.ap), "takes_set_points", False))
+
+    @property
     def shown_mode(self) -> FlightMode:
         """The mode a ground station is shown: SURFACE in the autopilot's failsafe."""
         return FlightMode.SURFACE if self.ap.mode == Mode.FAILSAFE else self.flight_mode
@@ -146,8 +164,48 @@ class Vehicle:
         return 0.0 if t is None else t - self.mission_t0
 
     # --- commands (the session checks and answers them) ------------------------------------
-    def _event(self, event: str, **kw) -> None:
-        self.events.append({"t_s": self.last_t or 0.0, "event": event, **kw})
+    def at_tick(self, tick: int, t_s: float) -> None:
+        """The next step is ``tick`` at ``t_s`` (the run's timeline; module docstring)."""
+        self._next = (int(tick), float(t_s))
+
+    def _event(self, event: str, report: bool = False, **kw) -> None:
+        """An event on the run's timeline (module docstring); ``report``: of the last step."""
+        ev = {"tick": None, "t_s": None, "event": event, **kw}
+        if report:
+            ev["tick"], ev["t_s"] = self.last_tick or 0, self.last_t or 0.0
+        elif self._next is not None:
+            ev["tick"], ev["t_s"] = self._next
+        else:
+            self._unplaced.append(ev)
+        self.events.append(ev)
+
+    def report(self, event: str, of_last_step: bool = True, **kw) -> None:
+        """An event of the session (an item reached, a failsafe text) on the timeline: of the
+        last step, or (``of_last_step`` False) acting on the next."""
+        self._event(event, report=of_last_step, **kw)
+
+    def _place(self, t_s: float) -> int:
+        """This step's tick (the caller's, or from the rate); the waiting events placed."""
+        nxt = self._next
+        if nxt is not None and nxt[1] == t_s:
+            tick = nxt[0]
+        else:
+            tick = int(round(t_s * self.ap.rate_hz))
+        self._next = (tick, t_s)  # during the step (step_values clears it)
+        for ev in self._unplaced:
+            ev["tick"], ev["t_s"] = tick, t_s
+        self._unplaced = []
+        self.last_tick = tick
+        return tick
+
+    def close_events(self) -> list[dict]:
+        """The events, those no step acted on at the tick after the last (``flown`` False)."""
+        tick = 0 if self.last_tick is None else self.last_tick + 1
+        t = 0.0 if self.last_t is None else self.last_t + 1.0 / self.ap.rate_hz
+        for ev in self._unplaced:
+            ev.update(tick=tick, t_s=t, flown=False)
+        self._unplaced = []
+        return self.events
 
     def arm(self, armed: bool) -> None:
         if armed and not self.armed and self.flight_mode is FlightMode.AUTO \
@@ -162,9 +220,9 @@ class Vehicle:
         self._event("mission start")
 
     def set_mode(self, mode: FlightMode, reason: str = "") -> None:
-        if mode is FlightMode.ALT_HOLD and self.python:
+        if mode is FlightMode.ALT_HOLD and self.takes_set_points:
             self._hold_here()
-        elif self.flight_mode is FlightMode.ALT_HOLD and self.python:
+        elif self.flight_mode is FlightMode.ALT_HOLD and self.takes_set_points:
             self.ap.schedule = self._mission
         if mode is FlightMode.SURFACE:
             self.surface_reason = reason
@@ -200,13 +258,16 @@ class Vehicle:
         self.has_mission = True
         self.waypoints = None
         if not self.python:
+            hold = self.ap.schedule
             self.ap = self.rebuild(self.ap.config, schedule)
+            if self.flight_mode is FlightMode.ALT_HOLD and self.takes_set_points:
+                self.ap.schedule = hold  # the hold goes on over the new build
         elif self.flight_mode is not FlightMode.ALT_HOLD:
             self.ap.schedule = schedule
         self._event("mission uploaded", segments=len(schedule.segments))
 
     def set_waypoints(self, mission: WaypointMission, items: list) -> None:
-        """An uploaded waypoint mission (Python controllers): flown from the next tick in AUTO,
+        """An uploaded waypoint mission (a set point per tick): flown from the next tick in AUTO,
         the first leg from where the vehicle is when it starts."""
         flight = WaypointFlight(mission, self.gcs)
         st = self.last_state
@@ -262,11 +323,12 @@ class Vehicle:
         elif self.rebuild is not None:
             hold = self.ap.schedule
             self.ap = self.rebuild(cfg, self._mission)
-            if self.python:
+            if self.takes_set_points:
                 self.ap.schedule = hold
         self._event("parameters applied")
 
     def step_values(self, t_s: float, st: list[float], measured=None):
+        self._place(t_s)  # the step's tick first: "parameters applied" is at it
         if self.pending is not None and (self._applied_t is None or t_s < self._applied_t or
                                          t_s - self._applied_t >= APPLY_INTERVAL_S - 1e-9):
             self._applied_t = t_s
@@ -295,6 +357,7 @@ class Vehicle:
         else:  # SURFACE
             out = self._surfacing()
         self.last_gamma = out
+        self._next = None  # a command after this step acts on the next one
         return out
 
     def _surfacing(self) -> tuple[float, float, float, float]:

@@ -197,14 +197,20 @@ class GcsEndpoint:
         self.counts["arm_waits"] += 1
         return v.armed
 
+    def at_tick(self, tick: int, t_s: float) -> None:
+        """The next control step is the run's ``tick`` at sim time ``t_s``: what the link
+        does before it is on the timeline at that tick (:class:`autopilot.gcs.Vehicle`)."""
+        self.session.vehicle.at_tick(tick, t_s)
+
     def close(self, events: list | None = None, final: bool = True) -> None:
         """The final heartbeat and text to every GCS, then the sockets; the vehicle's events
-        (arming, modes, parameter sets) appended to ``events``."""
+        (arming, modes, missions, parameter sets, items reached, failsafe texts, each with
+        its tick) appended to ``events`` (the run's timeline puts each at its tick)."""
         if final:
             for out in self.session.final():
                 self._send(self.conns, out)
         if events is not None:
-            events.extend(self.session.vehicle.events)
+            events.extend(self.session.vehicle.close_events())
         for c in self.conns:
             c.close()
         self.conns = []
