@@ -223,19 +223,30 @@ class Timeline:
                recording=self.rec)
 
     def blueprint(self) -> None:
-        """The layout (:func:`thesis_blueprint`) and the series' colours and names."""
+        """The layout (:func:`thesis_blueprint`) and the colours and names of the series this
+        process sent."""
+        self.styles()
+        self.send_blueprint()
+
+    def styles(self, paths=None) -> None:
+        """Colours and names (:data:`COLOURS`) of ``paths`` (default: the series sent; each
+        process styles its own; a live run styles them all before its loop, hil.live)."""
         if not self.enabled:
             return
         rr = self.rr
         for path, rgb in COLOURS.items():
-            if path not in self._sent:  # each process styles its own series
+            if path not in (self._sent if paths is None else paths):
                 continue
             name = path.rsplit("/", 1)[1]
             kind = "command" if "/cmd/" in path else "reference" if "/ref/" in path else \
                 "delivered" if "/actuators/" in path else "state"
             rr.log(path, rr.SeriesLines(colors=[rgb], names=[f"{name} ({kind})"]), static=True,
                    recording=self.rec)
-        rr.send_blueprint(thesis_blueprint(), recording=self.rec)
+
+    def send_blueprint(self) -> None:
+        """The layout, :func:`thesis_blueprint`."""
+        if self.enabled:
+            self.rr.send_blueprint(thesis_blueprint(), recording=self.rec)
 
     def close(self) -> None:
         if self.enabled:
@@ -249,9 +260,10 @@ class Timeline:
 def thesis_blueprint():
     """The viewer layout of the thesis's figures: one panel each for Figs 7.2-7.5 (time series,
     units in the panel names and the paths, depth drawn as -z so deeper is lower), Fig 7.6 in
-    3D (path and the hull box posed every tick), then fins and thrust (command vs delivered),
-    bus counters, compute and wait times, and events. The time panel opens on ``sim_time`` and
-    every series shows the whole mission (not the last seconds)."""
+    3D (path and the hull box posed every tick), the depth law's mode and sigma, then fins and
+    thrust (command vs delivered), bus counters, compute and wait times, and events. The time
+    panel opens on ``sim_time`` and every series shows the whole mission (not the last
+    seconds)."""
     import rerun.blueprint as rrb
 
     whole = rrb.VisibleTimeRange("sim_time", start=rrb.TimeRangeBoundary.infinite(),
@@ -272,6 +284,7 @@ def thesis_blueprint():
                 ts("Fig 7.5 depth: -z (m, up; deeper is lower)", "/plant/state/minus_z_m",
                    "/autopilot/ref/minus_depth_m"),
                 ts("Fig 7.5 pitch theta (deg)", "/plant/state/theta_deg"),
+                ts("depth law: mode and sigma", "/autopilot/depth_mode", "/autopilot/sigma"),
             ),
             rrb.Vertical(
                 rrb.Spatial3DView(name="Fig 7.6 path and vehicle (m, NED)", origin="/world",

@@ -1,11 +1,15 @@
 """``hil run ... --view`` streams live (issue 12 item 4): the processes' timelines reach a
 viewer's gRPC proxy while the run goes, real time included. The viewer here is rerun's own
 CLI (``rerun --port P --save FILE``: an SDK server that writes what arrives), and the test
-watches that file grow while the plant's loop still runs."""
+watches that file grow while the plant's loop still runs, and copies it as it grows: a copy
+taken well before the loop's end already holds the autopilot's entities (hil.live), and a
+later copy more of them."""
 
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import socket
 import subprocess
 import threading
@@ -19,6 +23,21 @@ from hil.orchestrate import run_processes
 from hil.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+CHUNK = re.compile(r"with (\d+) rows .*? - (/\S*) - data columns: \[([^\]]*)\]")
+ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def _rows(exe: str, path: Path) -> tuple[dict[str, int], str]:
+    """Rows of scalars per entity of an .rrd (a copy of one being written: ``rerun rrd print``
+    reads the whole frames of a cut file); styles and other static rows not counted."""
+    r = subprocess.run([exe, "rrd", "print", str(path)], capture_output=True, text=True,
+                       timeout=300)
+    out = ANSI.sub("", r.stdout + r.stderr)
+    rows: dict[str, int] = {}
+    for m in CHUNK.finditer(out):
+        if "Scalars:scalars" in m.group(3):
+            rows[m.group(2)] = rows.get(m.group(2), 0) + int(m.group(1))
+    return rows, out
 
 
 def _free_port() -> int:
@@ -46,11 +65,17 @@ def test_a_realtime_run_streams_to_the_viewer_while_it_goes(tmp_path):
                             str(live)], stdout=log, stderr=subprocess.STDOUT,
                            start_new_session=True)  # the wrapper and its binary: one group
     samples: list[tuple[float, int]] = []
+    copies: list[tuple[float, Path]] = []  # (wall time, a copy of the live file then)
     stop = threading.Event()
 
     def sample():
         while not stop.is_set():
             samples.append((time.time(), live.stat().st_size if live.exists() else 0))
+            if live.exists() and len(samples) % 4 == 0:
+                copy = tmp_path / f"copy-{len(copies):03d}.rrd"
+                t = time.time()
+                shutil.copyfile(live, copy)
+                copies.append((t, copy))
             time.sleep(0.1)
 
     try:
@@ -79,6 +104,21 @@ def test_a_realtime_run_streams_to_the_viewer_while_it_goes(tmp_path):
     printed = subprocess.run([exe, "rrd", "print", str(live)], capture_output=True, text=True,
                              timeout=300)
     assert "/plant/state/z" in printed.stdout + printed.stderr
+    # the autopilot streams too (hil.live): its references, commands, depth law and loop
+    # times are at the viewer well before the loop ends, and more of them later
+    early = [c for t, c in copies if t < loop_end - 2.5]
+    late = [c for t, c in copies if t < loop_end - 0.5]
+    assert early and late[-1] != early[-1], (copies, loop_end)
+    rows_early, out = _rows(exe, early[-1])
+    rows_late, _ = _rows(exe, late[-1])
+    ap = ("/autopilot/cmd/x_prop_n", "/autopilot/cmd/delta_s_deg", "/autopilot/ref/depth_m",
+          "/autopilot/ref/psi_deg", "/autopilot/sigma", "/autopilot/depth_mode",
+          "/autopilot/loop/jitter_us", "/autopilot/bus/frames_received")
+    for p in ap:
+        assert rows_early.get(p, 0) > 0, (p, sorted(rows_early))
+        assert rows_late.get(p, 0) > rows_early[p], p
+    # the layout went before the loop: the live viewer opens on it
+    assert "Blueprint" in out
 
 
 def test_view_refused_in_process_and_for_a_bad_url(tmp_path, capsys):

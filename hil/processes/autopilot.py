@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import logging
 import math
 import sys
@@ -47,6 +46,8 @@ from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_autopilot_config, load_scenario_doc, scenario_duration_s
 from hil.gcs import add_gcs_arguments, open_gcs
+from hil.live import LiveFeed
+from hil.live import start as live_start
 from hil.processes.common import (
     add_link_args,
     add_loop_args,
@@ -156,6 +157,9 @@ class AutopilotProcess:
         self.timeline = Timeline(args.run_id, self.out / "autopilot.rrd", not args.no_rerun)
         self.rec = StepRecords(self.n + 1)
         self.rt_info: dict | None = None
+        #: hil run --view: the timeline streamed while the run goes (hil.live), else None
+        self.live = LiveFeed(self.timeline, self._flush_timeline, self.pilot.events)
+        self._live_step = self.live.step if self.live.enabled else None
 
     @property
     def count(self) -> int:
@@ -193,6 +197,8 @@ class AutopilotProcess:
         self.rec.add(k, t_s, state, gamma, self.ap.telemetry, jitter,
                      time.perf_counter() - c0 if timed else math.nan, self.transport.received,
                      sum(self.node.invalid.values()))
+        if self._live_step is not None:  # hil run --view: every 0.5 s the new rows (hil.live)
+            self._live_step()
 
     def _restart(self) -> None:
         """The plant started again: the old run's records go out before they are overwritten
@@ -320,9 +326,8 @@ class AutopilotProcess:
             self.gcs.close(self.pilot.events)
         rec = self.rec
         self._flush_timeline()
-        for ev in self.pilot.events:
-            self.timeline.event("/autopilot/events", int(ev.get("tick", 0)),
-                                float(ev.get("t_s", 0.0)), json.dumps(ev), "WARN")
+        self.live.send_events()  # those not streamed yet (all, without --view)
+        self.timeline.styles()  # command vs delivered in their colours (the plant: its own)
         self.timeline.close()
         records.write_arrays(self.out, records.AutopilotArrays(**rec.arrays(self.dt)))
         pilot = self.pilot
@@ -358,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_TRANSPORT
     if args.mode == "realtime":
         proc.timeline.wait_loaded()  # no loading thread beside the real-time loop
+    live_start(proc.timeline)  # hil run --view: layout and colours now, not in the loop
     if args.ready_file:  # on the bus: the plant (--start-after) publishes its first tick
         with contextlib.suppress(OSError):
             Path(args.ready_file).write_text("ready\n")
