@@ -38,7 +38,8 @@ server itself does not import python-can (a tenth of a second less at every run'
 
     canhub.py         this overview, the command line (``main``), the names re-exported
     canhub_wire.py    the record, pack/unpack, the addresses (shared with the client)
-    canhub_server.py  HubServer: the forwarding loop, its queues, bounds and time-outs
+    canhub_server.py  HubServer: the forwarding loop, its bounds and time-outs
+    canhub_queues.py  the per-client output queues and their fairness rules
 """
 
 from __future__ import annotations
