@@ -17,8 +17,8 @@ back as the shortest decimal float32 rounds to, so a schedule written by hand (T
 uploads and downloads bit for bit: the schedule flown from an uploaded mission is the
 scenario's. A mission with NAV_WAYPOINT items after the home is a waypoint mission instead
 (:mod:`autopilot.gcs.waypoints`: line-of-sight guidance; the C builds take its set point per
-tick through ``ap_set_reference``, an autopilot without ``takes_set_points`` (PIL) refuses it
-with a STATUSTEXT). Other items
+tick through ``ap_set_reference``, the PIL target through its SET_REFERENCE frame, an
+autopilot without ``takes_set_points`` refuses it with a STATUSTEXT). Other items
 (return-to-launch, ...) are refused with MAV_MISSION_UNSUPPORTED.
 
 Transfers (:class:`MissionServer`): an upload (MISSION_COUNT, then MISSION_REQUEST_INT for each

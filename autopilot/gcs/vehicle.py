@@ -259,7 +259,7 @@ class Vehicle:
         self.waypoints = None
         if not self.python:
             hold = self.ap.schedule
-            self.ap = self.rebuild(self.ap.config, schedule)
+            self._rebuilt(self.ap.config, schedule)
             if self.flight_mode is FlightMode.ALT_HOLD and self.takes_set_points:
                 self.ap.schedule = hold  # the hold goes on over the new build
         elif self.flight_mode is not FlightMode.ALT_HOLD:
@@ -314,6 +314,14 @@ class Vehicle:
             self.gcs = gcs
 
     # --- one tick ----------------------------------------------------------------------------
+    def _rebuilt(self, cfg: AutopilotConfig, schedule: Schedule) -> None:
+        """A new autopilot of the same implementation; the old one closed if it holds a
+        resource (the PIL target's QEMU)."""
+        old, self.ap = self.ap, self.rebuild(cfg, schedule)
+        close = getattr(old, "close", None)
+        if callable(close):
+            close()
+
     def _apply_pending(self) -> None:
         cfg, self.pending = self.pending, None
         old = self.ap.config
@@ -322,7 +330,7 @@ class Vehicle:
             self.ap = redesign(self.ap, cfg)
         elif self.rebuild is not None:
             hold = self.ap.schedule
-            self.ap = self.rebuild(cfg, self._mission)
+            self._rebuilt(cfg, self._mission)
             if self.takes_set_points:
                 self.ap.schedule = hold
         self._event("parameters applied")

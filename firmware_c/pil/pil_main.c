@@ -8,7 +8,8 @@
  *   2. SysTick on the processor clock; under QEMU's -icount its count is a count of
  *      instructions: calibrated with a loop of known length (HELLO.cal_*)
  *   3. read SETUP and the ap_params_t bytes once; ap_params_check; write HELLO
- *   4. per INPUT frame: the command (STEP: ap_step timed by SysTick), then one OUTPUT record
+ *   4. per INPUT frame: the command (STEP: ap_step timed by SysTick; SET_REFERENCE: the set
+ *      point u_d, depth_d, psi_d in state[0..2]), then one OUTPUT record
  *   5. STOP: the last record, then exit 0; end of file, a bad frame or a fault: exit 1
  *
  * The loop owns time and I/O (STYLE.md habit 1), as target/main.c; the library is the same.
@@ -266,6 +267,13 @@ int main(void)
             ap_enter_failsafe(&state, frame_in.arg);
         } else if (frame_in.cmd == AP_PIL_CMD_CLEAR_FAILSAFE) {
             ap_clear_failsafe(&state);
+        } else if (frame_in.cmd == AP_PIL_CMD_SET_REFERENCE) {
+            if (!ap_set_reference(&state, frame_in.state[0], frame_in.state[1],
+                                  frame_in.state[2])) {
+                frame_out.status = AP_PIL_STATUS_BAD_COMMAND;
+            }
+        } else if (frame_in.cmd == AP_PIL_CMD_CLEAR_REFERENCE) {
+            ap_clear_reference(&state);
         } else if (frame_in.cmd == AP_PIL_CMD_STOP) {
             running = 0;
         } else {

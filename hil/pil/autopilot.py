@@ -5,6 +5,7 @@
     gamma = ap.step_values(t_s, state12, measured=None)         # one lockstep tick on QEMU
     ap.telemetry, ap.fins, ap.mode, ap.instructions             # from that tick's record
     ap.close()                                                  # also at GC and at exit
+    ap.schedule = Schedule((Segment(-1e9, 1e9, u, z, psi),))    # a set point: SET_REFERENCE
 
 The params are the ones CAutopilot designs and fills (hil.cbinding.fill_params, the host
 build of the same variant: its ``ap_params_t`` bytes are the target's, the layout checked equal
@@ -12,9 +13,16 @@ by tests/test_pil.py); the inputs are converted with the host build's ``ap_host_
 (float: round to nearest; fixed: Q16.16, non-finite -> AP_FIX_NAN), so the target sees exactly
 what the host build sees. The instructions of every ``ap_step`` go to a :class:`StepLog`
 (the run summary's ``target``).
+
+The schedule is the one in the params (fixed when built); as on :class:`CAutopilot`, a
+one-segment schedule assigned to ``ap.schedule`` is the set point of the next ticks (a
+SET_REFERENCE frame: the ground station's waypoint guidance and ALT_HOLD), the built schedule
+assigned back clears it (CLEAR_REFERENCE), any other raises ValueError.
 """
 
 from __future__ import annotations
+
+import math
 
 from autopilot import registry
 from autopilot.config import AutopilotConfig
@@ -34,12 +42,15 @@ _SAT_KEYS = ("surge", "roll", "depth", "heading")
 class PilAutopilot:
     """The PIL target, duck-typing :class:`autopilot.Autopilot` as the runners use it."""
 
+    takes_set_points = True  # a one-segment schedule per tick (SET_REFERENCE): waypoints
+
     def __init__(self, config: AutopilotConfig, schedule: Schedule,
                  variant: str = "pil-fixed", model: DesignModel | None = None,
                  image=None, machine: str = MACHINE) -> None:
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-        self.config, self.schedule, self.variant = config, schedule, variant
+        self.config, self.variant = config, variant
+        self._schedule = self._built = schedule
         self.target_variant = variant.removeprefix("pil-")
         self.model = model or load_design_model(config.design_model, config.design_speed_m_s)
         self.dt = 1.0 / config.rate_hz
@@ -75,6 +86,31 @@ class PilAutopilot:
     @property
     def rate_hz(self) -> float:
         return self.config.rate_hz
+
+    @property
+    def schedule(self) -> Schedule:
+        return self._schedule
+
+    @schedule.setter
+    def schedule(self, schedule: Schedule) -> None:
+        """The built schedule (CLEAR_REFERENCE) or a one-segment set point (SET_REFERENCE);
+        ValueError for another schedule or a set point not finite (module docstring)."""
+        if schedule == self._schedule:  # the target has it (a set point unchanged)
+            return
+        if schedule is self._built or schedule == self._built:
+            self._rec = self.target.command("CLEAR_REFERENCE")
+        elif len(schedule.segments) == 1:
+            seg, conv = schedule.segments[0], self._conv
+            sp = (seg.u_m_s, seg.depth_m, seg.heading_rad)
+            if not all(map(math.isfinite, sp)):
+                raise ValueError(f"set point not finite: {seg}")
+            self._rec = self.target.command("SET_REFERENCE",
+                                            state=[conv(float(v)) for v in sp] + [0] * 9)
+        else:
+            raise ValueError(f"the {self.variant} target flies the schedule it was built with "
+                             "or a one-segment set point, not another schedule of "
+                             f"{len(schedule.segments)} segments")
+        self._schedule = schedule
 
     def _field(self, name: str) -> int:
         return int(self._rec[name]) if self._rec is not None else int(self._init[name])

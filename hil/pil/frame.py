@@ -11,7 +11,8 @@ semihosting pipes (hil/pil/target.py; the image: firmware_c/pil/pil_main.c):
     host -> target  SETUP, then the ap_params_t bytes (hil.cbinding.fill_params; the
                     layout of ap_params_t is checked equal on both sides by the same test)
     target -> host  HELLO (sizes, FPSCR, the SysTick calibration, ap_params_check's status)
-    host -> target  INPUT (one command: STEP, RESET, FAILSAFE, CLEAR_FAILSAFE or STOP)
+    host -> target  INPUT (one command: STEP, RESET, FAILSAFE, CLEAR_FAILSAFE,
+                    SET_REFERENCE, CLEAR_REFERENCE or STOP)
     target -> host  OUTPUT (one record per INPUT; after STOP the image exits)
 
 Pure data: no I/O here.
@@ -27,7 +28,11 @@ VERSION = 1
 #: ap_scalar_t per variant: (the variant's code in SETUP/HELLO, the struct code of a scalar)
 VARIANTS = {"float": (1, "f"), "fixed": (2, "i")}
 #: INPUT.cmd
-COMMANDS = {"STEP": 1, "RESET": 2, "FAILSAFE": 3, "CLEAR_FAILSAFE": 4, "STOP": 5}
+#: SET_REFERENCE: ap_set_reference(state[0] = u_d, state[1] = depth_d, state[2] = psi_d), a
+#: value not finite answered BAD_COMMAND; CLEAR_REFERENCE: ap_clear_reference (the ground
+#: station's set point per tick: waypoints, ALT_HOLD; autopilot/gcs/vehicle.py)
+COMMANDS = {"STEP": 1, "RESET": 2, "FAILSAFE": 3, "CLEAR_FAILSAFE": 4, "STOP": 5,
+            "SET_REFERENCE": 6, "CLEAR_REFERENCE": 7}
 #: OUTPUT.status and HELLO.status (0: fine; HELLO also carries ap_params_check's code)
 STATUS = {"OK": 0, "BAD_COMMAND": 1, "BAD_SEQUENCE": 2, "BAD_SETUP": 3}
 #: OUTPUT.tm_flags: bit -> the telemetry's flag (ap_telemetry_t's bools)
