@@ -183,6 +183,7 @@ class AutopilotProcess:
     def _step(self, k: int, t_s: float, lockstep: bool, jitter: float = 0.0) -> None:
         if self.gcs is not None:  # commands and parameter sets take effect at this step
             fresh = not self.node.stale(t_s, self.args.sensor_timeout_s)
+            self.gcs.at_tick(k, t_s)  # what the link does now is on the timeline at tick k
             if lockstep and self.rec.count == 0:  # GCS_ARM_WAIT (hil/gcs/endpoint.py)
                 self.gcs.hold_for_arm(fresh)
             self.gcs.poll(time.monotonic(), fresh)
