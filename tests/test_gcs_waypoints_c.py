@@ -90,11 +90,12 @@ def test_the_c_autopilot_takes_its_built_schedule_or_one_set_point():
 
 
 def test_an_autopilot_without_set_point_input_refuses_a_waypoint_mission():
-    """The PIL target (and any autopilot without ``takes_set_points``) cannot take the
-    guidance's set point per tick: the upload is refused with a STATUSTEXT, not flown wrong."""
+    """An autopilot without ``takes_set_points`` cannot take the guidance's set point per
+    tick: the upload is refused with a STATUSTEXT, not flown wrong (the PIL target takes it:
+    tests/test_gcs_pil.py)."""
     sc = load_scenario(SCENARIO)
 
-    class Fixed:  # a C-like autopilot whose schedule is its own, as the PIL target's
+    class Fixed:  # an autopilot whose schedule is its own
         def __init__(self):
             self.inner = Autopilot(sc.autopilot, sc.schedule)
 

@@ -88,9 +88,9 @@ class GcsSession:
         clean = "".join(c if 32 <= ord(c) < 127 else "?" for c in text)[:50]
         return self.mav.statustext_encode(severity, clean.encode("ascii"))
 
-    def _failsafe_text(self, text: str, report: bool = True):
+    def _failsafe_text(self, text: str, report: bool):
         """A CRITICAL STATUSTEXT to every GCS, on the run's timeline too (``report``: at the
-        step it reports on, else at the step it acts on: autopilot.gcs.vehicle)."""
+        last step, which flew it; else at the next step, which will: autopilot.gcs.vehicle)."""
         self.vehicle.report("statustext", report, text=text, severity="CRITICAL")
         return self.text(text, M.MAV_SEVERITY_CRITICAL)
 
@@ -330,7 +330,8 @@ class GcsSession:
         if shown != self._shown:
             if v.mode == ApMode.FAILSAFE and (self._shown is None or self._shown[2] !=
                                               v.failsafe_cause):
-                out.append(self._failsafe_text(f"Failsafe: {v.failsafe_cause.name}"))
+                out.append(self._failsafe_text(f"Failsafe: {v.failsafe_cause.name}",
+                                               report=v.failsafe_stepped))
             elif v.mode != ApMode.INIT:
                 out.append(self.text(f"{v.shown_mode.name} {'armed' if v.armed else 'disarmed'}"
                                      f", autopilot {ApMode(v.mode).name}"))

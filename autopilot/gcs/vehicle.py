@@ -27,8 +27,10 @@ builds (``ap_set_reference``) and the PIL target (its SET_REFERENCE frame).
 Events (``events``: arming, modes, missions, parameter sets, mission items reached, failsafe
 texts) carry the tick and sim time of the run's timeline: a command at the tick of the first
 step it acts on (a command between steps k - 1 and k: tick k; :meth:`Vehicle.at_tick` names
-it, else the next step does), a report (an item reached, a failsafe) at the tick of the step
-that it reports on. A command after the last step is at the tick after it, ``"flown": False``.
+it, else the next step does), a report (an item reached) at the tick of the step that it
+reports on; the autopilot's failsafe at the tick of the first step that flew it (entered in a
+step: that step; between steps, as the pilot's sensor timeout: the next). A command after the
+last step is at the tick after it, ``"flown": False``.
 
 A parameter set is applied at the start of the next step: with the same controllers, their
 gains are re-designed from the new specs and their states kept (the Python controllers); a
@@ -123,6 +125,7 @@ class Vehicle:
         self.last_tick: int | None = None  # the timeline tick of the last step
         self._next: tuple[int, float] | None = None  # (tick, t_s) of the next step
         self._unplaced: list[dict] = []  # command events waiting for the next step's tick
+        self.failsafe_stepped = False  # the last step ended in the autopilot's failsafe
 
     # --- the autopilot's surface -----------------------------------------------------------
     def __getattr__(self, name: str):  # telemetry, config, schedule, nan_count, rate_hz, ...
@@ -365,6 +368,7 @@ class Vehicle:
         else:  # SURFACE
             out = self._surfacing()
         self.last_gamma = out
+        self.failsafe_stepped = self.ap.mode == Mode.FAILSAFE
         self._next = None  # a command after this step acts on the next one
         return out
 
