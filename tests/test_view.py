@@ -194,57 +194,145 @@ def test_web_viewer_serves_on_loopback_and_prints_the_url(web):
         assert {p for _, p in seen} == ports and all(h == "127.0.0.1" for h, _ in seen), seen
 
 
+class Chromium:
+    """Headless Chromium driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``:
+    JSON messages ended by NUL on fds 3 and 4; no port, nothing to race with other tests)."""
+
+    def __init__(self, browser: str, profile: Path, width: int = 1280, height: int = 800):
+        r_in, w_in = os.pipe()  # to the browser (its fd 3)
+        r_out, w_out = os.pipe()  # from the browser (its fd 4)
+
+        def fds():  # in the child: the pipes on 3 and 4 (high copies first: no clobbering)
+            a, b = os.dup(r_in) + 100, os.dup(w_out) + 100
+            os.dup2(r_in, a)
+            os.dup2(w_out, b)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        self.proc = subprocess.Popen(
+            [browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+             "--enable-unsafe-swiftshader", "--remote-debugging-pipe", "--no-first-run",
+             f"--window-size={width},{height}", f"--user-data-dir={profile}", "about:blank"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            pass_fds=(3, 4), preexec_fn=fds, start_new_session=True)
+        os.close(r_in)
+        os.close(w_out)
+        self.w, self.r = os.fdopen(w_in, "wb", buffering=0), os.fdopen(r_out, "rb", buffering=0)
+        self.buf, self.next_id, self.session = b"", 0, None
+        self.size = (width, height)
+
+    def call(self, method: str, timeout_s: float = 120.0, **params):
+        """One command; its result (a RuntimeError on an error answer)."""
+        import json
+        import select
+        import time
+
+        self.next_id += 1
+        msg = {"id": self.next_id, "method": method, "params": params}
+        if self.session:
+            msg["sessionId"] = self.session
+        self.w.write(json.dumps(msg).encode() + b"\0")
+        deadline = time.monotonic() + timeout_s
+        while True:
+            while b"\0" in self.buf:
+                line, self.buf = self.buf.split(b"\0", 1)
+                ans = json.loads(line)
+                if ans.get("id") == self.next_id:
+                    if "error" in ans:
+                        raise RuntimeError(f"{method}: {ans['error']}")
+                    return ans.get("result", {})
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([self.r], [], [], left)[0]:
+                raise TimeoutError(f"{method}: no answer within {timeout_s:g} s")
+            chunk = self.r.read(1 << 16)
+            if not chunk:
+                raise RuntimeError(f"{method}: chromium closed the pipe")
+            self.buf += chunk
+
+    def open(self, url: str) -> None:
+        w, h = self.size
+        target = self.call("Target.createTarget", url="about:blank")["targetId"]
+        self.session = self.call("Target.attachToTarget", targetId=target,
+                                 flatten=True)["sessionId"]
+        self.call("Emulation.setDeviceMetricsOverride", width=w, height=h,
+                  deviceScaleFactor=1, mobile=False)
+        self.call("Page.navigate", url=url)
+
+    def evaluate(self, expression: str):
+        return self.call("Runtime.evaluate", expression=expression,
+                         returnByValue=True)["result"].get("value")
+
+    def screenshot(self, path: Path) -> Path:
+        import base64
+
+        path.write_bytes(base64.b64decode(self.call("Page.captureScreenshot",
+                                                    format="png")["data"]))
+        return path
+
+    def close(self) -> None:
+        from hil.view import stop_web
+
+        for f in (self.w, self.r):
+            f.close()
+        stop_web(self.proc, 10.0)  # the browser and its helper processes: one group
+
+
+#: the viewer page's own state: "failed" on its error or panic page; once rerun's web app runs
+#: on its canvas (index.html: window._handle, set by on_app_started) the app's viewer state
+#: (WebHandle.viewer_state(), protobuf bytes, as latin-1 text: it names the recording shown and
+#: its active timeline); else "loading"
+VIEWER_STATE = """(() => {
+  const c = document.getElementById("the_canvas_id");
+  const t = document.getElementById("center_text");
+  const text = t ? t.innerText : "";
+  if (/error occurred|has crashed/i.test(text)) return "failed: " + text.slice(0, 300);
+  if (c && window._handle !== undefined && !c.classList.contains("hidden")) {
+    try { return "started " + new TextDecoder("latin1").decode(window._handle.viewer_state()); }
+    catch (e) { return "started"; }
+  }
+  return "loading";
+})()"""
+
+
 @pytest.mark.slow
 def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
-    """The page under headless Chromium, screenshot after the viewer has loaded (a wrapper
-    page holds the load event back WAIT_S seconds), is not blank."""
-    import http.server
+    """The page under headless Chromium, driven over the DevTools protocol, polled once a
+    second: loaded when the viewer app runs, shows the run's recording (``rec-test``) on the
+    blueprint's ``sim_time`` timeline, and a screenshot shows panels (not the blank or loading
+    page); at most ``limit_s``; a page that reports its error or panic fails at once."""
     import shutil
-    import threading
     import time
 
     import numpy as np
     from PIL import Image
 
+    limit_s = 400.0  # measured: 211 s at load 20-23 (the app alone started in 39-121 s)
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         pytest.skip("chromium absent (apt-get install chromium)")
     _, url = web
-    wait = {"s": 25.0}  # a second try waits longer: the viewer loads slowly on a busy machine
-
-    class Page(http.server.BaseHTTPRequestHandler):
-        def log_message(self, *a):
-            pass
-
-        def do_GET(self):
-            if self.path == "/hold":
-                time.sleep(wait["s"])
-                body, kind = b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", "image/gif"
-            else:
-                body = (f'<html><body style="margin:0"><iframe src="{url}" style="border:0;'
-                        'width:100vw;height:100vh"></iframe><img src="/hold" '
-                        'style="display:none"></body></html>').encode()
-                kind = "text/html"
-            self.send_response(200)
-            self.send_header("Content-Type", kind)
-            self.end_headers()
-            self.wfile.write(body)
-
-    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
-    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    chrome = Chromium(browser, tmp_path / "chrome")
+    t0 = time.monotonic()
+    states: list[tuple[float, str, float]] = []
+    img = None
     try:
-        for wait["s"] in (25.0, 75.0):
-            shot = tmp_path / f"shot-{wait['s']:.0f}.png"
-            subprocess.run([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader",
-                            "--enable-unsafe-swiftshader", f"--screenshot={shot}",
-                            "--window-size=1280,800", f"--user-data-dir={tmp_path / 'chrome'}",
-                            f"http://127.0.0.1:{srv.server_address[1]}/"],
-                           capture_output=True, timeout=300)
-            img = np.asarray(Image.open(shot).convert("L"), dtype=float)
-            if img.std() > 12.0:
+        chrome.open(url)
+        while True:
+            state = chrome.evaluate(VIEWER_STATE) or "loading"
+            assert not state.startswith("failed"), state
+            shown = "recording_id=rec-test" in state and "sim_time" in state
+            std = 0.0
+            if shown:
+                shot = chrome.screenshot(tmp_path / "shot.png")
+                img = np.asarray(Image.open(shot).convert("L"), dtype=float)
+                std = float(img.std())
+            states.append((round(time.monotonic() - t0, 1), state[:7], shown, round(std, 1)))
+            if std > 12.0:  # measured: blank 1.1, loading 6.1, loaded 20.8
                 break
+            assert time.monotonic() - t0 < limit_s, states[-5:]
+            time.sleep(1.0)
     finally:
-        srv.shutdown()
+        chrome.close()
     # the loaded viewer: panels and text, not the blank or "Loading" page
-    assert img.std() > 12.0, img.std()  # measured: blank 1.1, loading 6.1, loaded 20.8
-    assert len(np.unique(img)) > 16
+    assert len(np.unique(img)) > 16, states[-3:]
+    assert img.shape[:2] == (800, 1280)
