@@ -69,9 +69,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(" ".join(cmd))
         return 0
-    import subprocess
+    from hil.view import open_native
 
-    return subprocess.call(cmd)
+    return open_native(cmd)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:

@@ -1,4 +1,5 @@
-"""`hil view DIR`: the rerun viewer on a run folder (every process's .rrd, one recording);
+"""`hil view DIR`: the rerun viewer on a run folder (every process's .rrd, one recording; it
+needs a display: without one, a line pointing at ``--web`` and exit 2);
 `hil view DIR --web`: rerun's web viewer served on 127.0.0.1 for a browser (no display needed).
 
 The viewer also serves gRPC for SDKs to connect to; rerun binds that to 0.0.0.0 unless told
@@ -39,6 +40,24 @@ def rerun_exe() -> str:
 
 def view_command(run_dir: Path) -> list[str]:
     return [rerun_exe(), "--bind", BIND, *_files(run_dir)]
+
+
+def has_display(env=None) -> bool:
+    """Whether the native viewer can open a window (X11 or Wayland in the environment)."""
+    import os
+
+    env = os.environ if env is None else env
+    return any(env.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"))
+
+
+def open_native(cmd: list[str]) -> int:
+    """`hil view DIR`: the native viewer; without a display one line naming ``--web`` and
+    exit 2 (rerun itself would stop with exit 1 and a winit error)."""
+    if not has_display():
+        print("hil view: no display (DISPLAY and WAYLAND_DISPLAY are unset): use "
+              "`hil view DIR --web` and open the URL it prints", file=sys.stderr)
+        return 2
+    return subprocess.call(cmd)
 
 
 def web_command(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> list[str]:

@@ -21,6 +21,21 @@ def test_view_command_binds_loopback(tmp_path):
     assert cmd[1:3] == ["--bind", "127.0.0.1"] and cmd[-1].endswith("plant.rrd")
 
 
+def test_view_without_a_display_points_at_web(tmp_path, monkeypatch, capsys):
+    """`hil view DIR` with no X11/Wayland display: one line naming --web, exit 2 (not rerun's
+    winit error and exit 1)."""
+    from hil.cli import main
+    from hil.view import has_display
+
+    (tmp_path / "plant.rrd").write_bytes(b"x")
+    for k in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
+        monkeypatch.delenv(k, raising=False)
+    assert not has_display() and has_display({"DISPLAY": ":0"})
+    assert main(["view", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "hil view DIR --web" in err[0]
+
+
 def _port_free(port: int) -> bool:
     with socket.socket() as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
