@@ -3,17 +3,18 @@
 failsafe STATUSTEXT) at the tick of the step it reports on. Checked against what was flown:
 in pure code against the states, across processes (``hil run --mode realtime --gcs``, a GCS
 switching ALT_HOLD and back to AUTO while the run goes) against ``autopilot.npz``'s
-references and the ``/autopilot/events`` text log of ``autopilot.rrd``."""
+references and the ``/autopilot/events`` text log of ``autopilot.rrd``, in process
+(``--transport inproc --mode realtime``) against ``trajectory.npz`` and ``gcs_events.json``."""
 
 from __future__ import annotations
 
 import json
 import math
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from pymavlink import mavutil
 from test_gcs_mission import upload
 from test_gcs_protocol import SCENARIO, Gcs, fly, replies
@@ -140,38 +141,49 @@ def _rrd_events(path: Path) -> list[tuple[int, str]]:
     return out
 
 
-def test_across_processes_mode_events_are_at_the_ticks_the_references_change(tmp_path):
+@pytest.mark.parametrize("transport", ["mavlink", "inproc"])
+def test_a_run_has_its_mode_events_at_the_ticks_the_references_change(tmp_path, transport):
+    """Across processes (autopilot.json, autopilot.npz, autopilot.rrd) and in process, paced
+    to the wall clock (gcs_events.json, trajectory.npz: row k is tick k)."""
     (port,) = free_udp_ports(1)
     gcs = ModeGcs(port)
     gcs.start()
     try:
-        t0 = time.monotonic()
-        rc = run_command(str(SMOKE), "mavlink", "realtime", out=str(tmp_path), plots=False,
+        rc = run_command(str(SMOKE), transport, "realtime", out=str(tmp_path), plots=False,
                          progress=False, gcs=[f"udpout:127.0.0.1:{port}"])
-        wall = time.monotonic() - t0
     finally:
         gcs.stop.set()
         gcs.join(5)
         gcs.c.close()
     assert rc in (0, 1), rc  # ALT_HOLD is not the mission: its acceptance may fail
-    assert gcs.sent == [int(FlightMode.ALT_HOLD), int(FlightMode.AUTO)], (gcs.sent, wall)
-    info = json.loads((tmp_path / "autopilot.json").read_text())
-    modes = [e for e in info["events"] if e["event"] == "mode"]
+    assert gcs.sent == [int(FlightMode.ALT_HOLD), int(FlightMode.AUTO)], gcs.sent
+    if transport == "inproc":
+        events = json.loads((tmp_path / "gcs_events.json").read_text())
+        arr = np.load(tmp_path / "trajectory.npz")
+        ref, state, t = arr["ref"], arr["state"], arr["t"]
+        ticks = np.arange(len(ref))
+    else:
+        events = json.loads((tmp_path / "autopilot.json").read_text())["events"]
+        arr = np.load(tmp_path / "autopilot.npz")
+        ticks, ref, state, t = arr["tick"], arr["ref"], arr["state"], arr["t"]
+    modes = [e for e in events if e["event"] == "mode"]
     assert [e["mode"] for e in modes] == ["ALT_HOLD", "AUTO"]
-    arr = np.load(tmp_path / "autopilot.npz")
-    ticks, ref, state = arr["tick"], arr["ref"], arr["state"]
-    sc = load_scenario(str(SMOKE))
-    seg = sc.schedule.segments[0]
+    seg = load_scenario(str(SMOKE)).schedule.segments[0]
     hold_k, auto_k = modes[0]["tick"], modes[1]["tick"]
     assert 0 < hold_k < auto_k < ticks[-1]
     i, j = int(np.argmax(ticks == hold_k)), int(np.argmax(ticks == auto_k))
     assert ticks[i] == hold_k and ticks[j] == auto_k  # steps ran at those ticks
-    assert modes[0]["t_s"] == arr["t"][i] and modes[1]["t_s"] == arr["t"][j]
-    # before the hold: the mission's depth; from its tick on: the depth the step before saw
+    assert modes[0]["t_s"] == t[i] and modes[1]["t_s"] == t[j]
+    # before the hold the mission's reference; from its tick on the depth and heading of the
+    # step before (in process: the plant's state of the tick before, whose heading the
+    # sensor wraps: an ulp off)
     assert ref[i - 1, 1] == seg.depth_m and ref[i - 1, 2] == seg.heading_rad
-    assert (ref[i, 1], ref[i, 2]) == (state[i - 1, 2], state[i - 1, 5])
+    assert ref[i, 1] == state[i - 1, 2]
+    assert ref[i, 2] == (state[i - 1, 5] if transport != "inproc" else
+                         pytest.approx(state[i - 1, 5], abs=1e-12))
     assert np.all(ref[i:j, 1] == ref[i, 1])
     assert ref[j, 1] == seg.depth_m and ref[j, 2] == seg.heading_rad  # AUTO from its tick
-    on_timeline = [(k, json.loads(x)) for k, x in _rrd_events(tmp_path / "autopilot.rrd")]
-    assert [(k, e["mode"]) for k, e in on_timeline if e.get("event") == "mode"] == [
-        (hold_k, "ALT_HOLD"), (auto_k, "AUTO")]
+    if transport != "inproc":
+        on_timeline = [(k, json.loads(x)) for k, x in _rrd_events(tmp_path / "autopilot.rrd")]
+        assert [(k, e["mode"]) for k, e in on_timeline if e.get("event") == "mode"] == [
+            (hold_k, "ALT_HOLD"), (auto_k, "AUTO")]

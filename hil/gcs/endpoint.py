@@ -34,6 +34,7 @@ or signed with the key in force; all zero turns it off.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import socket
 import struct
@@ -97,6 +98,9 @@ class GcsEndpoint:
             raise
         self._signing = [c.mav.signing for c in self.conns]  # its counters outlive close()
         self.key_file = Path(key_file) if key_file else None
+        #: where :meth:`close` writes the vehicle's events when no run record takes them (the
+        #: in-process runner: ``gcs_events.json`` of the run folder; hil/gcs/runs.py)
+        self.events_path: Path | None = None
         if self.key_file is not None and self.key_file.exists():
             self._sign(load_key(self.key_file), None)
 
@@ -205,12 +209,16 @@ class GcsEndpoint:
     def close(self, events: list | None = None, final: bool = True) -> None:
         """The final heartbeat and text to every GCS, then the sockets; the vehicle's events
         (arming, modes, missions, parameter sets, items reached, failsafe texts, each with
-        its tick) appended to ``events`` (the run's timeline puts each at its tick)."""
+        its tick) appended to ``events`` (the run's timeline puts each at its tick), else
+        written to ``events_path`` when set."""
         if final:
             for out in self.session.final():
                 self._send(self.conns, out)
         if events is not None:
             events.extend(self.session.vehicle.close_events())
+        elif self.events_path is not None:
+            text = json.dumps(self.session.vehicle.close_events(), indent=1) + "\n"
+            file_store(self.events_path)(text)
         for c in self.conns:
             c.close()
         self.conns = []

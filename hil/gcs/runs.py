@@ -6,7 +6,10 @@ its ``[gcs]`` table: the effective scenario the processes read has no ``[gcs]``)
 there. In process the same endpoint polls before every step of the in-process loop; with
 ``--mode realtime`` the loop is paced to the wall clock (a ground station then sees the
 mission at its own speed), else it runs as fast as it computes. ``--gcs-key FILE`` signs the
-link (the autopilot process's ``--gcs-key``; in process the same endpoint option).
+link (the autopilot process's ``--gcs-key``; in process the same endpoint option). The
+GCS events (modes, arming, missions, sets, items reached, failsafe texts; each with its tick)
+are in the autopilot process's ``autopilot.json`` and ``autopilot.rrd``; in process, in the
+run folder's ``gcs_events.json``.
 """
 
 from __future__ import annotations
@@ -74,4 +77,5 @@ def inproc_autopilot(urls: list[str], scenario, scenario_path: str, controllers:
     path = _seed(urls, scenario, scenario_path, out_dir)
     vehicle, endpoint = attach_saved(urls, scenario.autopilot, scenario.schedule, path,
                                      lambda c, s: make_autopilot(c, s, controllers), key_file)
+    endpoint.events_path = Path(out_dir) / "gcs_events.json"  # written by endpoint.close()
     return Polled(vehicle, endpoint, paced)
