@@ -135,8 +135,16 @@ def stop_web(proc: subprocess.Popen, grace_s: float = 5.0) -> None:
 
 
 def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
-    """`hil view DIR --web`: print the URL, serve until Ctrl-C (exit 0) or rerun exits."""
+    """`hil view DIR --web`: print the URL, serve until Ctrl-C or SIGTERM (the viewer stopped,
+    exit 0) or rerun exits (its code). The viewer runs in a session of its own, so a signal to
+    ``hil`` alone must stop it here (else it would serve on, orphaned)."""
+    import signal
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
     proc, url = start_web(run_dir, web_port, grpc_port)
+    old = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
     print(f"web viewer: {url}  (Ctrl-C to stop)", flush=True)
     try:
         assert proc.stdout is not None
@@ -146,3 +154,6 @@ def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
     except KeyboardInterrupt:
         stop_web(proc)
         return 0
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)

@@ -351,3 +351,38 @@ def test_web_viewer_renders_in_headless_chromium(web, tmp_path):
     # the loaded viewer: panels and text, not the blank or "Loading" page
     assert len(np.unique(img)) > 16, states[-3:]
     assert img.shape[:2] == (800, 1280)
+
+
+def test_hil_view_web_stops_its_viewer_on_sigterm(tmp_path):
+    """`hil view DIR --web` stopped by SIGTERM (a service manager, `timeout`, a CI step) stops
+    the viewer it started (which runs in a session of its own): exit 0, its port closed."""
+    import signal
+    import sys
+    import time
+
+    _timeline_run(tmp_path)
+    if not Path(view_command(tmp_path)[0]).exists():
+        pytest.skip("no rerun executable")
+    home = tmp_path / "home"
+    env = {**os.environ, "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
+           "XDG_DATA_HOME": str(home / ".local" / "share")}
+    proc = subprocess.Popen([sys.executable, "-c", "import sys; from hil.cli import main; "
+                             "sys.exit(main(sys.argv[1:]))", "view", str(tmp_path), "--web"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        line = ""
+        deadline = time.monotonic() + 240
+        while "web viewer:" not in line and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None, "hil view exited before printing the URL"
+        port = int(re.search(r"http://127\.0\.0\.1:(\d+)", line).group(1))
+        with socket.create_connection(("127.0.0.1", port), timeout=30):
+            pass  # served
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    time.sleep(0.5)
+    with pytest.raises(OSError), socket.create_connection(("127.0.0.1", port), timeout=5):
+        pass  # nothing serves it any more
