@@ -64,6 +64,18 @@ class CampaignSpec:
         return base.with_controllers(**dict(dict(self.variants)[label]))
 
 
+def _drawn_base(spec: CampaignSpec, run: int, draw: dict[str, float]) -> tuple[Scenario, Scenario]:
+    """(pre, flown): run ``run``'s base scenario with the draw applied, and the same with its
+    plant sections read back through their TOML text (degrees and all)."""
+    pre = apply_draw(spec.scenario, draw)
+    lines = plant_sections_toml(pre.initial_state, pre.plant)
+    doc = tomllib.loads("\n".join(lines))
+    doc["scenario"] = {"duration_s": pre.duration_s}
+    doc["autopilot"] = {"rate_hz": pre.autopilot.rate_hz}
+    ps = parse_plant_sections(doc, f"run {run}")
+    return pre, replace(pre, initial_state=ps.initial_state, plant=ps.plant)
+
+
 def drawn_scenario(spec: CampaignSpec, run: int, label: str = "base",
                    draw: dict[str, float] | None = None) -> tuple[Scenario, str]:
     """Run ``run``'s scenario (variant ``label``) and its TOML (what ``hil run`` replays).
@@ -71,15 +83,11 @@ def drawn_scenario(spec: CampaignSpec, run: int, label: str = "base",
     draw changes) go through the text (degrees and all); the others are the base's, which
     :func:`check_roundtrip` shows the text reproduces."""
     d = spec.uncertainty.draw(run, spec.scenario) if draw is None else draw
-    pre = spec.variant_scenario(apply_draw(spec.scenario, d), label)
-    lines = plant_sections_toml(pre.initial_state, pre.plant)
-    doc = tomllib.loads("\n".join(lines))
-    doc["scenario"] = {"duration_s": pre.duration_s}
-    doc["autopilot"] = {"rate_hz": pre.autopilot.rate_hz}
-    ps = parse_plant_sections(doc, f"run {run}")
+    pre, flown = _drawn_base(spec, run, d)
     head = (f"# Monte Carlo run {run} ({label}) of {spec.scenario.path}, uncertainty "
             f"{spec.uncertainty.path} seed {spec.uncertainty.seed}\n")
-    return replace(pre, initial_state=ps.initial_state, plant=ps.plant), head + dump_scenario(pre)
+    return (spec.variant_scenario(flown, label),
+            head + dump_scenario(spec.variant_scenario(pre, label)))
 
 
 def drawn_scenario_text(spec: CampaignSpec, run: int, label: str = "base") -> str:
@@ -190,20 +198,33 @@ def series_of(tr, scenario: Scenario, dt_s: float) -> np.ndarray:
     return out
 
 
-def run_one(spec: CampaignSpec, run: int) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
-    """Run ``run`` in every variant: rows (draws included) and series."""
-    from hil.summary import build_summary
+def light_summary(tr, scenario: Scenario) -> dict[str, Any]:
+    """What :func:`row_of` reads of :func:`hil.summary.build_summary` (the segment table,
+    the acceptance, the largest fin command), computed the same way, without the rest (the
+    trajectory's SHA-256 alone is a third of a SIL mission's Python time)."""
+    from hil.summary import acceptance, segment_table
 
+    rows = segment_table(tr, scenario)
+    return {"segments": rows, "acceptance": acceptance(tr, scenario, rows),
+            "fin_max_abs_deg": math.degrees(float(np.max(np.abs(tr.cmd[:, 2:]))))
+            if tr.n else 0.0}
+
+
+def run_one(spec: CampaignSpec, run: int) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
+    """Run ``run`` in every variant: rows (draws included) and series. The draw and its
+    plant sections' TOML round trip are made once for all variants (a variant changes the
+    controllers only: :meth:`CampaignSpec.variant_scenario`)."""
     draw = spec.uncertainty.draw(run, spec.scenario)
+    _, flown = _drawn_base(spec, run, draw)
+    draws = {f"draw.{k}": float(v) for k, v in draw.items()}
     rows, series = [], []
     for label, _ in spec.variants:
-        sc, _ = drawn_scenario(spec, run, label, draw)
+        sc = spec.variant_scenario(flown, label)
         t0 = time.perf_counter()
         tr = fly(sc, spec.controllers, spec.engine)
-        summary = build_summary(tr, sc, spec.engine)
-        row = {"run": run, "variant": label, **row_of(tr, sc, summary),
+        row = {"run": run, "variant": label, **row_of(tr, sc, light_summary(tr, sc)),
                "wall_s": time.perf_counter() - t0}
-        row.update({f"draw.{k}": float(v) for k, v in draw.items()})
+        row.update(draws)
         rows.append(row)
         series.append(series_of(tr, sc, spec.series_dt_s))
     return rows, series

@@ -21,7 +21,8 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float, float]:
     den = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return p, max(0.0, centre - half), min(1.0, centre + half)
+    # the interval holds p; rounding must not put p outside it (k = 0: centre - half ~ 1e-17)
+    return p, min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half))
 
 
 def paired_rate_difference(base: np.ndarray, alt: np.ndarray,

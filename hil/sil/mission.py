@@ -30,6 +30,12 @@ from plant_server.params import VehicleParams, default_params
 
 _DESIGNED: dict[Any, tuple[object, dict]] = {}
 _COEFS: dict[int, tuple[VehicleParams, Any]] = {}
+#: the last few hulls by their [plant.vehicle] overrides, and the last sensor-noise and
+#: current draws by (seed, shape, scale): a Monte Carlo run flies the same draws once per
+#: variant (read-only inputs of sil_run, so sharing them changes nothing)
+_HULLS: dict[Any, tuple[VehicleParams, Any]] = {}
+_FILLED: dict[Any, Any] = {}  # the C ap_params_t per (variant, config, schedule): const in C
+_DRAWS: dict[Any, np.ndarray] = {}
 
 
 @dataclass
@@ -55,6 +61,24 @@ def _designed(config, schedule):
     return hit
 
 
+def _ap_params(ffi, lib, controllers: str, config, schedule):
+    """The filled C ``ap_params_t *`` (hil.cbinding.fill_params), cached per (variant,
+    config, schedule): ap_init, ap_step and sil_run take it const."""
+    key = (id(ffi), controllers, config, schedule)
+    try:
+        hit = _FILLED.get(key)
+    except TypeError:  # unhashable: fill anew
+        key, hit = None, None
+    if hit is None:
+        model, designed = _designed(config, schedule)
+        hit = cb.fill_params(ffi, lib, controllers, config, schedule, model, designed)
+        if key is not None:
+            if len(_FILLED) > 32:
+                _FILLED.clear()
+            _FILLED[key] = hit
+    return hit
+
+
 def coefficient_array(ffi, params: VehicleParams):
     """The C hull coefficients of ``params`` (cached per parameter object)."""
     hit = _COEFS.get(id(params))
@@ -65,6 +89,42 @@ def coefficient_array(ffi, params: VehicleParams):
         _COEFS.clear()
     _COEFS[id(params)] = (params, arr)
     return arr
+
+
+def _hull(ffi, scenario: Scenario, params: VehicleParams | None):
+    """(params, C coefficients) of the scenario's hull, cached by its overrides when
+    ``params`` is not given (the tables are fixed for the process)."""
+    if params is not None:
+        p = plant_params(scenario, params)
+        return p, coefficient_array(ffi, p)
+    key = (id(ffi), scenario.plant.vehicle)
+    hit = _HULLS.get(key)
+    if hit is None:
+        p = plant_params(scenario)
+        hit = (p, coefficient_array(ffi, p))
+        if len(_HULLS) > 8:
+            _HULLS.clear()
+        _HULLS[key] = hit
+    return hit
+
+
+def _draws(kind: str, seed: int, n: int, scale: tuple[float, ...] | None) -> np.ndarray:
+    """The block of normals of one generator (the sensor noise: (n, 12) times its std; the
+    current: (n, 2) standard), drawn as the Python plant draws them, cached (last few)."""
+    key = (kind, seed, n, scale)
+    hit = _DRAWS.get(key)
+    if hit is None:
+        rng = np.random.default_rng(seed)
+        if scale is None:
+            hit = rng.standard_normal((n, 2))
+        else:
+            hit = np.ascontiguousarray(rng.normal(size=(n, 12)) * np.asarray(scale))
+        hit.flags.writeable = False
+        if seed is not None:  # an unseeded generator draws anew each time
+            if len(_DRAWS) > 4:
+                _DRAWS.clear()
+            _DRAWS[key] = hit
+    return hit
 
 
 def plant_params(scenario: Scenario, params: VehicleParams | None = None) -> VehicleParams:
@@ -86,12 +146,10 @@ def fly(scenario: Scenario, controllers: str = "c-double",
         raise ValueError("initial state must be 12 finite values")  # as Plant's
     t_wall = time.perf_counter()
     config = scenario.autopilot
-    model, designed = _designed(config, scenario.schedule)
-    ap = cb.fill_params(ffi, lib, controllers, config, scenario.schedule, model, designed)
+    ap = _ap_params(ffi, lib, controllers, config, scenario.schedule)
     st = ffi.new("ap_state_t *")
     lib.ap_init(ap, st)
-    p = plant_params(scenario, params)
-    k = coefficient_array(ffi, p)
+    p, k = _hull(ffi, scenario, params)
 
     po = scenario.plant
     dt = 1.0 / config.rate_hz
@@ -109,9 +167,7 @@ def fly(scenario: Scenario, controllers: str = "c-double",
     if po.noise.active:
         o.has_noise = 1
         o.noise_bias = list(po.noise.bias)
-        draws = np.random.default_rng(po.noise.seed).normal(size=(n, 12)) * np.asarray(
-            po.noise.std)
-        draws = np.ascontiguousarray(draws)
+        draws = _draws("noise", po.noise.seed, n, tuple(po.noise.std))
         noise = ffi.from_buffer("double[]", draws)
     cur = po.current
     gm = ffi.NULL
@@ -123,7 +179,7 @@ def fly(scenario: Scenario, controllers: str = "c-double",
         o.gm_a, o.gm_b_speed, o.gm_b_direction = cur.gm_coefficients(dt)
         current = np.zeros((n, 3))
         if cur.varying:
-            z = np.random.default_rng(cur.seed).standard_normal((n, 2))
+            z = _draws("current", cur.seed, n, None)
             gm = ffi.from_buffer("double[]", z)
     rec = ffi.new("sil_record_t *")
     keep = [tr.state, tr.cmd, tr.gamma, tr.ref, tr.depth_mode, tr.sigma]
