@@ -201,3 +201,49 @@ def test_mavproxy_shows_a_failsafe_as_a_mode_change(mavproxy, tmp_path):
         sim.stop()
     assert sim.error is None
     assert sim.vehicle.failsafe_cause.name == "SENSOR_IMPLAUSIBLE"
+
+
+def test_hil_run_realtime_with_mavproxy_attached(mavproxy, tmp_path):
+    """The issue's "done when", on Table 7.2 cut to its first 20 s (the whole mission is 180 s
+    of wall clock; cut, its acceptance fails by design: exit 1): ``hil run
+    hil/scenarios/table_7_2.toml --gcs udpout:127.0.0.1:PORT --mode realtime`` with MAVProxy
+    attached: the mode names (AUTO, armed), every parameter, the mission (``wp list``: Table
+    7.2's items), the position (GLOBAL_POSITION_INT from the home), and the end of the
+    mission as the final STATUSTEXT and heartbeat (DISARMED)."""
+    from autopilot.gcs.mission import home_item
+    from hil.run import run_command
+    from hil.scenario import load_scenario
+
+    text = (ROOT / "hil" / "scenarios" / "table_7_2.toml").read_text()
+    assert "duration_s = 180.0" in text
+    scen = tmp_path / "table_7_2.toml"
+    scen.write_text(text.replace("duration_s = 180.0", "duration_s = 20.0"))
+    (port,) = free_udp_ports(1)
+    con = Console(mavproxy, port, tmp_path / "home")
+    con.expect("Waiting for heartbeat", timeout=60.0)  # listening before the run sends
+    rc: list[int] = []
+    run = threading.Thread(target=lambda: rc.append(run_command(
+        str(scen), "inproc", "realtime", out=str(tmp_path / "run"), plots=False,
+        progress=False, gcs=[f"udpout:127.0.0.1:{port}"])), daemon=True)
+    run.start()
+    try:
+        con.expect("Detected vehicle 1:1", timeout=60.0)
+        con.send("param fetch")
+        con.expect("Mode AUTO")
+        con.expect("ARMED")
+        con.expect(f"Received {len(parameters()) + len(gcs_parameters())} parameters")
+        g = GcsConfig()
+        items, _ = items_from_schedule(load_scenario(str(scen)).schedule,
+                                       home_item(g.home_lat_deg, g.home_lon_deg, g.home_alt_m))
+        con.send("wp list")
+        con.expect(f"Requesting {len(items)} waypoints")
+        con.expect("19 1 0.0000000000 0.0000000000 1.000000 p1=40.0")  # the last segment
+        line = con.ask("status GLOBAL_POSITION_INT", "GLOBAL_POSITION_INT {")
+        lat = int(line.split("lat : ")[1].split(",")[0])
+        assert abs(lat - 409 * 10 ** 6) < 10 ** 4, line  # the home (40.9 N, 1e-7 deg) + < 100 m
+        con.expect("AP: Mission complete", timeout=60.0)  # the final STATUSTEXT ...
+        con.expect("DISARMED")  # ... and heartbeat
+        run.join(30.0)
+    finally:
+        con.close()
+    assert rc == [1]  # the acceptance of the cut mission (not a crash: that is 3)
