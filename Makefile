@@ -104,12 +104,20 @@ firmware: setup
 check-generated: setup
 	$(PY) -m hil.generated --check
 
+## pytest: two passes. Every test that does not need an idle machine runs on PYTEST_JOBS
+## workers (pytest-xdist; the socketcan tests stay together on one worker, which boots the
+## vcan guest once); then the tests marked `serial` (wall-clock bounds, real time) one at a time.
+## Each pass prints its 10 slowest tests and writes its skips for `summary`.
+PYTEST_JOBS ?= $(JOBS)
 pytest: setup
-	$(PY) -m pytest -q --durations=10
+	TORK_PYTEST_SKIPS=build/pytest-skips.txt \
+	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup -m "not serial" --durations=10
+	TORK_PYTEST_SKIPS=build/pytest-skips-serial.txt \
+	  $(PY) -m pytest -q -m serial --durations=10
 
 ## summary: one line naming every skip of this `make test` (tools and pytest)
 summary:
-	@$(PY) -m hil.skips $(SKIPS) build/pytest-skips.txt
+	@$(PY) -m hil.skips $(SKIPS) build/pytest-skips.txt build/pytest-skips-serial.txt
 
 ## mavproxy-venv: MAVProxy (a real ground station) in a venv of its own, for tests/test_gcs_mavproxy.py
 MAVPROXY_VENV := build/mavproxy-venv

@@ -2,7 +2,8 @@
 
 Reads the tool list that ``make tools`` writes (``build/skips.txt``: a missing command and the
 command that installs it) and the pytest skips that ``tests/conftest.py`` writes
-(``build/pytest-skips.txt``: one reason per line), and prints them de-duplicated.
+(one reason per line, a file per pytest pass: ``build/pytest-skips*.txt``), and prints them
+de-duplicated.
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ def _lines(path: Path) -> list[str]:
         return []
 
 
-def summary_line(tool_file: Path, pytest_file: Path) -> str:
+def summary_line(tool_file: Path, *pytest_files: Path) -> str:
     tools = _lines(tool_file)
-    tests = Counter(_lines(pytest_file))
+    tests = Counter(ln for f in pytest_files for ln in _lines(f))
     parts = [f"tool {t}" for t in tools]
     parts += [f"{n} test{'s' if n > 1 else ''}: {why}" for why, n in sorted(tests.items())]
     if not parts:
@@ -31,10 +32,10 @@ def summary_line(tool_file: Path, pytest_file: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        print("usage: python -m hil.skips TOOL_SKIPS PYTEST_SKIPS", file=sys.stderr)
+    if len(args) < 2:
+        print("usage: python -m hil.skips TOOL_SKIPS PYTEST_SKIPS...", file=sys.stderr)
         return 2
-    print(summary_line(Path(args[0]), Path(args[1])))
+    print(summary_line(*(Path(a) for a in args)))
     return 0
 
 

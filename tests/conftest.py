@@ -3,6 +3,7 @@ hooks that run the socketcan tests on a kernel vcan0 (tests/socketcan_guest.py).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,8 @@ from socketcan_guest import (  # noqa: F401  (hooks: socketcan tests on a kernel
 from plant_server.model import default_params
 
 ROOT = Path(__file__).resolve().parents[1]
-SKIP_RECORD = ROOT / "build" / "pytest-skips.txt"
+# one file per pytest pass of `make pytest` (TORK_PYTEST_SKIPS names it; hil/skips.py reads all)
+SKIP_RECORD = Path(os.environ.get("TORK_PYTEST_SKIPS") or ROOT / "build" / "pytest-skips.txt")
 
 
 @pytest.fixture(scope="session")

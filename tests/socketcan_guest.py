@@ -53,6 +53,8 @@ def pytest_collection_modifyitems(session, config, items):
             stand_in = GuestTest.from_parent(item.parent, name=item.name)
             stand_in.own_markers = list(item.own_markers)
             stand_in.keywords.update(item.keywords)
+            # under pytest-xdist --dist loadgroup: every stand-in on one worker (one guest boot)
+            stand_in.add_marker(pytest.mark.xdist_group("vcan-guest"))
             items[i] = stand_in
     config.stash[_RUN] = {"nodeids": [it.nodeid for it in items if isinstance(it, GuestTest)]}
 
