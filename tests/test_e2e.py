@@ -98,6 +98,7 @@ def test_python_can_remote_serves_the_bus_too(smoke, tmp_path):
 # `make bench` (hil/bench.py), never asserted here.
 
 
+@pytest.mark.serial  # wall-clock bounds: run after the parallel pass (make pytest)
 @pytest.mark.parametrize("transport", ["can-server", "mavlink"])
 def test_realtime_run_paces_itself_and_passes(transport, smoke, tmp_path):
     need(transport)
@@ -120,6 +121,7 @@ def test_realtime_run_paces_itself_and_passes(transport, smoke, tmp_path):
     assert s["acceptance"]["passed"], [c for c in s["acceptance"]["checks"] if not c["passed"]]
 
 
+@pytest.mark.serial  # wall-clock bounds: run after the parallel pass (make pytest)
 def test_realtime_sensor_loss_enters_failsafe(smoke, tmp_path):
     """Real time: the depth frames stop at 2 s; the autopilot fails safe on its wall clock
     (0.25 s plus the depth period), whatever else the machine does (bound: ten times that)."""
@@ -372,6 +374,7 @@ def test_table_7_2_across_processes_with_each_c_build(variant, table, reference_
         assert s["trajectory_sha256"] == reference_sha["can"]
 
 
+@pytest.mark.serial  # wall-clock bounds: run after the parallel pass (make pytest)
 def test_actuator_nodes_go_neutral_when_commands_stop(smoke, tmp_path):
     """Real time: the autopilot's commands stop at 2 s; after the command timeout the fin and
     thruster nodes drive to neutral and report TIMEOUT_NEUTRAL in their status frames."""
@@ -423,6 +426,7 @@ def test_mavlink_faults_hit_only_the_message_they_name(smoke, tmp_path):
         assert (s["trajectory_sha256"] == ref) is same, fault
 
 
+@pytest.mark.serial  # wall-clock bounds: run after the parallel pass (make pytest)
 def test_realtime_at_150_hz_ends_on_the_plants_last_tick(smoke, tmp_path):
     """The CAN tick carries sim time in whole milliseconds (at 150 Hz the last tick reads
     1.993 s, not 1.99333 s): the autopilot ends on the tick number, not on a float compare."""

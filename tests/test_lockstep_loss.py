@@ -59,6 +59,7 @@ SENSOR_LOSS = {"can-server": "drop:nav_depth:p=0.05", "udp-multicast": "drop:nav
                "mavlink": "drop:nav_depth:p=0.05"}  # MAVLink: the tick's sensor datagram
 
 
+@pytest.mark.serial  # a wall-time ratio: run after the parallel pass (make pytest)
 @pytest.mark.parametrize("transport", ["can-server", "udp-multicast", "mavlink"])
 def test_5_percent_sensor_and_command_loss_change_nothing_and_cost_little(transport, short,
                                                                          clean, tmp_path):
