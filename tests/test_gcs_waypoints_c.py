@@ -109,3 +109,37 @@ def test_an_autopilot_without_set_point_input_refuses_a_waypoint_mission():
     texts = [m.text for m in got if m.get_type() == "STATUSTEXT"]
     assert texts and "no set point input" in texts[0], texts
     assert v.waypoints is None
+
+
+def test_do_change_speed_on_a_c_build_in_a_waypoint_mission_only():
+    """A C build's schedule mission is in its params (DO_CHANGE_SPEED: UNSUPPORTED, saying
+    why); in a waypoint mission the set point is per tick, so the speed changes, bit for bit
+    as on the Python controllers."""
+    def run(controllers: str):
+        sc = load_scenario(SCENARIO)
+        ap = (Autopilot(sc.autopilot, sc.schedule) if controllers == "py"
+              else CAutopilot(sc.autopilot, sc.schedule, controllers))
+        v = Vehicle(ap, GcsConfig(arm_at_start=False))
+        s = GcsSession(v, ParamServer(sc.autopilot, v.gcs))
+        g = Gcs()
+        speed = g(g.mav.command_long_encode(1, 1, M.MAV_CMD_DO_CHANGE_SPEED, 0, 0, 1.0, -1, 0,
+                                            0, 0, 0))
+        before = s.handle(speed, 0.0)
+        assert upload(s, g, [home_item(40.9, 29.1, 0.0), SPEED, wp(60.0, 0.0, 2.0)]
+                      )[-1].type == M.MAV_MISSION_ACCEPTED
+        arm = g(g.mav.command_long_encode(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0,
+                                          0, 0, 0))
+        assert replies(s.handle(arm, 0.0))[0].result == M.MAV_RESULT_ACCEPTED
+        acks = []
+        traj = fly(sc, v, s, 20.0, lambda k, t: acks.extend(s.handle(speed, t)) if k == 1000
+                   else None)
+        return before, acks, v, traj
+
+    before, acks, v, traj = run("c-double")
+    assert replies(before)[0].result == M.MAV_RESULT_UNSUPPORTED
+    assert replies(before)[1].text == "speed: a waypoint mission on this build"
+    assert replies(acks)[0].result == M.MAV_RESULT_ACCEPTED
+    assert v.ap.telemetry.u_ref == 1.0 and abs(traj[-1][6] - 1.0) < 0.05  # u, from 1.54 m/s
+    _, acks_py, _, traj_py = run("py")
+    assert replies(acks_py)[0].result == M.MAV_RESULT_ACCEPTED
+    assert np.array_equal(traj, traj_py)

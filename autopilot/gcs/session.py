@@ -8,7 +8,9 @@ PARAM_REQUEST_LIST / READ / SET (:mod:`autopilot.gcs.paramproto`; an accepted se
 PARAM_VALUE to every GCS); COMMAND_LONG and COMMAND_INT with COMMAND_ACK (arm/disarm with
 pre-arm checks, DO_SET_MODE, MISSION_START, DO_CHANGE_SPEED, REQUEST_MESSAGE,
 SET_MESSAGE_INTERVAL, REQUEST_AUTOPILOT_CAPABILITIES, DO_FLIGHTTERMINATION and
-NAV_RETURN_TO_LAUNCH = surface/abort; anything else MAV_RESULT_UNSUPPORTED); SET_MODE;
+NAV_RETURN_TO_LAUNCH = surface/abort; anything else MAV_RESULT_UNSUPPORTED; DO_CHANGE_SPEED on
+a C build or the PIL target only in a waypoint mission, whose set point is per tick: their
+schedule missions are built into the params); SET_MODE;
 MANUAL_CONTROL (MANUAL only); PING and TIMESYNC; SETUP_SIGNING (the key for the endpoint).
 A command or set addressed to another system is ignored (counted). A refusal is a
 COMMAND_ACK with MAV_RESULT_DENIED and a STATUSTEXT naming the reason, as ArduSub does
@@ -256,8 +258,9 @@ class GcsSession:
             v.start_mission()
             return self._ack(msg, cmd, ok)
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
-            if not v.python:
-                return self._ack(msg, cmd, M.MAV_RESULT_UNSUPPORTED)
+            if not v.python and v.waypoints is None:  # a C build's schedule is built in
+                return self._ack(msg, cmd, M.MAV_RESULT_UNSUPPORTED,
+                                 "speed: a waypoint mission on this build")
             if not (math.isfinite(p[1]) and 0.0 <= p[1] <= 3.0):
                 return self._ack(msg, cmd, denied, "speed must be in 0..3 m/s")
             v.change_speed(decimal32(p[1]))

@@ -244,7 +244,8 @@ class Vehicle:
         self.ap.schedule = Schedule((Segment(-1e9, 1e9, u, depth, psi),))
 
     def change_speed(self, u_m_s: float) -> None:
-        """DO_CHANGE_SPEED: every segment of the mission at ``u_m_s`` (Python controllers)."""
+        """DO_CHANGE_SPEED: every segment of the mission at ``u_m_s`` (Python controllers; a
+        C build or the PIL target in a waypoint mission: its set point's speed)."""
         self._mission = Schedule(tuple(replace(s, u_m_s=u_m_s) for s in self._mission.segments))
         if self.waypoints is not None:
             self.waypoints.set_speed(u_m_s)
