@@ -143,3 +143,20 @@ def test_do_change_speed_on_a_c_build_in_a_waypoint_mission_only():
     _, acks_py, _, traj_py = run("py")
     assert replies(acks_py)[0].result == M.MAV_RESULT_ACCEPTED
     assert np.array_equal(traj, traj_py)
+
+
+def test_a_c_build_takes_a_mission_only_disarmed():
+    """A schedule mission builds a C autopilot anew (its controller states restart): an upload
+    while armed is refused with MAV_MISSION_DENIED, the mission flown unchanged."""
+    sc = load_scenario(SCENARIO)
+    ap = CAutopilot(sc.autopilot, sc.schedule, "c-double")
+    v = Vehicle(ap, GcsConfig())  # armed at start
+    s = GcsSession(v, ParamServer(sc.autopilot, v.gcs))
+    g = Gcs()
+    got = replies(s.handle(g(g.mav.mission_count_encode(1, 1, 3, 0)), 0.0))
+    assert [m.type for m in got] == [M.MAV_MISSION_DENIED]
+    assert v.ap is ap and v._mission == sc.schedule
+    s.handle(g(g.mav.command_long_encode(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0,
+                                         0, 0, 0)), 0.1)
+    got = upload(s, g, [home_item(40.9, 29.1, 0.0), SPEED, wp(SIDE, 0.0, DEPTH)])
+    assert got[-1].type == M.MAV_MISSION_ACCEPTED and v.waypoints is not None
