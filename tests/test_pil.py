@@ -309,14 +309,7 @@ def test_the_target_block_is_in_summary_md_and_on_the_console(flown):
     assert "target" not in format_console(flown["c-fixed"])
 
 
-@pytest.mark.parametrize("variant", [
-    "fixed",
-    # a known miss, kept visible rather than hidden: 1226 max against 1200 since the sensed-state
-    # plausibility check (issue 14) went into ap_step; issue 10 stays open until it is met.
-    # strict: the day the budget holds, this xfail fails and must be removed
-    pytest.param("float", marks=pytest.mark.xfail(
-        strict=True, reason="float ap_step 1226 > 1200 instructions max on Table 7.2 (issue 10)")),
-])
+@pytest.mark.parametrize("variant", ["fixed", "float"])
 def test_instructions_per_step_within_the_target_budget(variant, flown):
     """The budget of issue 10, max over the Table 7.2 mission on the target: fixed <= 3000,
     float <= 1200 instructions per ap_step."""

@@ -267,12 +267,13 @@ def _expm1(x: float) -> float:
     if k <= -2 or k > 56:
         y = 1.0 - (e - x)
         return y * _pow2(k) - 1.0
+    p = _pow2(k)  # 2 <= k <= 56: p and 1 / p exact
     if k < 20:
-        y = (1.0 - _pow2(-k)) - (e - x)
+        y = (1.0 - 1.0 / p) - (e - x)
     else:
-        y = x - (e + _pow2(-k))
+        y = x - (e + 1.0 / p)
         y += 1.0
-    return y * _pow2(k)
+    return y * p
 
 
 def _expm1_dd(x: float) -> tuple[float, float]:
@@ -301,7 +302,7 @@ def _expm1_dd(x: float) -> tuple[float, float]:
             lo = (1.0 - hi) + x
             h2 = hi + hxs
             lo += ((hi - h2) + hxs) + ehxs - e1
-            s = _pow2(k)
+            s = 0.25 if k == -2 else 0.125  # x > -2: k >= -3
             ys = h2 * s
             hi = ys - 1.0
             lo = ((-1.0 - hi) + ys) + lo * s

@@ -74,6 +74,7 @@ typedef uint64_t ap_mant_t; /* a significand as an integer */
 #define K_SIX 6.0
 #define K_HALF 0.5
 #define K_QUARTER 0.25
+#define K_EIGHTH 0.125
 #define K_ZERO 0.0
 #define K_TANH_ONE 22.0
 #else
@@ -131,8 +132,28 @@ typedef uint32_t ap_mant_t;
 #define K_SIX 6.0F
 #define K_HALF 0.5F
 #define K_QUARTER 0.25F
+#define K_EIGHTH 0.125F
 #define K_ZERO 0.0F
-#define K_TANH_ONE 22.0F
+/* tanh(x) rounds to +-1 from 9.0109 on (every float of [9.25, 22) gives +-1 through expm1:
+ * tests/test_math_fma.c), so the float build stops there; the double's is fdlibm's 22 */
+#if defined(AP_MATH_TANH_ONE)
+#define K_TANH_ONE AP_MATH_TANH_ONE
+#else
+#define K_TANH_ONE 9.25F
+#endif
+#endif
+
+/* AP_MATH_FMA (0 or 1): two_prod_err by the FPU's fused multiply-add; by default in the float
+ * build where it is an instruction (the Cortex-M4F's VFMA/VFNMS.F32), 32 fewer per tanh */
+#if !defined(AP_MATH_FMA)
+#if defined(AP_SCALAR_FLOAT) && defined(__ARM_FEATURE_FMA)
+#define AP_MATH_FMA 1
+#else
+#define AP_MATH_FMA 0
+#endif
+#endif
+#if AP_MATH_FMA && !defined(AP_SCALAR_FLOAT)
+#error "AP_MATH_FMA is for the float build (one fmaf, ap_real_t float)"
 #endif
 
 #define WINDOW_WORDS 6U /* 192 bits of 2/pi per reduction (detmath.WINDOW) */
@@ -169,9 +190,14 @@ static ap_real_t scale2(ap_real_t y, int32_t k)
     return r;
 }
 
-/* a b - p exactly, for p the rounded a b (Dekker's product with Veltkamp's split) */
+/* a b - p exactly, for p the rounded a b (Dekker's product with Veltkamp's split); with
+ * AP_MATH_FMA one fused multiply-add: exact as well (no callers' a b is near underflow or
+ * overflow), so the same bits (tests/test_math_fma.c compares the two) */
 static ap_real_t two_prod_err(ap_real_t a, ap_real_t b, ap_real_t p)
 {
+#if AP_MATH_FMA
+    return __builtin_fmaf(a, b, -p);
+#else
     const ap_real_t ca = K_SPLIT * a;
     const ap_real_t a_hi = ca - (ca - a);
     const ap_real_t a_lo = a - a_hi;
@@ -179,6 +205,7 @@ static ap_real_t two_prod_err(ap_real_t a, ap_real_t b, ap_real_t p)
     const ap_real_t b_hi = cb - (cb - b);
     const ap_real_t b_lo = b - b_hi;
     return ((((a_hi * b_hi) - p) + (a_hi * b_lo)) + (a_lo * b_hi)) + (a_lo * b_lo);
+#endif
 }
 
 /* ax = m 2^q with 2^(K_MANT_BITS - 1) <= m < 2^K_MANT_BITS, for finite ax > 0 (exact): the
@@ -514,13 +541,15 @@ static ap_real_t expm1_real(ap_real_t x0)
         } else if ((k <= -2) || (k > 56)) {
             y = K_ONE - (e - x);
             y = scale2(y, k) - K_ONE;
-        } else if (k < 20) {
-            y = (K_ONE - scale2(K_ONE, -k)) - (e - x);
-            y = scale2(y, k);
-        } else {
-            y = x - (e + scale2(K_ONE, -k));
-            y += K_ONE;
-            y = scale2(y, k);
+        } else { /* 2 <= k <= 56: p = 2^k and 1 / p exact, so y p is scale2(y, k) */
+            const ap_real_t p = scale2(K_ONE, k);
+            if (k < 20) {
+                y = (K_ONE - (K_ONE / p)) - (e - x);
+            } else {
+                y = x - (e + (K_ONE / p));
+                y += K_ONE;
+            }
+            y = y * p;
         }
     }
     return y;
@@ -559,8 +588,9 @@ static ap_real_t expm1_dd(ap_real_t x0, ap_real_t *lo_out)
             lo = (K_ONE - hi) + x;
             const ap_real_t h2 = hi + hxs;
             lo += (((hi - h2) + hxs) + ehxs) - e1;
-            /* 2^k once: y * 2^k is scale2(y, k) (y / 2^-k), the same exact value rounded once */
-            const ap_real_t p2k = (k == -2) ? K_QUARTER : scale2(K_ONE, k);
+            /* 2^k once: y * 2^k is scale2(y, k) (y / 2^-k), the same exact value rounded once;
+             * x0 > -2 (tanh's |x| < 1) keeps kk > -3.4, so k is -3 when not -2 */
+            const ap_real_t p2k = (k == -2) ? K_QUARTER : K_EIGHTH;
             const ap_real_t ys = h2 * p2k;
             hi = ys - K_ONE;
             lo = ((-K_ONE - hi) + ys) + (lo * p2k);

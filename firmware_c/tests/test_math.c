@@ -188,10 +188,87 @@ static void test_fmod(void)
     CHECK(bad == 0U);
 }
 
+#if defined(AP_SCALAR_FLOAT)
+/* math_ref.c: the same source with the fused multiply-add the Cortex-M4F build uses for
+ * two_prod_err and with fdlibm's tanh limit 22 */
+float ap_ref_sin(float x);
+float ap_ref_cos(float x);
+float ap_ref_tanh(float x);
+
+static uint32_t float_bits(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+static float bits_float(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+typedef float (*fn_t)(float);
+
+/* the floats from lo up to (not incl.) hi, every step-th, and their negatives: how many differ
+ * (the first few printed unless quiet) */
+static size_t count_differ(fn_t f, fn_t ref, float lo, float hi, uint32_t step, bool quiet,
+                           size_t *n)
+{
+    size_t bad = 0U;
+    for (uint32_t u = float_bits(lo); u < float_bits(hi); u += step) {
+        for (uint32_t sign = 0U; sign < 2U; sign++) {
+            const float x = bits_float(u | (sign << 31U));
+            const uint32_t got = float_bits(f(x));
+            const uint32_t want = float_bits(ref(x));
+            if (got != want) {
+                if ((!quiet) && (bad < 5U)) {
+                    printf("x = %a: 0x%08x, the reference 0x%08x\n", (double)x, got, want);
+                }
+                bad++;
+            }
+            (*n)++;
+        }
+    }
+    return bad;
+}
+
+/* The float build's shortcuts change no bit. tanh: every float of 0.5 <= |x| < 1 (expm1_dd's
+ * k = -2, -3 with two_prod_err twice; the heading law's worst ticks on the Cortex-M4), every
+ * 251st elsewhere from 2^-28 (k = 0 and -1; expm1 from 1; +-1 from 9.25, no expm1) and every
+ * 4099th beyond 22; sin and cos: every 4099th finite float (two_prod_err in Payne-Hanek beyond
+ * 2^7 pi/2). A one-off run over every float of |x| < 32 (2.2e9, both builds against the
+ * source before the shortcuts) found no difference either. */
+static void test_same_bits_as_the_reference(void)
+{
+    size_t n = 0U;
+    size_t bad = count_differ(ap_math_tanh, ap_ref_tanh, 0.5F, 1.0F, 1U, false, &n);
+    bad += count_differ(ap_math_tanh, ap_ref_tanh, 0x1p-28F, 0.5F, 251U, false, &n);
+    bad += count_differ(ap_math_tanh, ap_ref_tanh, 1.0F, 22.0F, 251U, false, &n);
+    bad += count_differ(ap_math_tanh, ap_ref_tanh, 22.0F, INFINITY, 4099U, false, &n);
+    printf("tanh: %zu of %zu differ from the FMA build with the limit 22\n", bad, n);
+    CHECK(bad == 0U);
+    CHECK(n > 18000000U);
+    n = 0U;
+    bad = count_differ(ap_math_sin, ap_ref_sin, 0.0F, INFINITY, 4099U, false, &n);
+    bad += count_differ(ap_math_cos, ap_ref_cos, 0.0F, INFINITY, 4099U, false, &n);
+    printf("sin, cos: %zu of %zu differ from the FMA build\n", bad, n);
+    CHECK(bad == 0U);
+    /* negative control: another function differs at every argument */
+    size_t m = 0U;
+    CHECK(count_differ(ap_math_tanh, ap_ref_sin, 0.5F, 0.5001F, 1U, true, &m) == m);
+    CHECK(m > 1000U);
+}
+#endif
+
 int main(void)
 {
     test_accuracy();
     test_special_values();
     test_fmod();
+#if defined(AP_SCALAR_FLOAT)
+    test_same_bits_as_the_reference();
+#endif
     return ap_test_done("math");
 }
