@@ -18,12 +18,17 @@ from hil.realtime import LOCKSTEP_PRIORITY, quick_gil_handoff, set_ordinary
 from hil.stopping import install_stop_handlers
 from hil.transports.can_link import CanTransport, parse_can_options
 from hil.transports.mavlink_udp import UdpTransport, udp_port
+from hil.transports.probe import AnswerProbe, fast_clock
 from protocol import kinds
 from protocol.can import CanLink
 from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
 
-__all__ = ["add_link_args", "add_loop_args", "check_loop_args", "hil_signing", "open_link", "say",
-           "start_process", "wait_for"]
+#: lockstep: the longest spin of the answer probe, us (Table 7.2's answer comes 100-300 us
+#: after the tick on this machine's kind when it is idle)
+PROBE_US = 300.0
+
+__all__ = ["PROBE_US", "add_link_args", "add_loop_args", "answer_probe", "check_loop_args",
+           "hil_signing", "open_link", "say", "start_process", "wait_for"]
 
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
@@ -47,19 +52,25 @@ def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
 
 
 def add_loop_args(ap: argparse.ArgumentParser) -> None:
-    """--mode, --spin-us and --rt-priority."""
+    """--mode, --spin-us, --probe-us and --rt-priority."""
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long for a frame before sleeping (lockstep speed)")
+    ap.add_argument("--probe-us", type=float, default=PROBE_US,
+                    help="lockstep: spin at most this long on the clock to the time the "
+                         "peer's answer is due, then look once, before sleeping "
+                         "(hil/transports/probe.py; 0: off; off with --spin-us)")
     ap.add_argument("--rt-priority", type=int, default=LOCKSTEP_PRIORITY,
                     help="lockstep: loop in SCHED_FIFO at this priority where allowed (0: the "
                          "ordinary class; never with --spin-us; see hil/realtime.py)")
 
 
 def check_loop_args(args: argparse.Namespace, error: type[Exception] = ValueError) -> None:
-    """--spin-us >= 0 and --rt-priority in 0..99, else ``error``."""
-    if not (math.isfinite(args.spin_us) and args.spin_us >= 0.0):
-        raise error(f"--spin-us must be >= 0, got {args.spin_us}")
+    """--spin-us and --probe-us >= 0 and --rt-priority in 0..99, else ``error``."""
+    for name in ("spin_us", "probe_us"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v >= 0.0):
+            raise error(f"--{name.replace('_', '-')} must be >= 0, got {v}")
     if not 0 <= args.rt_priority <= 99:
         raise error(f"--rt-priority must be in 0..99, got {args.rt_priority}")
 
@@ -76,6 +87,11 @@ def open_link(args: argparse.Namespace, side: str):
         tr = CanTransport(args.can_interface, args.can_channel, spin_s=spin_s, **opts)
         if args.can_interface != "torkhub":  # the hub never echoes: our ids from it are
             tr.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == side}  # a 2nd node
+        # not through the hub: it needs a CPU of the two between the sides' turns, which a
+        # spinning side takes (measured: can-server loop 21x without, 16-19x with a probe on
+        # either side or both, load 25; MAVLink 23x without, 26x with, load 14-23)
+        if args.can_interface != "torkhub":
+            tr.probe = answer_probe(args)
         return CanLink(), tr
     if not args.mavlink_port or not args.mavlink_peer_port:
         raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
@@ -83,7 +99,17 @@ def open_link(args: argparse.Namespace, side: str):
     link = MavlinkLink(PLANT_ID if side == "plant" else AUTOPILOT_ID, signing=signing)
     tr = UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)
     tr.signing = signing  # its counts in the transport's stats
+    tr.probe = answer_probe(args)
     return link, tr
+
+
+def answer_probe(args: argparse.Namespace) -> AnswerProbe | None:
+    """The lockstep answer probe of ``--probe-us`` (hil/transports/probe.py), or None: real
+    time, ``--spin-us`` polling instead, ``--probe-us 0``, or a clock read that is a system
+    call (a user-mode Linux guest)."""
+    if args.mode != "lockstep" or args.spin_us or not args.probe_us or not fast_clock():
+        return None
+    return AnswerProbe(args.probe_us * 1e-6)
 
 
 def hil_signing(path: str):

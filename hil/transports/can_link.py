@@ -32,6 +32,7 @@ import can
 from hil.transports.base import Transport, TransportError
 from hil.transports.fastpath import fast_path
 from hil.transports.mmsg import Waiter
+from hil.transports.probe import AnswerProbe
 from protocol.packet import Link, Packet
 
 _CAN, _new = Link.CAN, tuple.__new__
@@ -98,6 +99,8 @@ class CanTransport(Transport):
             self._fast.echoes = True
         self._more = False  # the last read may have left frames queued
         self._waiter: Waiter | None = None
+        #: lockstep: spin to the answer's due time and look once (hil.transports.probe)
+        self.probe: AnswerProbe | None = None
 
     # --- sending --------------------------------------------------------------------------
     def send(self, frames: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
@@ -109,6 +112,8 @@ class CanTransport(Transport):
                 # a bus that echoes has our frames queued for us already: the next read
                 # takes them before it waits (one wake-up per tick fewer)
                 self._more = self._more or self._fast.echoes
+                if self.probe is not None:
+                    self.probe.sent()
             else:
                 for _, fid, data in frames:
                     self.bus.send(can.Message(arbitration_id=fid, data=data,
@@ -154,6 +159,13 @@ class CanTransport(Transport):
         elif timeout == 0.0:
             frames, self._more = fast.drain()
             return self._keep(frames)
+        probe = self.probe
+        if probe is not None and probe.spin(timeout):
+            frames, self._more = fast.drain()
+            out = self._keep(frames)
+            probe.result(bool(out))
+            if out:
+                return out
         if self.spin_s > 0.0:
             end = time.perf_counter() + (self.spin_s if timeout is None
                                          else min(self.spin_s, timeout))
@@ -175,7 +187,11 @@ class CanTransport(Transport):
                 return []
             frames, self._more = fast.drain()
             out = self._keep(frames)
-            if out or timeout == 0.0:
+            if out:
+                if probe is not None:
+                    probe.woken()
+                return out
+            if timeout == 0.0:
                 return out
             # only our own echoes, error or foreign frames: wait on, against one deadline
             # (taken now, so the whole call lasts at most about twice ``timeout``)
@@ -223,4 +239,6 @@ class CanTransport(Transport):
                "own_frames_echoed": self.echoes}
         if self._fast is not None:
             out.update(self._fast.stats())
+        if self.probe is not None:
+            out.update(self.probe.stats())
         return out

@@ -16,6 +16,7 @@ import time
 
 from hil.transports.base import Transport
 from hil.transports.mmsg import MultiSocket, Waiter
+from hil.transports.probe import AnswerProbe
 from protocol.mavlink import MavlinkLink
 from protocol.packet import Packet
 
@@ -54,7 +55,7 @@ class UdpTransport(Transport):
         self.peer = (HOST, peer_port)
         self.ms = MultiSocket(self.sock, MAX_DATAGRAM, 16, self.peer)
         self.waiter = Waiter(self.ms.fd)
-        self._probe = bytearray(MAX_DATAGRAM)  # the spin's receive buffer
+        self._spin_buf = bytearray(MAX_DATAGRAM)  # the spin's receive buffer
         self._more = False
         self.sent = 0
         self.received = 0
@@ -62,6 +63,8 @@ class UdpTransport(Transport):
         self.bytes_received = 0
         self.dropped_tx = 0  # datagrams the socket did not take (buffer full)
         self.signing = None  # the link's protocol.mavlink.signing.Signing (its counts here)
+        #: lockstep: spin to the answer's due time and look once (hil.transports.probe)
+        self.probe: AnswerProbe | None = None
 
     def send(self, datagrams: list[Packet], timestamp: float = 0.0, tick: int = 0) -> None:
         """Send the non-empty datagrams (MAVLink :class:`Packet` s) in order, in one system
@@ -74,6 +77,8 @@ class UdpTransport(Transport):
             self.dropped_tx += len(out) - n
         self.sent += len(out)
         self.bytes_sent += sum(map(len, out))
+        if self.probe is not None:
+            self.probe.sent()
 
     def recv_batch(self, timeout: float | None) -> list[Packet]:
         """Every datagram queued, waiting at most ``timeout`` (None: for ever) for the first;
@@ -84,10 +89,16 @@ class UdpTransport(Transport):
             out, self._more = self.ms.recv_all()
             if out or timeout == 0.0:
                 return self._count(out)
+        probe = self.probe
+        if probe is not None and probe.spin(timeout):
+            out, self._more = self.ms.recv_all()
+            probe.result(bool(out))
+            if out:
+                return self._count(out)
         if self.spin_s > 0.0:  # poll with the cheapest call, then take the rest at once
             end = time.perf_counter() + (self.spin_s if timeout is None
                                          else min(self.spin_s, timeout))
-            buf, recv_into = self._probe, self.sock.recv_into
+            buf, recv_into = self._spin_buf, self.sock.recv_into
             while True:
                 try:
                     n = recv_into(buf)
@@ -103,6 +114,8 @@ class UdpTransport(Transport):
                     continue
                 return []
             out, self._more = self.ms.recv_all()
+            if out and probe is not None:
+                probe.woken()
             if out or timeout is not None:
                 return self._count(out)
 
@@ -123,6 +136,8 @@ class UdpTransport(Transport):
                "datagrams_not_sent": self.dropped_tx, "datagrams_truncated": self.ms.truncated}
         if self.signing is not None:
             out["signing"] = self.signing.stats()
+        if self.probe is not None:
+            out.update(self.probe.stats())
         return out
 
 
