@@ -48,7 +48,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        restart_on_crash=args.restart_on_crash,
                        hil_signing_key=args.hil_signing_key,
                        overwrite=args.overwrite, stall_timeout_s=args.stall_timeout_s,
-                       view=args.view)
+                       view=args.view, record_rate_hz=args.record_rate)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -208,6 +208,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write no PNG plots (saves a few seconds)")
     rn.add_argument("--no-progress", action="store_true",
                     help="print no progress lines while the run goes")
+    rn.add_argument("--record-rate", type=float, metavar="HZ",
+                    help="long missions: the processes' rerun timelines (.rrd) keep HZ rows "
+                         "per simulated second (every m-th tick; default every tick); the "
+                         "npz records, summary and trajectory keep every tick")
     rn.add_argument("--restart-on-crash", type=int, nargs="?", const=1, default=0, metavar="N",
                     help="start an autopilot that dies mid-mission again, up to N times "
                          "(default 1); it resumes from the current mission segment with its "

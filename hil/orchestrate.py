@@ -50,7 +50,7 @@ from hil.orchestration.transport_args import (
 )
 from hil.orchestration.transport_args import link_args as _link_args
 from hil.realtime import LOCKSTEP_PRIORITY
-from hil.recording import LIVE_ENV
+from hil.recording import EVERY_ENV, LIVE_ENV
 from hil.records import RECORD_FILES
 from hil.scenario import Scenario
 from hil.summary import build_summary
@@ -81,7 +81,8 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
                   can_server: str = "hub",
                   restart_on_crash: int = 0,
                   stall_timeout_s: float = STALL_TIMEOUT_S,
-                  view_url: str | None = None) -> tuple[Trajectory, dict, bool]:
+                  view_url: str | None = None,
+                  record_rate_hz: float | None = None) -> tuple[Trajectory, dict, bool]:
     """Fly ``scenario`` across processes; return (trajectory, summary, crashed).
     ``timeout_s``: an overall wall-time limit (None: none); ``stall_timeout_s``: the run is
     stopped when the plant's sim time has not advanced for so long (the summary then holds
@@ -89,13 +90,19 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     (``rerun+http://127.0.0.1:PORT/proxy``) the processes stream their timelines to while the
     run goes (``hil run --view``), beside their ``.rrd`` files.
     ``restart_on_crash``: an autopilot that dies mid-mission is started again, up to this many
-    times (:func:`_restarter`)."""
+    times (:func:`_restarter`). ``record_rate_hz`` (``--record-rate``): the processes'
+    ``.rrd`` timelines keep that many rows per second of sim time (every m-th tick; the
+    ``.npz`` records, the summary and the trajectory keep every tick); a ValueError when it
+    is not in (0, control rate]."""
     reason = transport_reason(transport)
     if reason:
         raise TransportUnavailable(f"{transport}: {reason}")
     if restart_on_crash and transport == "udp-multicast":
         raise TransportUnavailable("udp-multicast: --restart-on-crash needs the autopilot as a "
                                    "child of hil run (here both run under the netns helper)")
+    from hil.recordstream import decimation
+
+    every = decimation(scenario.autopilot.rate_hz, record_rate_hz)  # a ValueError first
     faults = list(faults or [])
     for f in faults:
         parse_fault(f)  # reject a bad spec before starting anything
@@ -104,7 +111,8 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     out_dir.mkdir(parents=True, exist_ok=True)
     from hil.runfolder import disk_note
 
-    note = disk_note(out_dir, transport, scenario.duration_s, scenario.autopilot.rate_hz)
+    note = disk_note(out_dir, transport, scenario.duration_s, scenario.autopilot.rate_hz,
+                     every)
     if note:
         print(note, file=sys.stderr)
     for stale in RECORD_FILES:
@@ -125,6 +133,9 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     live_before = os.environ.pop(LIVE_ENV, None)
     if view_url:
         os.environ[LIVE_ENV] = view_url
+    every_before = os.environ.pop(EVERY_ENV, None)
+    if every > 1:  # the processes' timelines (hil.recording.Timeline) keep every m-th tick
+        os.environ[EVERY_ENV] = str(every)
     old = {s: signal.signal(s, raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
     cause = timed_out = None
@@ -191,7 +202,8 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
-            for name, before in ((EPOCH_ENV, epoch_before), (LIVE_ENV, live_before)):
+            for name, before in ((EPOCH_ENV, epoch_before), (LIVE_ENV, live_before),
+                                 (EVERY_ENV, every_before)):
                 if before is None:
                     os.environ.pop(name, None)
                 else:

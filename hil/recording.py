@@ -1,9 +1,11 @@
 """rerun timelines and bus captures, written by each process into the run folder.
 
-Each process keeps its own per-tick arrays (it needs them for its npz anyway) and sends them
-to its ``.rrd`` as columns (``rr.send_columns``) at the end (and before a plant restart
-overwrites the arrays), never from inside the loop, so that logging costs nothing per tick; a
-process that is killed outright leaves no recording (its npz neither). Both processes
+Each process keeps its per-tick rows in a buffer of bounded size (it needs them for its npz
+anyway) and sends them to its ``.rrd`` as columns (``rr.send_columns``) when the buffer is full,
+at the end and before a plant restart (:mod:`hil.recordstream`), flushed to the file each time,
+never one row at a time, so that logging costs nothing per tick and memory stays flat; a
+process that is killed outright leaves the chunks it had sent. ``--record-rate``
+(:data:`EVERY_ENV`) keeps every m-th tick's rows only. Both processes
 log to one recording id, so the viewer shows them together (``hil view DIR``): timelines
 ``sim_time`` and ``tick``; states against references; fin and thruster commands against
 feedback; the vehicle pose and path in 3D; bus statistics; failsafe events. Angles are logged
@@ -63,9 +65,20 @@ COLOURS = {
 
 #: the environment variable naming a viewer's gRPC URL to stream to (``hil run --view``)
 LIVE_ENV = "TORK_RERUN_URL"
+#: the environment variable with the ticks per timeline row (``hil run --record-rate``)
+EVERY_ENV = "TORK_RECORD_EVERY"
 
 #: rows per send_columns call of a long series (then flushed to the file)
 SLICE_ROWS = 20_000
+#: bytes of CAN capture records a process holds before they are formatted to its bus.log
+CAPTURE_HOLD_BYTES = 4 << 20
+
+
+def _every_from_env() -> int:
+    try:
+        return max(1, int(os.environ.get(EVERY_ENV, "").strip() or 1))
+    except ValueError:
+        return 1
 
 
 def quaternions_zyx(rpy: np.ndarray) -> np.ndarray:
@@ -90,8 +103,11 @@ class Timeline:
         #: streamed to it while the run goes, beside the file
         self.live_url = (os.environ.get(LIVE_ENV, "").strip() or None) if enabled else None
         self.path = path
+        #: ``hil run --record-rate``: only the rows of every ``every``-th tick are sent
+        self.every = _every_from_env()
         self._sent: dict[str, int] = {}
         self._attitude: dict[str, np.ndarray] = {}  # degrees, for the pose of every tick
+        self._hull = False  # the hull box is logged once (static)
         if not enabled:
             return
         # rerun takes ~0.3 s to import: load it beside the process's own start-up (the
@@ -128,31 +144,48 @@ class Timeline:
         return self._rr
 
     def scalars(self, entity: str, ticks: np.ndarray, t_s: np.ndarray,
-                values: np.ndarray) -> None:
+                values: np.ndarray, append: bool = False) -> None:
         """Send the rows of one scalar series not sent yet (under its path with the unit,
-        :data:`UNIT_PATHS`; depth also negated, :data:`UP_PATHS`)."""
+        :data:`UNIT_PATHS`; depth also negated, :data:`UP_PATHS`). ``append``: the rows given
+        are all new (a chunk of a series streamed in parts, :mod:`hil.recordstream`)."""
         if not self.enabled:
             return
+        if self.every > 1:
+            ticks, t_s, values = self._thin(ticks, t_s, values)
         entity = UNIT_PATHS.get(entity, entity)
         if entity in _ATTITUDE:
             self._attitude[entity] = np.asarray(values, dtype=np.float64)
         make = lambda a: self.rr.Scalars.columns(scalars=a)  # noqa: E731
-        self._columns(entity, ticks, t_s, make, values)
+        self._columns(entity, ticks, t_s, make, values, append)
         if entity in UP_PATHS:
-            self._columns(UP_PATHS[entity], ticks, t_s, make, -np.asarray(values))
+            self._columns(UP_PATHS[entity], ticks, t_s, make, -np.asarray(values), append)
 
-    def points(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, xyz: np.ndarray) -> None:
+    def points(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, xyz: np.ndarray,
+               append: bool = False) -> None:
         """Send the rows of one 3D point series (the vehicle's path) not sent yet; with the
         attitude sent before (phi, theta, psi of the same ticks), the vehicle's pose of every
-        tick too (``/world/vehicle_pose``, the hull box under it)."""
+        tick too (``/world/vehicle_pose``, the hull box under it). ``append``: as
+        :meth:`scalars`."""
         if not self.enabled:
             return
-        start = self._sent.get(entity, 0)
-        self._columns(entity, ticks, t_s, lambda a: self.rr.Points3D.columns(positions=a), xyz)
+        if self.every > 1:
+            ticks, t_s, xyz = self._thin(ticks, t_s, xyz)
+        start = 0 if append else self._sent.get(entity, 0)
+        self._columns(entity, ticks, t_s, lambda a: self.rr.Points3D.columns(positions=a), xyz,
+                      append)
         att = [self._attitude.get(k) for k in _ATTITUDE]
         if all(a is not None and len(a) == len(ticks) for a in att):
             self._poses("/world/vehicle_pose", ticks, t_s, xyz, np.radians(np.column_stack(att)),
                         start)
+
+    def _thin(self, ticks, t_s, values):
+        keep = np.asarray(ticks) % self.every == 0
+        return np.asarray(ticks)[keep], np.asarray(t_s)[keep], np.asarray(values)[keep]
+
+    def flush(self) -> None:
+        """What was sent, to the file (rerun holds it in memory until then)."""
+        if self.enabled and self.rec is not None:
+            self.rec.flush()
 
     def _poses(self, entity: str, ticks, t_s, xyz, rpy, start: int) -> None:
         n = len(ticks)
@@ -172,16 +205,21 @@ class Timeline:
                 recording=self.rec)
             if n - start > SLICE_ROWS:
                 self.rec.flush()
-        rr.log(f"{entity}/hull", rr.Boxes3D(half_sizes=[HULL_HALF_SIZES_M],
-                                            colors=[(255, 200, 0)]),
-               static=True, recording=self.rec)
+        if not self._hull:
+            rr.log(f"{entity}/hull", rr.Boxes3D(half_sizes=[HULL_HALF_SIZES_M],
+                                                colors=[(255, 200, 0)]),
+                   static=True, recording=self.rec)
+            self._hull = True
 
-    def _columns(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, make, values) -> None:
-        """Send rows [sent, n) in slices of :data:`SLICE_ROWS`, each flushed to the file before
-        the next (rerun would otherwise hold the whole series in memory until the end: a
-        peak of about 1 kB per tick and series, issue 14 item 2)."""
-        start = self._sent.get(entity, 0)
+    def _columns(self, entity: str, ticks: np.ndarray, t_s: np.ndarray, make, values,
+                 append: bool = False) -> None:
+        """Send rows [sent, n) (``append``: [0, n)) in slices of :data:`SLICE_ROWS`, each
+        flushed to the file before the next (rerun would otherwise hold the whole series in
+        memory until the end: a peak of about 1 kB per tick and series, issue 14 item 2)."""
+        start = 0 if append else self._sent.get(entity, 0)
         n = len(ticks)
+        if append:
+            self._sent[entity] = self._sent.get(entity, 0) + n
         if n <= start:
             return
         rr = self.rr  # opens the recording on first use
@@ -195,7 +233,8 @@ class Timeline:
                 recording=self.rec)
             if n - start > SLICE_ROWS:
                 self.rec.flush()
-        self._sent[entity] = n
+        if not append:
+            self._sent[entity] = n
 
     def pose(self, entity: str, tick: int, t_s: float, xyz, quat_xyzw) -> None:
         if not self.enabled:
@@ -355,27 +394,28 @@ class TlogWriter:
 class CandumpWriter:
     """candump -L log, line for line as python-can's CanutilsLogWriter writes it (timestamps =
     ``epoch_s`` + sim time; ``epoch_s`` defaults to :func:`hil.capture_time.run_epoch`).
-    Frames are kept in memory during the run and written at ``close`` (no file I/O per tick),
-    formatted in bulk by :class:`hil.transports.canhub.CandumpLog`."""
+    Frames are held in memory up to :data:`CAPTURE_HOLD_BYTES` of records, then formatted in
+    bulk by :class:`hil.transports.canhub.CandumpLog` and handed to the file (no file I/O per
+    tick; memory bounded whatever the mission's length)."""
 
-    def __init__(self, path: Path, channel: str = "can0", epoch_s: float | None = None) -> None:
+    def __init__(self, path: Path, channel: str = "can0", epoch_s: float | None = None,
+                 hold_bytes: int | None = None) -> None:
+        from hil.transports.canhub import RECORD, CandumpLog
+
         self.path, self.channel = path, channel
         self.epoch_s = float(run_epoch() if epoch_s is None else epoch_s)
-        self.frames: list[tuple[float, int, bytes]] = []
+        self._rec = RECORD.pack
+        self._log = CandumpLog(str(path), channel=channel, epoch_s=self.epoch_s,
+                               hold_bytes=CAPTURE_HOLD_BYTES if hold_bytes is None
+                               else hold_bytes)
 
     def write(self, t_s: float, frame_id: int, data: bytes) -> None:
-        self.frames.append((t_s, frame_id, data))
+        self._log.write(self._rec(t_s, frame_id, len(data), data))
 
     def packets(self, t_s: float, packets) -> None:
         """Log CAN :class:`protocol.packet.Packet` s at sim time ``t_s``."""
-        self.frames += [(t_s, fid, data) for _, fid, data in packets]
+        rec = self._rec
+        self._log.write(b"".join(rec(t_s, fid, len(data), data) for _, fid, data in packets))
 
     def close(self) -> None:
-        from hil.transports.canhub import RECORD, CandumpLog
-
-        log = CandumpLog(str(self.path), channel=self.channel, epoch_s=self.epoch_s)
-        try:
-            rec = RECORD.pack
-            log.write(b"".join(rec(t_s, fid, len(data), data) for t_s, fid, data in self.frames))
-        finally:
-            log.close()
+        self._log.close()

@@ -1,6 +1,8 @@
 """The records a process run leaves in its run folder: one typed schema for writer and reader.
 
-Owns what the plant, the autopilot and the CAN hub write at the end of a run, field by field:
+Owns what the plant, the autopilot and the CAN hub write, field by field (the arrays streamed
+in chunks of :data:`CHUNK_ROWS` rows while the run goes and packed at its end,
+:mod:`hil.recordstream`; the summaries at the end):
 
 * ``plant.npz`` (:class:`PlantArrays`) and ``plant.json`` (:class:`PlantInfo`),
 * ``autopilot.npz`` (:class:`AutopilotArrays`) and ``autopilot.json`` (:class:`AutopilotInfo`),
@@ -36,6 +38,9 @@ AUTOPILOT_NPZ, AUTOPILOT_JSON = "autopilot.npz", "autopilot.json"
 HUB_FILES = {"capture": "bus.log", "port_file": "canhub.port"}
 #: every record file of a run (removed before a run starts, so a stale one is never read)
 RECORD_FILES = (PLANT_NPZ, PLANT_JSON, AUTOPILOT_NPZ, AUTOPILOT_JSON)
+#: rows a process holds before they go to its npz and rrd (:mod:`hil.recordstream`): 200 s
+#: at 100 Hz (Table 7.2, 180 s, in one), about 4 MB per process
+CHUNK_ROWS = 20_000
 
 
 @dataclass
@@ -216,6 +221,16 @@ def read_plant(out_dir: Path) -> PlantRecord:
     out_dir = Path(out_dir)
     return PlantRecord(_read_arrays(out_dir / PLANT_NPZ, PlantArrays),
                        _read_info(out_dir / PLANT_JSON, PlantInfo))
+
+
+def read_plant_info(out_dir: Path) -> PlantInfo:
+    """``plant.json`` alone (the arrays read in chunks elsewhere: :mod:`hil.npzstream`)."""
+    return _read_info(Path(out_dir) / PLANT_JSON, PlantInfo)
+
+
+def read_autopilot_info(out_dir: Path) -> AutopilotInfo:
+    """``autopilot.json`` alone."""
+    return _read_info(Path(out_dir) / AUTOPILOT_JSON, AutopilotInfo)
 
 
 def read_autopilot(out_dir: Path) -> AutopilotRecord:

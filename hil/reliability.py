@@ -296,7 +296,8 @@ def probe_soak(duration_s: float, out: Path, timeout_s: float) -> Row:
                "samples", 0 if res.rc == 0 else 1, None,
                memory_growth=f"{g:+.0f} %" if g is not None else "-",
                verdict="pass" if ok else "FAIL",
-               note=f"rc {res.rc}, {res.wall_s:.0f} s wall, {res.disk_mb:.0f} MB on disk; {per}; "
+               note=f"rc {res.rc}, {res.wall_s:.0f} s wall, {res.disk_mb:.0f} MB on disk "
+                    f"({res.disk_mb_per_hour:.0f} MB per simulated hour); {per}; "
                     f"curve {out / 'memory.png'}")
 
 

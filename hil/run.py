@@ -40,13 +40,13 @@ CONTROLLERS = IMPLEMENTATIONS
 
 def write_outputs(out: Path, tr: Trajectory, scenario: Scenario, summary: dict[str, Any],
                   plots: bool = True) -> None:
-    from hil.plots import write_plots
-
     out.mkdir(parents=True, exist_ok=True)
     tr.save(out / "trajectory.npz")
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     (out / "summary.md").write_text(summary_markdown(summary), encoding="utf-8")
-    if plots:
+    if plots:  # matplotlib only then (~50 MB resident: a --no-plots run does without)
+        from hil.plots import write_plots
+
         write_plots(tr, out, scenario.name, scenario=scenario)
 
 
@@ -65,11 +65,13 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 can_server: str = "hub", gcs: list[str] | None = None,
                 gcs_key: str | None = None, restart_on_crash: int = 0,
                 hil_signing_key: str | None = None, overwrite: bool = False,
-                stall_timeout_s: float = 60.0, view: str | None = None) -> int:
+                stall_timeout_s: float = 60.0, view: str | None = None,
+                record_rate_hz: float | None = None) -> int:
     """``out``: the run folder as given; None: a new ``runs/SCENARIO-TRANSPORT-CONTROLLERS-
     STAMP`` (refused when it exists unless ``overwrite``) and ``runs/latest`` linked to it.
     ``view``: stream live to a viewer (``"web"``: rerun's web viewer started here and served
-    on after the run until Ctrl-C; else a rerun gRPC proxy URL)."""
+    on after the run until Ctrl-C; else a rerun gRPC proxy URL). ``record_rate_hz``: the
+    processes' rerun timelines keep that many rows per simulated second (``--record-rate``)."""
     import time
 
     from hil.runfolder import RunFolderExists, default_folder, point_latest, refuse_existing
@@ -87,6 +89,17 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
         print(f"hil run: --view {view}: want rerun+http://HOST:PORT/proxy (or --view alone)",
               file=sys.stderr)
         return 2
+    if record_rate_hz is not None:
+        from hil.recordstream import decimation
+
+        try:
+            if transport == "inproc":
+                raise ValueError("--record-rate thins the processes' .rrd timelines: use "
+                                 "--transport can-server, mavlink, ...")
+            decimation(scenario.autopilot.rate_hz, record_rate_hz)
+        except ValueError as exc:
+            print(f"hil run: {exc}", file=sys.stderr)
+            return 2
     if not stall_timeout_s > 0:
         print(f"hil run: --stall-timeout-s {stall_timeout_s}: give S > 0", file=sys.stderr)
         return 2
@@ -133,7 +146,8 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
             with _live_viewer(view) as view_url:
                 return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
                             quantize, plots, faults, progress, can_server, gcs, gcs_key,
-                            restart_on_crash, hil_signing_key, stall_timeout_s, view_url)
+                            restart_on_crash, hil_signing_key, stall_timeout_s, view_url,
+                            record_rate_hz)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
@@ -175,7 +189,7 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
          progress: bool | None, can_server: str, gcs: list[str] | None,
          gcs_key: str | None, restart_on_crash: int = 0,
          hil_signing_key: str | None = None, stall_timeout_s: float = 60.0,
-         view_url: str | None = None) -> int:
+         view_url: str | None = None, record_rate_hz: float | None = None) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if restart_on_crash < 0:
         print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
@@ -231,7 +245,8 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
                                                  can_server=can_server,
                                                  restart_on_crash=restart_on_crash,
                                                  stall_timeout_s=stall_timeout_s,
-                                                 view_url=view_url)
+                                                 view_url=view_url,
+                                                 record_rate_hz=record_rate_hz)
         except TransportUnavailable as exc:
             from hil.vcan_guest import run_hint
 

@@ -38,31 +38,35 @@ RESULT_FILES = (
 
 #: bytes a process run writes per control tick (Table 7.2's rate, 100 Hz), measured on
 #: 300 s of smoke_10s's mission (issue 14): the records (plant.npz 184, autopilot.npz 193,
-#: trajectory.npz ~120), the rerun recordings (plant.rrd ~555, autopilot.rrd ~240) and the
-#: capture (can-server's bus.log 413, MAVLink's link.tlog 292)
+#: trajectory.npz ~120), the rerun recordings (plant.rrd ~555, autopilot.rrd ~240; divided by
+#: m with ``--record-rate``) and the capture (can-server's bus.log 413, MAVLink's link.tlog 292)
 BYTES_PER_TICK = {"records": 497, "recordings": 795, "capture": {"mavlink": 292}}
 CAPTURE_DEFAULT = 413  # a CAN capture (bus.log)
 #: runs longer than this get the estimate printed before they start (simulated seconds)
 ESTIMATE_FROM_S = 3600.0
 
 
-def disk_estimate_bytes(transport: str, duration_s: float, rate_hz: float) -> dict[str, float]:
+def disk_estimate_bytes(transport: str, duration_s: float, rate_hz: float,
+                        every: int = 1) -> dict[str, float]:
     """What a process run of ``duration_s`` at ``rate_hz`` writes into its folder, by part
-    (bytes; from :data:`BYTES_PER_TICK`) and in total."""
+    (bytes; from :data:`BYTES_PER_TICK`) and in total; ``every``: the rerun recordings keep
+    every ``every``-th tick (``hil run --record-rate``)."""
     ticks = duration_s * rate_hz
     cap = BYTES_PER_TICK["capture"].get(transport, CAPTURE_DEFAULT)
     parts = {"records": BYTES_PER_TICK["records"] * ticks,
-             "recordings": BYTES_PER_TICK["recordings"] * ticks, "capture": cap * ticks}
+             "recordings": BYTES_PER_TICK["recordings"] * ticks / max(1, every),
+             "capture": cap * ticks}
     parts["total"] = sum(parts.values())
     return parts
 
 
-def disk_note(out_dir: Path, transport: str, duration_s: float, rate_hz: float) -> str | None:
+def disk_note(out_dir: Path, transport: str, duration_s: float, rate_hz: float,
+              every: int = 1) -> str | None:
     """The line printed before a long run (over :data:`ESTIMATE_FROM_S`): the estimate, and a
     warning when the folder's file system has less room than that. None for a short run."""
     if duration_s <= ESTIMATE_FROM_S:
         return None
-    est = disk_estimate_bytes(transport, duration_s, rate_hz)
+    est = disk_estimate_bytes(transport, duration_s, rate_hz, every)
     gb = lambda b: f"{b / 1e9:.1f} GB"  # noqa: E731
     line = (f"hil run: a {duration_s / 3600:.3g} h mission writes about {gb(est['total'])} into "
             f"{out_dir} (records {gb(est['records'])}, rerun recordings "

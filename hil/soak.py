@@ -7,9 +7,11 @@ held to the end), runs ``hil run`` on it over ``transport`` in lockstep, and eve
 plant, the autopilot, a bus server), until the run ends. The figures
 (:class:`SoakResult`): per process the RSS at the 10 % mark of the run's wall time, the peak
 after it, the growth between them in percent (the target is <= 10 %), the run folder's size on
-disk and the run's exit code; :func:`write_curve` draws the samples (PNG) and writes them as CSV.
+disk (by file, and per simulated hour) and the run's exit code; :func:`write_curve` draws the
+samples (PNG) and writes them as CSV.
 
     .venv/bin/python -m hil.soak --duration-s 3600 --out runs/soak    # a 1 h simulated mission
+    .venv/bin/python -m hil.soak --duration-s 3600 --record-rate 10   # .rrd at 10 rows/s
     make soak                                                          # 10 h (hours of wall time)
 
 Only processes this run started are read; nothing is signalled except by the bounded wait
@@ -43,8 +45,15 @@ class SoakResult:
     rc: int | None
     wall_s: float
     disk_mb: float
+    files_mb: dict[str, float] = field(default_factory=dict)  # the run folder's, by file
+    record_rate_hz: float | None = None
     samples: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # (t, MB)
     growth: dict[str, dict[str, float]] = field(default_factory=dict)  # role -> figures
+
+    @property
+    def disk_mb_per_hour(self) -> float:
+        """The run folder per simulated hour."""
+        return self.disk_mb / (self.duration_s / 3600.0) if self.duration_s > 0 else 0.0
 
     @property
     def max_growth_percent(self) -> float | None:
@@ -90,12 +99,21 @@ def scenario_text(duration_s: float) -> str:
 
 
 def folder_mb(path: Path) -> float:
-    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file()) / 1e6
+    return sum(files_mb(path).values())
+
+
+def files_mb(path: Path) -> dict[str, float]:
+    """Size of each file of the run folder (MB), largest first."""
+    sizes = {str(p.relative_to(path)): p.stat().st_size / 1e6
+             for p in Path(path).rglob("*") if p.is_file()}
+    return dict(sorted(sizes.items(), key=lambda kv: -kv[1]))
 
 
 def soak(duration_s: float, out: Path, transport: str = "mavlink", every_s: float = 2.0,
-         timeout_s: float | None = None, extra: list[str] | None = None) -> SoakResult:
-    """Fly ``duration_s`` of simulated time and sample memory (see the module)."""
+         timeout_s: float | None = None, extra: list[str] | None = None,
+         record_rate_hz: float | None = None) -> SoakResult:
+    """Fly ``duration_s`` of simulated time and sample memory (see the module);
+    ``record_rate_hz``: ``hil run --record-rate``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sc = out / "soak.toml"
@@ -103,11 +121,11 @@ def soak(duration_s: float, out: Path, transport: str = "mavlink", every_s: floa
     run_dir = out / "run"
     cmd = [sys.executable, "-m", "hil.cli", "run", str(sc), "--transport", transport,
            "--mode", "lockstep", "--out", str(run_dir), "--no-plots", "--no-progress",
-           *(extra or [])]
+           *(["--record-rate", repr(record_rate_hz)] if record_rate_hz else []), *(extra or [])]
     t0 = time.monotonic()
     p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,
                          stderr=open(out / "hil.stderr.log", "wb"))
-    res = SoakResult(duration_s, transport, None, 0.0, 0.0)
+    res = SoakResult(duration_s, transport, None, 0.0, 0.0, record_rate_hz=record_rate_hz)
     limit = timeout_s if timeout_s is not None else 120.0 + duration_s
     kids: dict[str, int] = {}
     try:
@@ -126,7 +144,8 @@ def soak(duration_s: float, out: Path, transport: str = "mavlink", every_s: floa
             p.kill()
         p.wait()
     res.rc, res.wall_s = p.returncode, time.monotonic() - t0
-    res.disk_mb = folder_mb(run_dir)
+    res.files_mb = files_mb(run_dir)
+    res.disk_mb = sum(res.files_mb.values())
     res.growth = growth(res.samples)
     return res
 
@@ -187,14 +206,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every-s", type=float, default=2.0, help="sampling period, s")
     ap.add_argument("--timeout-s", type=float, help="wall-time bound (default 120 + duration)")
     ap.add_argument("--out", default="runs/soak")
+    ap.add_argument("--record-rate", type=float, metavar="HZ",
+                    help="hil run --record-rate: the .rrd timelines at HZ rows per sim second")
     args = ap.parse_args(argv)
     if not (args.duration_s > 0 and args.every_s > 0):
         print("hil.soak: --duration-s and --every-s must be > 0", file=sys.stderr)
         return 2
-    res = soak(args.duration_s, Path(args.out), args.transport, args.every_s, args.timeout_s)
+    res = soak(args.duration_s, Path(args.out), args.transport, args.every_s, args.timeout_s,
+               record_rate_hz=args.record_rate)
     files = write_curve(res, Path(args.out))
     summary = {"duration_s": res.duration_s, "transport": res.transport, "rc": res.rc,
-               "wall_s": res.wall_s, "disk_mb": res.disk_mb, "growth": res.growth}
+               "record_rate_hz": res.record_rate_hz, "wall_s": res.wall_s,
+               "disk_mb": res.disk_mb, "disk_mb_per_sim_hour": res.disk_mb_per_hour,
+               "files_mb": {k: round(v, 2) for k, v in res.files_mb.items()},
+               "growth": res.growth}
     (Path(args.out) / "soak.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
     print("curve: " + ", ".join(map(str, files)))

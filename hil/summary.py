@@ -3,6 +3,9 @@
 Per segment [t0, t1): errors at t1 (the state at t1, against the segment's references),
 and ``depth_overshoot_m``: after a depth step, how far the vehicle went past the new depth
 (in the step's direction); in a segment without a depth step, the largest |depth error|.
+What it needs of the whole run it asks the trajectory (``state_row``, ``depth_excursion``,
+``abs_max``, ``all_finite``, ``sha256``): a long run collected in chunks answers from figures
+gathered on the way (:mod:`hil.orchestration.streamed`).
 """
 
 from __future__ import annotations
@@ -36,14 +39,10 @@ def segment_table(tr: Trajectory, scenario: Scenario) -> list[dict[str, float]]:
         k1 = int(round(min(s.t1_s, scenario.duration_s) / dt))
         if k1 > tr.n or k0 >= k1:
             break
-        x = tr.state[k1]
-        z = tr.state[k0:k1 + 1, 2]
-        prev_depth = segs[i - 1].depth_m if i > 0 else float(tr.state[0, 2])
+        x = tr.state_row(k1)
+        prev_depth = segs[i - 1].depth_m if i > 0 else float(tr.state_row(0)[2])
         step = s.depth_m - prev_depth
-        if abs(step) > 1e-9:
-            over = max(0.0, float(np.max(np.sign(step) * (z - s.depth_m))))
-        else:
-            over = float(np.max(np.abs(z - s.depth_m)))
+        over = tr.depth_excursion(k0, k1, s.depth_m, step)
         rows.append({
             "t0": s.t0_s, "t1": s.t1_s, "depth_ref_m": s.depth_m,
             "heading_ref_deg": math.degrees(s.heading_rad),
@@ -77,12 +76,11 @@ def acceptance(tr: Trajectory, scenario: Scenario, rows: list[dict]) -> dict[str
         if i >= acc.surge_from_segment:
             check(f"{tag}: |u - u_ref| at end (m/s)", r["surge_error_end_m_s"],
                   acc.surge_error_end_m_s)
-    fins = np.abs(np.concatenate([tr.cmd[:, 2:], tr.gamma[:, 2:]])) if tr.n else np.zeros(1)
-    check("max |fin| commanded and delivered (deg)", math.degrees(float(np.max(fins))),
-          fin_max_deg + 1e-6)
-    check("max |roll| throughout (deg)", math.degrees(float(np.max(np.abs(tr.state[:, 3])))),
-          acc.roll_max_deg)
-    finite = bool(np.all(np.isfinite(tr.state)) and np.all(np.isfinite(tr.cmd)))
+    fins = (float(np.max([tr.abs_max("cmd_fins"), tr.abs_max("gamma_fins")])) if tr.n
+            else 0.0)
+    check("max |fin| commanded and delivered (deg)", math.degrees(fins), fin_max_deg + 1e-6)
+    check("max |roll| throughout (deg)", math.degrees(tr.abs_max("roll")), acc.roll_max_deg)
+    finite = tr.all_finite()
     checks.append({"name": "every value finite", "value": float(finite), "limit": 1.0,
                    "passed": finite})
     complete = len(rows) == n_segments and "error" not in tr.meta
@@ -107,8 +105,8 @@ def build_summary(tr: Trajectory, scenario: Scenario, transport: str,
         "wall_time_s": wall,
         "real_time_factor": sim_time / wall if wall > 0 else None,
         "control_rate_hz": scenario.autopilot.rate_hz,
-        "fin_max_abs_deg": math.degrees(float(np.max(np.abs(tr.cmd[:, 2:])))) if tr.n else 0.0,
-        "roll_max_abs_deg": math.degrees(float(np.max(np.abs(tr.state[:, 3])))),
+        "fin_max_abs_deg": math.degrees(tr.abs_max("cmd_fins")) if tr.n else 0.0,
+        "roll_max_abs_deg": math.degrees(tr.abs_max("roll")),
         "nan_count": int(tr.meta.get("nan_count", 0)),
         "trajectory_sha256": tr.sha256(),
         "segments": rows,

@@ -46,6 +46,31 @@ class Trajectory:
     def n(self) -> int:
         return len(self.cmd)
 
+    # --- what hil.summary asks (a run collected in chunks answers from its figures instead:
+    # hil.orchestration.streamed.StreamedTrajectory) ---------------------------------------
+    def state_row(self, k: int) -> np.ndarray:
+        """The true state at tick ``k``."""
+        return self.state[k]
+
+    def depth_excursion(self, k0: int, k1: int, depth_m: float, step_m: float) -> float:
+        """Over ticks k0..k1: after a depth step ``step_m`` (to ``depth_m``), how far the
+        depth went past it in the step's direction (>= 0); without a step, max |z - depth|."""
+        z = self.state[k0:k1 + 1, 2]
+        if abs(step_m) > 1e-9:
+            return max(0.0, float(np.max(np.sign(step_m) * (z - depth_m))))
+        return float(np.max(np.abs(z - depth_m)))
+
+    def abs_max(self, what: str) -> float:
+        """max |.| of ``cmd_fins`` (the commanded fins), ``gamma_fins`` (delivered) or
+        ``roll`` (phi over every state)."""
+        v = {"cmd_fins": lambda: self.cmd[:, 2:], "gamma_fins": lambda: self.gamma[:, 2:],
+             "roll": lambda: self.state[:, 3]}[what]()
+        return float(np.max(np.abs(v)))
+
+    def all_finite(self) -> bool:
+        """Every state and command finite."""
+        return bool(np.all(np.isfinite(self.state)) and np.all(np.isfinite(self.cmd)))
+
     def sha256(self) -> str:
         """Hash of the trajectory: the true states and the commands, float64 little endian."""
         h = hashlib.sha256()

@@ -6,6 +6,8 @@ state and the accepted command from the plant, references, depth mode and sigma 
 autopilot (lockstep: by tick; real time: the autopilot's latest row at each plant time), and
 the run's extras: bus counters of both sides, loop timing, final modes, events and fault
 counts. A process that wrote nothing leaves its part empty and the run marked with an error.
+A long record is merged in chunks instead (:mod:`hil.orchestration.streamed`), with the same
+results in bounded memory.
 """
 
 from __future__ import annotations
@@ -20,9 +22,20 @@ from hil.scenario import Scenario
 from hil.trajectory import Trajectory
 from protocol.mixer import unmix_angles
 
+#: a plant record longer than this (ticks) is collected in chunks (hil.orchestration.streamed)
+STREAM_FROM_TICKS = records.CHUNK_ROWS
+
 
 def collect(out_dir: Path, scenario: Scenario, mode: str) -> tuple[Trajectory, dict]:
-    """Merge plant.npz and autopilot.npz (and their json) into one trajectory and extras."""
+    """Merge plant.npz and autopilot.npz (and their json) into one trajectory and extras; a
+    plant record of more than :data:`STREAM_FROM_TICKS` ticks is merged chunk by chunk
+    (:mod:`hil.orchestration.streamed`: bounded memory, the same results)."""
+    from hil.orchestration import streamed
+
+    got = streamed.collect_streamed(out_dir, scenario, mode, STREAM_FROM_TICKS)
+    if got is not None:
+        tr, pj, aj = got
+        return tr, run_extra(tr, scenario, mode, pj, aj)
     plant = records.read_plant(out_dir)
     pilot = records.read_autopilot(out_dir)
     pn, an, pj, aj = plant.arrays, pilot.arrays, plant.info, pilot.info
@@ -50,8 +63,16 @@ def collect(out_dir: Path, scenario: Scenario, mode: str) -> tuple[Trajectory, d
             tr.ref[:] = an.ref[idx]
             tr.depth_mode[:] = an.depth_mode[idx]
             tr.sigma[:] = an.sigma[idx]
+    return tr, run_extra(tr, scenario, mode, pj, aj, pn is not None)
+
+
+def run_extra(tr, scenario: Scenario, mode: str, pj: records.PlantInfo,
+              aj: records.AutopilotInfo, plant_arrays: bool = True) -> dict:
+    """The trajectory's error and NaN count (into ``tr.meta``) and the run's extras from
+    the two summaries: bus counters, loop timing, final modes, events, fault counts."""
+    n, dt = tr.n, 1.0 / scenario.autopilot.rate_hz
     errors = [e for e in (pj.error, aj.error) if e]
-    if errors or (pn is not None and n < int(round(scenario.duration_s / dt))):
+    if errors or (plant_arrays and n < int(round(scenario.duration_s / dt))):
         tr.meta["error"] = "; ".join(errors) or f"the plant stopped after {n} ticks"
     tr.meta["nan_count"] = aj.nan_count
     rx_p, rx_a = pj.node.get("rx", {}), aj.node.get("rx", {})
@@ -87,4 +108,4 @@ def collect(out_dir: Path, scenario: Scenario, mode: str) -> tuple[Trajectory, d
              "plant_final": {"actuator_state": pj.actuator_state,
                              "events": pj.events[:50]},
              "fault_counts": {"plant": pj.faults, "autopilot": aj.faults}}
-    return tr, extra
+    return extra

@@ -41,7 +41,7 @@ from autopilot.core import FailsafeCause, Mode
 from autopilot.factory import IMPLEMENTATIONS, make_autopilot
 from autopilot.node import AutopilotNode
 from autopilot.pilot import Action, Pilot
-from autopilot.process import StepRecords, stats_us
+from autopilot.process import StepRecords
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_autopilot_config, load_scenario_doc, scenario_duration_s
@@ -64,6 +64,7 @@ from hil.processes.exitcodes import (
 )
 from hil.realtime import realtime_setup, set_fifo, set_ordinary
 from hil.recording import Timeline
+from hil.recordstream import AutopilotRecorder, chunk_rows
 from hil.stopping import Stop, ignore_stop_signals
 from hil.transports.base import TransportError
 
@@ -155,7 +156,9 @@ class AutopilotProcess:
         self.node = AutopilotNode(self.link, self.rate)
         self.pilot = Pilot(self.ap, self.node, self.n, args.sensor_timeout_s)
         self.timeline = Timeline(args.run_id, self.out / "autopilot.rrd", not args.no_rerun)
-        self.rec = StepRecords(self.n + 1)
+        self.rec = StepRecords(self.n + 1, chunk_rows())  # a buffer; the npz in chunks:
+        self.recorder = AutopilotRecorder(self.out, self.rec, args.mode == "realtime",
+                                          self._timeline_chunk)
         self.rt_info: dict | None = None
         #: hil run --view: the timeline streamed while the run goes (hil.live), else None
         self.live = LiveFeed(self.timeline, self._flush_timeline, self.pilot.events)
@@ -320,6 +323,13 @@ class AutopilotProcess:
             for path, (ticks, t, v) in self.rec.series(self.args.mode == "realtime").items():
                 tl.scalars(path, ticks, t, v)
 
+    def _timeline_chunk(self) -> None:
+        """The records' buffer is full: its rows to the timeline (and the file), which then
+        counts the buffer's rows from 0 again (as after a restart)."""
+        self._flush_timeline()
+        self.timeline.flush()
+        self.timeline.reset()
+
     def finish(self, rc: int, error: str | None) -> None:
         """Close the transport, then write ``autopilot.rrd``, ``.npz`` and ``.json``."""
         self.transport.close()  # first: the hub writes its capture while we write ours
@@ -330,7 +340,7 @@ class AutopilotProcess:
         self.live.send_events()  # those not streamed yet (all, without --view)
         self.timeline.styles()  # command vs delivered in their colours (the plant: its own)
         self.timeline.close()
-        records.write_arrays(self.out, records.AutopilotArrays(**rec.arrays(self.dt)))
+        figures = self.recorder.finish(self.dt)  # the rows left to autopilot.npz, packed
         pilot = self.pilot
         info = {
             "ticks": rec.count, "exit_code": rc, "error": error, "mode": self.args.mode,
@@ -338,8 +348,8 @@ class AutopilotProcess:
             "repeated_ticks_answered": pilot.repeats, "restarts": pilot.restarts,
             "ticks_declined_for_lost_frames": pilot.declined,
             "overruns": pilot.overruns,
-            "jitter_us": rec.jitter_us() if self.args.mode == "realtime" else None,
-            "compute_us": stats_us(rec.compute[:rec.count]),
+            "jitter_us": figures["jitter_us"],
+            "compute_us": figures["compute_us"],
             "realtime_setup": self.rt_info,
             "mode_final": Mode(self.ap.mode).name,
             "failsafe_cause": FailsafeCause(self.ap.failsafe_cause).name,

@@ -16,7 +16,8 @@ cycle times and applies the latest valid commands; an actuator whose commands st
 ``neutral SIM_S`` on stdout, ``commands SIM_S`` when they come again: the supervisor waits
 for the plant to be neutral before it stops it after the autopilot failed).
 
-Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received commands),
+Outputs in ``--out``: ``plant.npz`` (true state per tick, delivered and received commands;
+written in chunks as the run goes, :mod:`hil.recordstream`),
 ``plant.json`` (bus and node statistics), ``plant.rrd`` (rerun), ``bus.log`` (candump) or
 ``link.tlog`` (MAVLink). Progress lines ``progress SIM_S`` go to stdout. Exit codes:
 :mod:`hil.processes.exitcodes`.
@@ -31,8 +32,6 @@ import math
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
@@ -56,6 +55,7 @@ from hil.processes.exitcodes import (
 )
 from hil.realtime import realtime_setup, set_fifo, set_ordinary
 from hil.recording import CandumpWriter, Timeline, TlogWriter
+from hil.recordstream import PlantRecorder, chunk_rows
 from hil.stopping import Stop, ignore_stop_signals
 from hil.transports.base import TappedTransport, TransportError
 from plant_server.lockstep import RETRY_S, PlantLockstep
@@ -123,7 +123,8 @@ class PlantServer:
         lockstep = PlantLockstep(sc.n_ticks, sc.dt_s, args.lockstep_timeout_s,
                                  args.lockstep_retries, args.start_timeout_s,
                                  retry_s=args.lockstep_retry_s)
-        self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep)
+        self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep,
+                                     chunk_rows=chunk_rows())
         self.plant, self.node = core.plant, core.node
         self.capture = self.tap = None
         if not args.no_capture:  # what the bus carries: after the faults
@@ -135,6 +136,7 @@ class PlantServer:
         self.transport = transport
         core.received = lambda: transport.received
         self.timeline = Timeline(args.run_id, self.out / "plant.rrd", not args.no_rerun)
+        self.recorder = PlantRecorder(self.out, core, self.timeline)  # npz, rrd in chunks
         self._sensed_k: list[float] = []  # what tick k published (a retransmission's values)
         self.error: str | None = None
         self.sched = "other"  # the loop's scheduling class
@@ -193,7 +195,7 @@ class PlantServer:
 
     def advance(self, k: int, wait_s: float) -> None:
         self.node.lockstep_answered()
-        self.core.wait_s[k] = wait_s
+        self.core.set_wait(k, wait_s)
         self.core.apply_and_advance(k, self.node.command_now(), record=False)
 
     def timed_out(self, k: int) -> None:
@@ -207,8 +209,7 @@ class PlantServer:
         """``hil run --view``: the state rows since the last progress line to the viewer."""
         if self.timeline.live_url:
             self.core.record()  # the last tick's rows, written now rather than at the next
-            for path, (ticks, t, v) in self.core.series().items():
-                self.timeline.scalars(path, ticks, t, v)
+            self.recorder.live()
 
     # --- the loops -----------------------------------------------------------------------------
     def run_lockstep(self) -> int:
@@ -279,32 +280,27 @@ class PlantServer:
             self.events.append({"tick": k, "event": "duplicate source: actuators neutral"})
         self.transport.close()  # first: the hub writes its capture while we write ours
         n, tl = core.k_done, self.timeline
+        figures = self.recorder.finish()  # the rows left to plant.rrd, plant.npz packed
         if tl.enabled:
-            for path, (ticks, t, v) in core.series().items():
-                tl.scalars(path, ticks, t, v)
-            ticks = np.arange(n + 1)
-            tl.points("/world/vehicle", ticks, ticks * self.dt, core.state[: n + 1, :3])
-            tl.static_path("/world/path", core.state[: n + 1, :3])
-            s = core.state[n]
+            tl.static_path("/world/path", figures["path"])
+            s = core.state[n - core.base]
             q = euler_to_quaternion(s[3], s[4], s[5])  # (w, x, y, z)
             tl.pose("/world/vehicle_pose", n, n * self.dt, s[:3], (q[1], q[2], q[3], q[0]))
             for ev in self.events:
                 tl.event("/plant/events", ev["tick"], ev["tick"] * self.dt, ev["event"], "WARN")
             tl.blueprint()
         tl.close()
-        records.write_arrays(self.out, records.PlantArrays(**core.arrays()))
-        wait = core.wait_s[:n]
         info = {
             "ticks": n, "ticks_planned": self.n, "exit_code": rc, "error": self.error,
             "mode": self.args.mode, "link": self.args.link, "sched": self.sched,
             "transport": self.transport.stats(), "node": self.node.stats(),
             "faults": dict(self.faults.counts), "events": self.events[:1000],
-            "lockstep_wait_ms_p50": (float(np.nanmedian(wait) * 1e3)
+            "lockstep_wait_ms_p50": (figures["lockstep_wait_ms_p50"]
                                      if n and self.args.mode == "lockstep" else None),
             "loop_wall_s": self.t_loop1 - self.t_loop0,
             "epoch_loop_start": self.epoch_loop0,
             "epoch_finish_start": time.time() - (time.monotonic() - self.t_loop1),
-            "first_answer_wait_s": (float(wait[0]) if n and math.isfinite(wait[0]) else None),
+            "first_answer_wait_s": figures["first_answer_wait_s"] if n else None,
             "actuator_state": {"fin": int(self.node.cmd.fin_state),
                                "thr": int(self.node.cmd.thr_state)},
         }
