@@ -103,14 +103,18 @@ def start_web(run_dir: Path | None, web_port: int = 0, grpc_port: int = 0,
     deadline = time.monotonic() + timeout_s
     seen: list[str] = []
     assert proc.stdout is not None
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break  # rerun exited
-        seen.append(line)
-        url = web_url(line)
-        if url:
-            return proc, url
+    try:
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break  # rerun exited
+            seen.append(line)
+            url = web_url(line)
+            if url:
+                return proc, url
+    except BaseException:  # Ctrl-C or a stop signal while it starts: no viewer left behind
+        stop_web(proc)
+        raise
     stop_web(proc)
     tail = _ANSI.sub("", "".join(seen[-10:]))
     raise RuntimeError(f"rerun's web viewer did not start within {timeout_s:g} s:\n{tail}")
@@ -143,16 +147,18 @@ def serve_web(run_dir: Path, web_port: int = 0, grpc_port: int = 0) -> int:
     def stop(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
-    proc, url = start_web(run_dir, web_port, grpc_port)
     old = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
-    print(f"web viewer: {url}  (Ctrl-C to stop)", flush=True)
+    proc = None
     try:
+        proc, url = start_web(run_dir, web_port, grpc_port)
+        print(f"web viewer: {url}  (Ctrl-C to stop)", flush=True)
         assert proc.stdout is not None
         for _ in proc.stdout:  # keep reading so rerun never blocks on its log
             pass
         return proc.wait()
     except KeyboardInterrupt:
-        stop_web(proc)
+        if proc is not None:
+            stop_web(proc)
         return 0
     finally:
         for sig, handler in old.items():

@@ -379,7 +379,8 @@ def test_hil_view_web_stops_its_viewer_on_sigterm(tmp_path):
         with socket.create_connection(("127.0.0.1", port), timeout=30):
             pass  # served
         proc.send_signal(signal.SIGTERM)
-        assert proc.wait(60) == 0
+        rc = proc.wait(60)
+        assert rc == 0, (rc, proc.stdout.read()[-2000:])
     finally:
         if proc.poll() is None:
             proc.kill()
