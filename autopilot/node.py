@@ -226,7 +226,8 @@ class AutopilotNode:
         c, per = self.cache, self.periods
         last = c.ticks_seen - 1
         lt = c.last_tick
-        if all(t == last for t in lt.values()):
+        seen = lt.values()
+        if min(seen) == last == max(seen):  # every kind came with it (no generator per tick)
             return set()
         return {name for name, t in lt.items() if t != last and k % per[name] == 0}
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass, field
-from operator import attrgetter, itemgetter
+from operator import itemgetter
 
 from plant_server.actuators import ActuatorCommand
 from plant_server.params import VehicleParams
@@ -62,7 +62,6 @@ _OK, _JUMP = DecodeStatus.OK, DecodeStatus.COUNTER_JUMP
 #: the actuator node each command kind's fault component addresses
 _NODE_OF_COMPONENT = {kind("fin_command").component: "fin",
                       kind("thruster_command").component: "thr"}
-_FINS = attrgetter("upper_rudder_rad", "lower_rudder_rad", "port_stern_rad", "stbd_stern_rad")
 
 
 @dataclass
@@ -270,8 +269,9 @@ class PlantNode:
 
     def fins_ok(self, f: FinCommand) -> bool:
         """Every fin within the mechanical limit (plus half a wire LSB)."""
-        lim = self._fin_limit
-        return all(abs(a) <= lim for a in _FINS(f))
+        lim = self._fin_limit  # (no generator per command: this runs every tick)
+        return (abs(f.upper_rudder_rad) <= lim and abs(f.lower_rudder_rad) <= lim
+                and abs(f.port_stern_rad) <= lim and abs(f.stbd_stern_rad) <= lim)
 
     def thrust_ok(self, t: ThrusterCommand) -> bool:
         """Thrust and roll moment within the thruster's limits (plus half a wire LSB)."""
