@@ -8,9 +8,11 @@ id). The loop calls :meth:`LiveFeed.step` after each control step, once the step
 are sent; it costs a counter increment on most steps and a clock read every
 :data:`CHECK_EVERY`. Every :data:`EVERY_S` of wall time it hands the rows not sent yet to the
 timeline (``send``: the process's own flush, so a row goes out once whether live or at the end)
-and then the events the pilot added since: about 3 ms for 50 rows of the 14 series here, so
-0.6 % of a lockstep run's wall time, and in real time one step every 0.5 s ends 3 ms later,
-well inside a 10 ms period.
+and then the events the pilot added since. Measured here (a rerun gRPC server, load about 8):
+2.9 ms median for 50 rows of 14 series (real time at 100 Hz: one step every 0.5 s ends 3 ms
+later, inside its 10 ms period) and 3.4 ms for 1000 rows (lockstep at about 2000 ticks/s:
+0.7 % of the wall time); Table 7.2 over can-server in lockstep at load 17-19 flew 1955-2219
+ticks/s with ``--view`` against 2043-2361 without (three runs each: within the noise).
 
 :func:`start` sends the layout and every series' colours before the loop (building the
 blueprint takes 50-100 ms: never inside the loop), so the live viewer opens on the thesis
