@@ -31,6 +31,10 @@ from hil.npzstream import NpzStream
 #: the environment variable ``hil run`` sets for its processes' rows per chunk (tests; the
 #: timeline's ticks per row: :data:`hil.recording.EVERY_ENV`)
 CHUNK_ENV = "TORK_RECORD_CHUNK_ROWS"
+#: real time: a chunk's timeline goes out from inside the loop (0.5-2 s for 20,000 rows on this
+#: machine: the loop would overrun), so a real-time run holds up to 2 h at 100 Hz (~150 MB per
+#: process) and streams only beyond that
+REALTIME_CHUNK_ROWS = 720_000
 #: samples kept exactly by :class:`Samples` (8 MB); past that every other one is dropped
 SAMPLES_EXACT = 1_000_000
 #: points of the static 3D path (/world/path) kept by :class:`Thinned`
@@ -50,14 +54,16 @@ def decimation(rate_hz: float, record_rate_hz: float | None) -> int:
     return max(1, int(round(rate_hz / record_rate_hz)))
 
 
-def chunk_rows() -> int:
-    """The rows a process holds before they go to its files: ``$TORK_RECORD_CHUNK_ROWS`` (set
-    by ``hil run`` for a test's short chunks) or :data:`hil.records.CHUNK_ROWS`."""
+def chunk_rows(mode: str = "lockstep") -> int:
+    """The rows a process holds before they go to its files: ``$TORK_RECORD_CHUNK_ROWS`` (a
+    test's short chunks), else :data:`hil.records.CHUNK_ROWS` in lockstep and
+    :data:`REALTIME_CHUNK_ROWS` in real time."""
+    default = records.CHUNK_ROWS if mode == "lockstep" else REALTIME_CHUNK_ROWS
     v = os.environ.get(CHUNK_ENV, "").strip()
     try:
-        return max(1, int(v)) if v else records.CHUNK_ROWS
+        return max(1, int(v)) if v else default
     except ValueError:
-        return records.CHUNK_ROWS
+        return default
 
 
 class Samples:

@@ -156,7 +156,7 @@ class AutopilotProcess:
         self.node = AutopilotNode(self.link, self.rate)
         self.pilot = Pilot(self.ap, self.node, self.n, args.sensor_timeout_s)
         self.timeline = Timeline(args.run_id, self.out / "autopilot.rrd", not args.no_rerun)
-        self.rec = StepRecords(self.n + 1, chunk_rows())  # a buffer; the npz in chunks:
+        self.rec = StepRecords(self.n + 1, chunk_rows(args.mode))  # a buffer; npz in chunks:
         self.recorder = AutopilotRecorder(self.out, self.rec, args.mode == "realtime",
                                           self._timeline_chunk)
         self.rt_info: dict | None = None

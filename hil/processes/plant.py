@@ -124,7 +124,7 @@ class PlantServer:
                                  args.lockstep_retries, args.start_timeout_s,
                                  retry_s=args.lockstep_retry_s)
         self.core = core = PlantCore(sc, params, self.link, args.command_timeout_s, lockstep,
-                                     chunk_rows=chunk_rows())
+                                     chunk_rows=chunk_rows(args.mode))
         self.plant, self.node = core.plant, core.node
         self.capture = self.tap = None
         if not args.no_capture:  # what the bus carries: after the faults
