@@ -124,6 +124,9 @@ class AutopilotNode:
 
     def __init__(self, link: LinkAdapter, rate_hz: float = 100.0) -> None:
         self.link = link
+        set_rate = getattr(link, "set_tick_rate", None)  # CAN: SIM_Tick's time needs the period
+        if set_rate is not None:
+            set_rate(rate_hz)
         self.cache = SensorCache()
         self._last_time: float | None = None
         self.last_tick: Tick | None = None  # the latest tick marker

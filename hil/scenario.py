@@ -122,19 +122,25 @@ def _check_whole_numbers(doc: dict, where: str) -> None:
             raise ConfigError(f"{where}: plant.substeps: must be a whole number, got {v!r}")
 
 
+def wire_time_max_s(rate_hz: float = 100.0) -> float:
+    """The longest mission the wire carries at ``rate_hz``: SIM_Tick's TickCounter (32 bits,
+    read from the DBC's signal line) must hold the end marker, tick n = duration * rate
+    (42,949,672.95 s, 497 days, at 100 Hz; the frame's time restores from the tick:
+    protocol.can.ticktime). MAVLink carries the tick as a uint32 too and the time as a uint64
+    of us. A scenario longer than that is refused at load."""
+    return _tick_max() / rate_hz
+
+
 @cache
-def wire_time_max_s() -> float:
-    """The last sim time SIM_Tick's SimTime carries, read from the DBC's signal line (24 bits
-    of ms: 16,777.215 s): a scenario longer than that is refused at load."""
+def _tick_max() -> int:
     import protocol
 
     dbc = (Path(protocol.__file__).parent / "can" / "tork.dbc").read_text(encoding="utf-8")
     frame = dbc[dbc.index("SIM_Tick:"):]
-    m = re.search(r"SG_ SimTime : \d+\|\d+@\d[+-] \(([^,]+),([^)]+)\) \[([^|]+)\|([^\]]+)\]",
-                  frame)
+    m = re.search(r"SG_ TickCounter : \d+\|\d+@\d[+-] \(1,0\) \[0\|(\d+)\]", frame)
     if m is None:
-        raise AssertionError("tork.dbc: SIM_Tick has no SimTime signal")
-    return float(m.group(4))
+        raise AssertionError("tork.dbc: SIM_Tick has no TickCounter signal")
+    return int(m.group(1))
 
 
 def check_design(ap: AutopilotConfig, where: str) -> None:
@@ -181,10 +187,11 @@ def load_scenario(path: str | Path) -> Scenario:
         ps = parse_plant_sections(doc, where)
     except ScenarioError as exc:
         raise ConfigError(str(exc)) from None
-    limit = wire_time_max_s()
-    if ps.duration_s > limit:
+    limit = wire_time_max_s(ps.rate_hz)
+    if not ps.duration_s <= limit:
         raise ConfigError(f"{where}: scenario.duration_s = {ps.duration_s:g} s is longer than "
-                          f"the wire carries (SIM_Tick.SimTime ends at {limit:,.3f} s)")
+                          f"the wire carries at {ps.rate_hz:g} Hz (SIM_Tick.TickCounter ends at "
+                          f"tick {_tick_max():,}: {limit:,.2f} s)")
     ap = parse_autopilot(doc.get("autopilot", {}), where)
     check_design(ap, where)
 

@@ -43,7 +43,7 @@ __all__ = [
     "tick_echo_of",
 ]
 
-PROTOCOL_VERSION = 1  # the DBC's "ProtocolVersion" attribute and TORK_HIL_TICK.version
+PROTOCOL_VERSION = 2  # the DBC's "ProtocolVersion" attribute and TORK_HIL_TICK.version
 
 
 # --- enums: the DBC's VAL_ tables (checked against the DBC at load) -------------------------
@@ -114,7 +114,9 @@ _frozen = dataclass(frozen=True, slots=True)
 
 @_frozen
 class Tick:
-    """SIM_Tick: lockstep tick ``tick`` (0..2^24-1) at ``sim_time_s`` (1 ms on the wire)."""
+    """SIM_Tick: lockstep tick ``tick`` (0..2^32-1) at ``sim_time_s`` (1 ms on the wire; the
+    CAN frame carries the time's low 16 bits of ms, which :class:`protocol.can.CanLink` restores
+    to the absolute time: :mod:`protocol.can.ticktime`)."""
     tick: int
     sim_time_s: float
     version: int = PROTOCOL_VERSION

@@ -38,9 +38,9 @@ def _refused(rc: int, err: str, *words: str) -> None:
 
 
 @pytest.mark.parametrize("old,new,words", [
-    ("duration_s = 10.0", "duration_s = 1e9", ("16,777.215 s",)),
-    ("duration_s = 10.0", "duration_s = 1e308", ("16,777.215 s",)),
-    ("duration_s = 10.0", "duration_s = 16777.3", ("longer than the wire carries",)),
+    ("duration_s = 10.0", "duration_s = 1e9", ("tick 4,294,967,295", "42,949,672.95 s")),
+    ("duration_s = 10.0", "duration_s = 1e308", ("tick 4,294,967,295",)),
+    ("duration_s = 10.0", "duration_s = 42949673.0", ("longer than the wire carries",)),
     ("substeps = 1", "substeps = 2.5", ("plant.substeps", "whole number")),
     ("zeta = 1.0", "zeta = 1e308", ("surge_fl.zeta",)),
     ("pole1 = -1.0", "pole1 = 0", ("pole1",)),

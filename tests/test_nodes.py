@@ -172,7 +172,7 @@ def test_mavlink_pair_round_trip():
 
 def test_a_tick_of_another_protocol_version_is_ignored(can_pair):
     plant, ap = can_pair
-    (p,) = plant.link.encode([cc.Tick(5, 0.05, version=2)])
+    (p,) = plant.link.encode([cc.Tick(5, 0.05, version=1)])
     assert ap.receive(p) is None and ap.wrong_version == 1
     (p,) = plant.link.encode([cc.Tick(6, 0.06)])
     assert ap.receive(p).tick == 6

@@ -66,10 +66,12 @@ def test_zero_messages_encode_to_crc_and_counter_only():
 # --- golden frames: fixed bytes, hand-checked layout --------------------------------------------
 
 def test_golden_tick_layout_by_hand():
-    frame_id, data = CODEC.encode(Tick(tick=0x123456, sim_time_s=0x0ABCDE / 1000.0, version=1), 7)
+    frame_id, data = CODEC.encode(Tick(tick=0x89123456, sim_time_s=0x0ABCDE / 1000.0,
+                                       version=2), 7)
     assert frame_id == 0x010
-    # byte1 = version << 4 | counter; bytes 2..4 tick LE; bytes 5..7 ms LE
-    assert data[1:] == bytes([0x17, 0x56, 0x34, 0x12, 0xDE, 0xBC, 0x0A])
+    # byte1 = version << 4 | counter; bytes 2..5 tick LE (32 bits); bytes 6..7 the time's low
+    # 16 bits of ms LE (0x0ABCDE ms -> 0xBCDE)
+    assert data[1:] == bytes([0x27, 0x56, 0x34, 0x12, 0x89, 0xDE, 0xBC])
     assert data[0] == e2e_crc(0x5410, data)
 
 
@@ -135,9 +137,10 @@ OUT_OF_RANGE = [
     ThrusterCommand(0.0, -6.50006, 0),
     ThrusterCommand(0.0, 0.0, 65536),
     ThrusterCommand(0.0, 0.0, -1),
-    Tick(2**24, 0.0),
-    Tick(0, -0.001),
-    Tick(0, 16777.2156),  # 16777.2155 rounds to the last LSB and is accepted
+    Tick(2**32, 0.0),
+    Tick(-1, 0.0),
+    Tick(0, -0.001),  # the time wraps from 0 upwards only: below 0 is an error
+    Tick(0, -0.0005),  # rounds to -1 ms
     Tick(0, 0.0, version=16),
     Attitude(0.0, DEG(90.006), 0.0),
     Rates(DEG(320.01), 0.0, 0.0),
@@ -202,7 +205,7 @@ def test_not_a_message_raises():
 def test_edges_of_the_range_are_accepted():
     for msg in (FinCommand(DEG(40.0), DEG(-40.0), 0.0, 0.0), ThrusterCommand(-64.0, 6.5, 65535),
                 Depth(1000.0), Depth(-10.0), Position(-8000.0, 8000.0),
-                Tick(2**24 - 1, 16777.215, 15)):
+                Tick(2**32 - 1, 65.535, 15), Tick(2**32 - 1, 16777.2156, 15)):
         assert CODEC.decode(*CODEC.encode(msg, 15)).status is DecodeStatus.OK
 
 
@@ -349,7 +352,7 @@ def _angles(lim_deg):
 # strategy per message type, and the tolerance of each field (half an LSB, in the field's unit)
 HALF = {"deg": math.radians(0.005), "mm": 0.0005, "ms": 0.0005, "mN": 0.0005, "N.m": 0.00005}
 MESSAGES = st.one_of(
-    st.builds(Tick, st.integers(0, 2**24 - 1), _floats(0, 16777.215), st.integers(0, 15)),
+    st.builds(Tick, st.integers(0, 2**32 - 1), _floats(0, 65.535), st.integers(0, 15)),
     st.builds(FinCommand, _angles(40), _angles(40), _angles(40), _angles(40)),
     st.builds(FinFeedback, _angles(40), _angles(40), _angles(40), _angles(40)),
     st.builds(ThrusterCommand, _floats(-64, 64), _floats(-6.5, 6.5), st.integers(0, 65535)),

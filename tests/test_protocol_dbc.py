@@ -131,8 +131,10 @@ def test_e2e_attributes_on_every_frame(db):
 
 # frame, signal, unit, max resolution, must cover [lo, hi]
 SIGNALS = [
-    ("SIM_Tick", "SimTime", "s", 0.001, 0.0, 4 * 3600.0),
-    ("SIM_Tick", "TickCounter", "", 1, 0, 2**24 - 1),
+    # protocol v2: the time's low 16 bits of ms (the receiver restores it from the tick: a
+    # 48 h mission at 100 Hz is 17,280,000 ticks, well within the 32-bit counter)
+    ("SIM_Tick", "SimTime", "s", 0.001, 0.0, 65.535),
+    ("SIM_Tick", "TickCounter", "", 1, 0, 48 * 3600 * 1000),
     ("SIM_Tick", "ProtocolVersion", "", 1, 0, 15),
     ("AP_FinCmd", "UpperRudder", "deg", 0.01, -30.0, 30.0),
     ("AP_FinCmd", "LowerRudder", "deg", 0.01, -30.0, 30.0),

@@ -113,7 +113,10 @@ def _random_float_value(rng: random.Random, sig, valid: bool) -> object:
     phys = (raw + frac) * sig.scale + sig.offset
     if sig.bind.conversion is Conversion.DEG_WRAP and rng.random() < 0.3:
         phys += rng.choice([-720.0, -360.0, 360.0, 720.0])
-    value = phys if sig.bind.conversion is Conversion.SI else math.radians(phys)
+    if sig.bind.conversion is Conversion.SI_WRAP and rng.random() < 0.3:  # beyond one span
+        phys += (hi - lo + 1) * sig.scale * rng.choice([1, 2, 2637])
+    si = sig.bind.conversion in (Conversion.SI, Conversion.SI_WRAP)
+    value = phys if si else math.radians(phys)
     if not valid and rng.random() < 0.3:
         return rng.choice([math.nan, math.inf, -math.inf, 1e308, -1e308, 10**400, 3, -0.0, 0,
                            True, False, "1.0", None, np.float64(value), np.float32(value),
@@ -143,7 +146,7 @@ def _random_message(rng: random.Random, info, valid: bool):
     values = {}
     for sig in _signals(info):
         kind = sig.bind.conversion
-        if kind in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP):
+        if kind in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP, Conversion.SI_WRAP):
             v = _random_float_value(rng, sig, valid)
         elif kind is Conversion.INT:
             v = _random_int_value(rng, sig, valid)

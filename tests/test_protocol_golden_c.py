@@ -67,6 +67,9 @@ def _e2e_signals(_name):
     return (_E2ESig("Crc", 8), _E2ESig("Counter", 4))
 
 
+_SI = (Conversion.SI, Conversion.SI_WRAP)  # SI units as is (SI_WRAP: SIM_Tick's SimTime)
+
+
 def _random_message(rng: random.Random, info):
     """A random message of frame ``info`` with sub-LSB jitter, plus its expected raw values."""
     frame = CODEC._frame(info.name)
@@ -88,14 +91,14 @@ def _random_message(rng: random.Random, info):
                 continue
             jitter = rng.uniform(-0.499, 0.499) if s.raw_min < raw < s.raw_max else 0.0
             phys = (raw + jitter) * s.scale + s.offset
-            values[s.bind.field] = math.radians(phys) if kind is not Conversion.SI else phys
+            values[s.bind.field] = math.radians(phys) if kind not in _SI else phys
     return info.message_type(**values)
 
 
 def _tie(s, raw):
     """A value whose (phys - offset) / scale is exactly raw + 0.5 in double, if one is near:
     the case where C round() and Python's round() part ways."""
-    is_angle = s.bind.conversion is not Conversion.SI
+    is_angle = s.bind.conversion not in _SI
     target = raw + 0.5
     value = (target * s.scale + s.offset)
     value = math.radians(value) if is_angle else value
@@ -138,7 +141,7 @@ def test_python_and_c_agree_on_10000_random_messages(c):
             assert bytes(buf) == data, (info.name, msg)
             # the generated physical encoder rounds exactly as Python does
             for s, _field, enc, _dec, _rng in cf.signals[2:]:
-                if s.bind.conversion in (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP):
+                if s.bind.conversion in (*_SI, Conversion.DEG, Conversion.DEG_WRAP):
                     phys = _phys_for_c(s, getattr(msg, s.bind.field))
                     ties += ((phys - s.offset) / s.scale) % 1.0 == 0.5
                     c_raw = enc(phys)

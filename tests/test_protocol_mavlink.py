@@ -112,7 +112,7 @@ def test_sample_is_state_nav_then_tick():
                                             "TORK_HIL_TICK"]
     state, nav, tick = msgs
     assert state.time_usec == nav.time_usec == tick.time_usec == 420_000
-    assert (tick.tick, tick.version, nav.tick) == (42, 1, 42)
+    assert (tick.tick, tick.version, nav.tick) == (42, 2, 42)  # protocol version 2
     assert state.alt == -12_500  # mm, up positive
     assert math.isclose(sum(q * q for q in state.attitude_quaternion), 1.0, rel_tol=1e-6)
     n, e, d = mc.body_to_ned(SAMPLE.attitude, SAMPLE.velocity)

@@ -76,10 +76,13 @@ def test_both_adapters_offer_the_same_interface():
 #: sha256 of what the plant's and the autopilot's nodes sent for 25 ticks (below) before they
 #: were one link-agnostic node per side (CanPlantNode / MavlinkPlantNode and the autopilot's):
 #: the rewrite on the link adapters sends the same bytes (MAVLink: since HIL_ACTUATOR_CONTROLS
-#: carries its controls normalized to -1..1, issue 9 item 8; it was 92c17992be36...)
+#: carries its controls normalized to -1..1, issue 9 item 8; it was 92c17992be36...).
+#: Protocol version 2 (SIM_Tick's 32-bit TickCounter, issue 14) changed only the 25 SIM_Tick
+#: frames (CAN; was 9b53dba3c3be...) and the 25 sample datagrams, whose TORK_HIL_TICK carries
+#: the version (MAVLink; was ad83906b2184...): every other frame and datagram is the same
 NODE_BYTES_SHA256 = {
-    "can": "9b53dba3c3be3b373145fd076e2696f05ce466f995c3dabc29b2caedd89f9d85",
-    "mavlink": "ad83906b2184363fb3f3693b148e6e9ce78bcffddcf64d5e4d5a495c458867f1",
+    "can": "a64e7f51cd56084bcec53f408ffeb88d32a0dd3744bed966d92da18f473e840c",
+    "mavlink": "192312af2471c955bb6065ff9d11254dc15752775f5366bc5c9d51b472af7d3d",
 }
 
 

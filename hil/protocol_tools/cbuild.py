@@ -77,6 +77,7 @@ void tork_e2e_receiver_init(tork_e2e_receiver_t *receiver);
 tork_e2e_status_t tork_e2e_check(tork_e2e_receiver_t *receiver, uint16_t data_id,
                                  const uint8_t *frame, size_t len);
 uint16_t tork_e2e_data_id_for(uint32_t frame_id, int *found);
+uint64_t tork_tick_time_ms(uint32_t tick, uint16_t low_ms, uint32_t period_ns);
 """
 
 

@@ -122,3 +122,15 @@ tork_e2e_status_t tork_e2e_check(tork_e2e_receiver_t *receiver, uint16_t data_id
     receiver->has_last = true;
     return status;
 }
+
+uint64_t tork_tick_time_ms(uint32_t tick, uint16_t low_ms, uint32_t period_ns)
+{
+    const uint64_t est = (((uint64_t)tick * (uint64_t)period_ns) + 500000u) / 1000000u;
+    const uint32_t d = ((uint32_t)low_ms - (uint32_t)(est & 0xFFFFu)) & 0xFFFFu;
+    uint64_t t = est + (uint64_t)d;
+    if (d >= 0x8000u) {
+        const uint64_t back = (uint64_t)(0x10000u - d);
+        t = (est >= back) ? (est - back) : t; /* below 0: the candidate 2^16 higher */
+    }
+    return t;
+}

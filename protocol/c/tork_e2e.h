@@ -83,6 +83,13 @@ void tork_e2e_receiver_init(tork_e2e_receiver_t *receiver);
 tork_e2e_status_t tork_e2e_check(tork_e2e_receiver_t *receiver, uint16_t data_id,
                                  const uint8_t *frame, size_t len);
 
+/** SIM_Tick's absolute time in ms (protocol version 2: the frame carries TickCounter whole and
+ *  SimTime's low 16 bits of ms): the value with low 16 bits `low_ms` nearest to
+ *  est = (tick * period_ns + 500000) / 1000000 in [est - 32768, est + 32767], plus 65536 if
+ *  that is below 0. `period_ns`: the receiver's tick period (10000000 at 100 Hz). Integer
+ *  arithmetic only; the twin of protocol.can.ticktime.tick_time_ms. */
+uint64_t tork_tick_time_ms(uint32_t tick, uint16_t low_ms, uint32_t period_ns);
+
 #ifdef __cplusplus
 }
 #endif

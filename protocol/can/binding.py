@@ -17,6 +17,7 @@ class Conversion(enum.Enum):
     SI = "si"            # python value == DBC physical value (units s, N, N.m, m, m/s)
     DEG = "deg"          # python rad <-> DBC deg
     DEG_WRAP = "wrap"    # python rad <-> DBC deg, raw wrapped into [min, max] (a full turn)
+    SI_WRAP = "si_wrap"  # SI, raw wrapped into [min, max]: only the low bits travel (SimTime)
     INT = "int"          # python int == raw
     ENUM = "enum"        # python IntEnum == raw
     BOOL = "bool"        # python bool == raw 0/1
@@ -33,6 +34,7 @@ class Bind:
 
 _S, _D, _W, _I, _B = (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP, Conversion.INT,
                       Conversion.BOOL)
+_SW = Conversion.SI_WRAP
 
 
 def _E(field: str, signal: str, enum_type: type[enum.IntEnum]) -> Bind:
@@ -55,7 +57,7 @@ _ACTUATOR_STATUS = (
 BINDINGS: dict[type, tuple[Bind, ...]] = {
     m.Tick: (
         Bind("tick", "TickCounter", _I),
-        Bind("sim_time_s", "SimTime", _S),
+        Bind("sim_time_s", "SimTime", _SW),  # low 16 bits of ms: protocol.can.ticktime
         Bind("version", "ProtocolVersion", _I),
     ),
     m.FinCommand: _FINS,

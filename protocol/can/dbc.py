@@ -33,6 +33,7 @@ DBC_PATH = Path(__file__).resolve().with_name("tork.dbc")
 FRAME_LENGTH = 8
 MAX_STANDARD_ID = 0x7FF
 E2E_PROFILE = "P01_CRC8H2F"  # the DBC's E2E_Profile: P01 layout, CRC8H2F (see protocol.can.e2e)
+_DEGREES = (Conversion.DEG, Conversion.DEG_WRAP)  # python rad, DBC deg
 
 
 @dataclass(frozen=True)
@@ -73,9 +74,10 @@ class Signal:
             v = float(value)
             if not math.isfinite(v):
                 raise ProtocolError(f"{where}: non-finite value {value!r}")
-            phys = math.degrees(v) if conv is not Conversion.SI else v
+            phys = math.degrees(v) if conv in _DEGREES else v
             raw = round_half_away((phys - self.offset) / self.scale)
-            if conv is Conversion.DEG_WRAP:
+            if conv is Conversion.DEG_WRAP or (conv is Conversion.SI_WRAP
+                                               and raw >= self.raw_min):  # from min upwards
                 raw = (raw - self.raw_min) % (self.raw_max - self.raw_min + 1) + self.raw_min
         if not self.raw_min <= raw <= self.raw_max:
             lo = self.raw_min * self.scale + self.offset
@@ -94,7 +96,7 @@ class Signal:
             assert self.bind.enum_type is not None
             return self.bind.enum_type(raw)
         phys = raw * self.scale + self.offset
-        return math.radians(phys) if conv is not Conversion.SI else phys
+        return math.radians(phys) if conv in _DEGREES else phys
 
     def raw_valid(self, raw: int) -> bool:
         if not self.raw_min <= raw <= self.raw_max:

@@ -4,12 +4,12 @@ pack and one unpack function (text only; the codegen writes it to
 
 The frame is one little-endian 64-bit integer. ``encode(msg, counter)`` quantises each field
 exactly as :meth:`protocol.can.dbc.Signal.to_raw` (round half away from zero in IEEE double,
-range on the rounded raw, wrap for DEG_WRAP), ORs the raws in at their DBC start bits with the
-counter at bit 8, and writes the E2E CRC resumed from the CRC of the frame's data-ID bytes; it
-returns ``(frame_id, bytes)``, or None for anything it does not take as is (a value the
-reference path rejects or converts: the codec then runs the reference path, which raises the
-reference error). ``decode(data)`` takes bytes or a bytearray of length 8 and checks, in the
-reference order, CRC, undefined bits, then each signal's range (and enum table).
+range on the rounded raw, wrap for DEG_WRAP and SI_WRAP), ORs the raws in at their DBC start
+bits with the counter at bit 8, and writes the E2E CRC resumed from the CRC of the frame's
+data-ID bytes; it returns ``(frame_id, bytes)``, or None for anything it does not take as is
+(a value the reference path rejects or converts: the codec then runs the reference path,
+which raises the reference error). ``decode(data)`` takes bytes or a bytearray of length 8 and
+checks, in the reference order, CRC, undefined bits, then each signal's range (and enum table).
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ __all__ = ["GENERATED_NAME", "factory_name", "module_source", "signature"]
 
 GENERATED_NAME = "tork_can_fast.py"  # in protocol/generated/
 
-_FLOAT = (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP)
+_FLOAT = (Conversion.SI, Conversion.DEG, Conversion.DEG_WRAP, Conversion.SI_WRAP)
+_SI = (Conversion.SI, Conversion.SI_WRAP)
 
 
 def factory_name(frame: Frame) -> str:
@@ -70,7 +71,7 @@ def _frame_source(frame: Frame) -> list[str]:
         # -- encode: the raw integer r of field i, as Signal.to_raw computes it
         enc.append(f"        v = msg.{s.bind.field}")
         if conv in _FLOAT:
-            phys = "v" if conv is Conversion.SI else "_degrees(v)"
+            phys = "v" if conv in _SI else "_degrees(v)"
             if s.offset != 0.0:
                 phys = f"({phys} - {s.offset!r})"
             enc += ["        if type(v) is not float:",
@@ -88,6 +89,9 @@ def _frame_source(frame: Frame) -> list[str]:
                     "            r -= 1"]
             if conv is Conversion.DEG_WRAP:
                 enc.append(f"        r = (r - {lo}) % {hi - lo + 1} + {lo}")
+            elif conv is Conversion.SI_WRAP:  # from min upwards: below min stays an error
+                enc += [f"        if r >= {lo}:",
+                        f"            r = (r - {lo}) % {hi - lo + 1} + {lo}"]
         elif conv is Conversion.INT:
             enc += ["        if type(v) is int:",
                     "            r = v",
@@ -136,7 +140,7 @@ def _frame_source(frame: Frame) -> list[str]:
             phys = f"r * {s.scale!r}"
             if s.offset != 0.0 or math.copysign(1.0, s.scale) < 0:
                 phys += f" + {s.offset!r}"
-            dec.append(f"        v{i} = {phys}" if conv is Conversion.SI
+            dec.append(f"        v{i} = {phys}" if conv in _SI
                        else f"        v{i} = _radians({phys})")
         values.append(f"v{i}")
     enc += [f"        return {info.frame_id}, (w | _crc((w >> 8).to_bytes(7, 'little'), {crc0}))"

@@ -42,9 +42,11 @@ _deg = math.radians
 
 # (message, alive counter): REMUS-like values, plus edges (wrap, negative, limits)
 GOLDEN_MESSAGES: tuple[tuple[CanMessage, int], ...] = (
-    (Tick(tick=123_456, sim_time_s=1234.56, version=1), 0),
+    # the last tick of a 48 h mission at 100 Hz: beyond 2^24, its time beyond 2^16 ms (the
+    # frame carries the time's low 16 bits: protocol.can.ticktime)
+    (Tick(tick=17_279_999, sim_time_s=172_799.99, version=2), 0),
     (FinCommand(_deg(10.0), _deg(10.0), _deg(-7.25), _deg(-7.25)), 1),
-    (ThrusterCommand(x_prop_n=3.86, k_prop_nm=-0.543, tick_echo=123_456 & 0xFFFF), 2),
+    (ThrusterCommand(x_prop_n=3.86, k_prop_nm=-0.543, tick_echo=17_279_999 & 0xFFFF), 2),
     (Attitude(phi_rad=_deg(-1.5), theta_rad=_deg(12.34), psi_rad=_deg(190.0)), 3),
     (Rates(p_rad_s=_deg(-0.5), q_rad_s=_deg(3.21), r_rad_s=_deg(-299.99)), 4),
     (BodyVelocity(u_m_s=1.54, v_m_s=-0.012, w_m_s=0.003), 5),

@@ -59,9 +59,9 @@ def sim_tick(_crc):
             r = _int(v)
             if r is None:
                 return None
-        if not 0 <= r <= 16777215:
+        if not 0 <= r <= 4294967295:
             return None
-        w |= (r & 0xffffff) << 16
+        w |= (r & 0xffffffff) << 16
         v = msg.sim_time_s
         if type(v) is not float:
             v = _num(v)
@@ -76,9 +76,11 @@ def sim_tick(_crc):
             r += 1
         elif d <= -0.5:
             r -= 1
-        if not 0 <= r <= 16777215:
+        if r >= 0:
+            r = (r - 0) % 65536 + 0
+        if not 0 <= r <= 65535:
             return None
-        w |= (r & 0xffffff) << 40
+        w |= (r & 0xffff) << 48
         v = msg.version
         if type(v) is int:
             r = v
@@ -98,12 +100,12 @@ def sim_tick(_crc):
         c = (w >> 8) & 15
         if w & 0x0:
             return _UNDEFINED[c]
-        r = (w >> 16) & 0xffffff
-        if not 0 <= r <= 16777215:
+        r = (w >> 16) & 0xffffffff
+        if not 0 <= r <= 4294967295:
             return _OUT_OF_RANGE[c]
         v0 = r
-        r = (w >> 40) & 0xffffff
-        if not 0 <= r <= 16777215:
+        r = (w >> 48) & 0xffff
+        if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v1 = r * 0.001
         r = (w >> 12) & 0xf
@@ -1223,7 +1225,7 @@ FACTORIES = {
 
 SIGNATURES = {
     'SIM_Tick':
-        "('SIM_Tick', 16, 21520, 150, 18446744073709551615, 'Tick', (('TickCounter', 'tick', 'int', None, 16, 24, False, 1.0, 0.0, 0, 16777215), ('SimTime', 'sim_time_s', 'si', None, 40, 24, False, 0.001, 0.0, 0, 16777215), ('ProtocolVersion', 'version', 'int', None, 12, 4, False, 1.0, 0.0, 0, 15)))",
+        "('SIM_Tick', 16, 21520, 150, 18446744073709551615, 'Tick', (('TickCounter', 'tick', 'int', None, 16, 32, False, 1.0, 0.0, 0, 4294967295), ('SimTime', 'sim_time_s', 'si_wrap', None, 48, 16, False, 0.001, 0.0, 0, 65535), ('ProtocolVersion', 'version', 'int', None, 12, 4, False, 1.0, 0.0, 0, 15)))",
     'AP_FinCmd':
         "('AP_FinCmd', 32, 21536, 249, 18446744073709551615, 'FinCommand', (('UpperRudder', 'upper_rudder_rad', 'deg', None, 12, 13, True, 0.01, 0.0, -4000, 4000), ('LowerRudder', 'lower_rudder_rad', 'deg', None, 25, 13, True, 0.01, 0.0, -4000, 4000), ('PortStern', 'port_stern_rad', 'deg', None, 38, 13, True, 0.01, 0.0, -4000, 4000), ('StbdStern', 'stbd_stern_rad', 'deg', None, 51, 13, True, 0.01, 0.0, -4000, 4000)))",
     'AP_ThrusterCmd':

@@ -140,9 +140,9 @@ int tork_sim_tick_pack(
     dst_p[2] |= pack_left_shift_u32(src_p->tick_counter, 0u, 0xffu);
     dst_p[3] |= pack_right_shift_u32(src_p->tick_counter, 8u, 0xffu);
     dst_p[4] |= pack_right_shift_u32(src_p->tick_counter, 16u, 0xffu);
-    dst_p[5] |= pack_left_shift_u32(src_p->sim_time, 0u, 0xffu);
-    dst_p[6] |= pack_right_shift_u32(src_p->sim_time, 8u, 0xffu);
-    dst_p[7] |= pack_right_shift_u32(src_p->sim_time, 16u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(src_p->tick_counter, 24u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->sim_time, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->sim_time, 8u, 0xffu);
 
     return (8);
 }
@@ -162,9 +162,9 @@ int tork_sim_tick_unpack(
     dst_p->tick_counter = unpack_right_shift_u32(src_p[2], 0u, 0xffu);
     dst_p->tick_counter |= unpack_left_shift_u32(src_p[3], 8u, 0xffu);
     dst_p->tick_counter |= unpack_left_shift_u32(src_p[4], 16u, 0xffu);
-    dst_p->sim_time = unpack_right_shift_u32(src_p[5], 0u, 0xffu);
-    dst_p->sim_time |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
-    dst_p->sim_time |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
+    dst_p->tick_counter |= unpack_left_shift_u32(src_p[5], 24u, 0xffu);
+    dst_p->sim_time = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->sim_time |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
 
     return (0);
 }
@@ -252,32 +252,36 @@ double tork_sim_tick_tick_counter_decode(uint32_t value)
 
 bool tork_sim_tick_tick_counter_is_in_range(uint32_t value)
 {
-    return (value <= 16777215u);
+    (void)value;
+
+    return (true);
 }
 
 bool tork_sim_tick_tick_counter_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16777215.0));
+    return ((value >= 0.0) && (value <= 4294967295.0));
 }
 
-uint32_t tork_sim_tick_sim_time_encode(double value)
+uint16_t tork_sim_tick_sim_time_encode(double value)
 {
-    return (uint32_t)(cantools_unsigned_from_double(round(value / 0.001)));
+    return (uint16_t)(cantools_unsigned_from_double(round(value / 0.001)));
 }
 
-double tork_sim_tick_sim_time_decode(uint32_t value)
+double tork_sim_tick_sim_time_decode(uint16_t value)
 {
     return ((double)value * 0.001);
 }
 
-bool tork_sim_tick_sim_time_is_in_range(uint32_t value)
+bool tork_sim_tick_sim_time_is_in_range(uint16_t value)
 {
-    return (value <= 16777215u);
+    (void)value;
+
+    return (true);
 }
 
 bool tork_sim_tick_sim_time_is_in_phys_range(double value)
 {
-    return ((value >= 0.0) && (value <= 16777.215));
+    return ((value >= 0.0) && (value <= 65.535));
 }
 
 int tork_ap_fin_cmd_pack(

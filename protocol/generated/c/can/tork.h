@@ -244,7 +244,7 @@ extern "C" {
 /**
  * Signals in message SIM_Tick.
  *
- * Lockstep tick k. The plant publishes its sensor frames for tick k, then SIM_Tick(k); the autopilot answers with AP_FinCmd then AP_ThrusterCmd (TickEcho = k mod 2^16); the plant advances only then. SimTime going backwards means the plant restarted.
+ * Lockstep tick k. The plant publishes its sensor frames for tick k, then SIM_Tick(k); the autopilot answers with AP_FinCmd then AP_ThrusterCmd (TickEcho = k mod 2^16); the plant advances only then. Time going backwards means the plant restarted (or a second talker). Protocol version 2: TickCounter is 32 bits (497 days at 100 Hz) and SimTime carries the low 16 bits of the tick time in ms; version 1 had 24 + 24 bits, which ended at 16777.215 s (4.66 h).
  *
  * All signal values are as on the CAN bus.
  */
@@ -268,7 +268,7 @@ struct tork_sim_tick_t {
     uint8_t counter;
 
     /**
-     * Version of this bus protocol; 1 for this DBC.
+     * Version of this bus protocol; 2 for this DBC.
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -277,22 +277,22 @@ struct tork_sim_tick_t {
     uint8_t protocol_version;
 
     /**
-     * Lockstep tick k, wraps at 2^24 (46.6 h at 10 ms).
+     * Lockstep tick k, 0..2^32-1 (497 days at 10 ms); never wraps within a mission (a scenario with more ticks is refused at load).
      *
-     * Range: 0..16777215 (0..16777215 -)
+     * Range: 0..4294967295 (0..4294967295 -)
      * Scale: 1
      * Offset: 0
      */
     uint32_t tick_counter;
 
     /**
-     * Absolute simulation time of tick k, 1 ms resolution, range 0..16777.215 s (4.66 h).
+     * Simulation time of tick k in ms, modulo 2^16 (wraps every 65.536 s). A receiver restores the absolute time t_ms as the value with these low 16 bits nearest to est = (k * P + 500000) div 1000000 (P: its tick period in ns, 10000000 at the nominal 10 ms; the nearest of the 2^16 candidates in [est - 32768, est + 32767], +2^16 if that is below 0): exact while the plant time stays within 32.7 s of k * P, whatever the mission length. C: tork_tick_time_ms(); Python: protocol.can.ticktime.
      *
-     * Range: 0..16777215 (0..16777.215 s)
+     * Range: 0..65535 (0..65.535 s)
      * Scale: 0.001
      * Offset: 0
      */
-    uint32_t sim_time;
+    uint16_t sim_time;
 };
 
 /**
@@ -1264,7 +1264,7 @@ bool tork_sim_tick_tick_counter_is_in_phys_range(double value);
  *
  * @return Encoded signal.
  */
-uint32_t tork_sim_tick_sim_time_encode(double value);
+uint16_t tork_sim_tick_sim_time_encode(double value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -1273,7 +1273,7 @@ uint32_t tork_sim_tick_sim_time_encode(double value);
  *
  * @return Decoded signal.
  */
-double tork_sim_tick_sim_time_decode(uint32_t value);
+double tork_sim_tick_sim_time_decode(uint16_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -1282,7 +1282,7 @@ double tork_sim_tick_sim_time_decode(uint32_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool tork_sim_tick_sim_time_is_in_range(uint32_t value);
+bool tork_sim_tick_sim_time_is_in_range(uint16_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
