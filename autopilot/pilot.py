@@ -21,9 +21,14 @@ with a tick marker (protocol/README.md, "Lockstep protocol", steps 2, 4, 5 and 7
 * **Staleness -> failsafe**: a sensor kind older than the sensor timeout (plus its period; sim
   time in lockstep, the caller's clock in real time) puts the autopilot in FAILSAFE, cause
   SENSOR_INVALID when frames of it came but failed their checks since it was last valid, else
-  SENSOR_TIMEOUT. The failsafe latches until the plant restarts.
-* **Restart**: a tick whose time went back: the controllers are reset, the failsafe cleared,
-  what the old run left forgotten.
+  SENSOR_TIMEOUT. The failsafe latches.
+* **Plant restart**: the restart handshake (a tick back in time to tick 0 at 0 s) mid-run means
+  the plant process started again: the world the autopilot was flying jumped back, and
+  following it silently would fly a second mission from the start. What the old run left is
+  forgotten (answer cache, lost kinds, feedback, the controllers' state) and the autopilot
+  fails safe with LOCKSTEP_LOST ("lockstep ticks stopped or went backwards"), the event
+  ``plant restarted`` (from which tick and time) recorded; a failsafe already latched holds
+  with its own cause. It goes on answering the new run's ticks, in FAILSAFE.
 * **The other causes**: a step whose commands are not finite fails safe with NONFINITE; a
   real-time step that ran past deadlines longer than the sensor timeout with OVERRUN; the
   plant gone silent in lockstep with LOCKSTEP_LOST (:meth:`Pilot.lockstep_lost`, with the
@@ -323,10 +328,15 @@ class Pilot:
         return pkts, due
 
     def restart(self, k: int, t_s: float) -> None:
-        """The plant started again (its sim time went back): everything of the old run goes."""
+        """The plant started again (its sim time went back to tick 0 at 0 s): everything of the
+        old run goes, and the autopilot fails safe with LOCKSTEP_LOST (module docstring)."""
         self.restarts += 1
-        self.ap.clear_failsafe()  # first: after a reset the mode no longer says FAILSAFE
-        self.ap.reset()
+        ap = self.ap
+        held = ap.failsafe_cause if ap.mode == ApMode.FAILSAFE else None
+        last = self.cached
+        ap.reset()  # the controllers' state of the old run (the mode says INIT after it)
+        if held is not None:
+            ap.enter_failsafe(held)  # latched: it holds
         self.cached = None
         self.lost.clear()
         self._declining = (-1, 0)
@@ -340,4 +350,9 @@ class Pilot:
         self._implausible_at_status = getattr(self.ap, "implausible_count", 0)
         self._stale = []
         self.stopped = False
-        self.events.append({"tick": k, "t_s": t_s, "event": "plant restarted"})
+        ev = {"tick": k, "t_s": t_s, "event": "plant restarted",
+              "from_tick": last.tick if last is not None else None,
+              "from_t_s": last.t_s if last is not None else None}
+        self.events.append(ev)
+        self.fail(k, t_s, FailsafeCause.LOCKSTEP_LOST, plant_restarted=True,
+                  from_tick=ev["from_tick"], from_t_s=ev["from_t_s"])

@@ -227,17 +227,59 @@ def test_staleness_on_the_callers_clock_in_real_time():
     # position's period is 0.1 s: it has 0.1 s more
 
 
-def test_time_going_back_restarts_forgets_the_cache_and_clears_the_failsafe():
+@pytest.mark.parametrize("link", ["can", "mavlink"])
+def test_a_plant_restart_mid_run_forgets_the_old_run_and_fails_safe_with_the_cause(link):
+    """Issue 14: a plant process that starts again mid-run (tick 0 at 0 s after tick 39) is not
+    followed silently: the old run is forgotten and the autopilot fails safe, LOCKSTEP_LOST,
+    the restart on its events with the tick it came after."""
+    b = Bench(link)
+    for k in range(40):
+        assert b.ask(k) is Action.STEP
+    assert b.ap.mode == ApMode.RUNNING
+    resets = b.ap.resets
+    assert b.step(0) is Action.STEP  # tick 0 again, time 0 < 0.39: the plant restarted
+    assert b.pilot.restarts == 1 and b.ap.resets > resets
+    assert b.ap.mode == ApMode.FAILSAFE and b.ap.failsafe_cause == FailsafeCause.LOCKSTEP_LOST
+    restarted, failed = b.pilot.events[-2:]
+    assert restarted == {"tick": 0, "t_s": 0.0, "event": "plant restarted", "from_tick": 39,
+                         "from_t_s": pytest.approx(0.39)}
+    assert failed["cause"] == "LOCKSTEP_LOST" and failed["plant_restarted"] is True
+    assert b.pilot.cached.tick == 0  # answered anew, not from the old run's cache
+    for k in range(1, 30):  # the new run's ticks are answered, the failsafe holds
+        assert b.ask(k) is Action.STEP
+    assert b.ap.mode == ApMode.FAILSAFE and b.ap.failsafe_cause == FailsafeCause.LOCKSTEP_LOST
+    assert b.pilot.node.forged_ticks == 0
+
+
+def test_a_plant_restart_keeps_a_failsafe_already_latched_with_its_own_cause():
     b = Bench()
     for k in range(40):
         b.ask(k, drop=["nav_depth"] if k >= 10 else ())
     assert b.ap.mode == ApMode.FAILSAFE
-    resets = b.ap.resets
-    assert b.step(0) is Action.STEP  # tick 0 again, time 0 < 0.39: the plant restarted
-    assert b.pilot.restarts == 1 and b.ap.resets > resets
-    assert b.ap.mode == ApMode.RUNNING and b.ap.failsafe_cause == FailsafeCause.NONE
+    cause = b.ap.failsafe_cause
+    assert cause == FailsafeCause.SENSOR_TIMEOUT
+    assert b.step(0) is Action.STEP and b.pilot.restarts == 1
+    assert b.ap.mode == ApMode.FAILSAFE and b.ap.failsafe_cause == cause  # not cleared
     assert [e["event"] for e in b.pilot.events][-1] == "plant restarted"
-    assert b.pilot.cached.tick == 0  # answered anew, not from the old run's cache
+
+
+def test_the_real_autopilot_fails_safe_on_a_plant_restart():
+    from pathlib import Path
+
+    from autopilot import Autopilot
+
+    toml = Path(__file__).resolve().parents[1] / "hil" / "scenarios" / "table_7_2.toml"
+    b = Bench()
+    b.ap = Autopilot.from_toml(toml.read_text(encoding="utf-8"), str(toml))
+    b.pilot.ap = b.ap
+    for k in range(20):
+        b.ask(k)
+    assert b.ap.mode == ApMode.RUNNING
+    b.step(0)
+    assert b.ap.mode == ApMode.FAILSAFE and b.ap.failsafe_cause == FailsafeCause.LOCKSTEP_LOST
+    gamma = b.pilot.cached.gamma
+    b.step(1)
+    assert b.pilot.cached.gamma == gamma  # the safe setting, held
 
 
 def test_the_end_marker_ends_the_run_and_a_restart_does_not():
