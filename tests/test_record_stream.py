@@ -233,3 +233,15 @@ def test_a_run_in_small_chunks_writes_what_a_whole_run_writes(tmp_path):
     assert ra["/plant/state/u_m_s"] == 301 and rb["/plant/state/u_m_s"] == 31
     ra, rb = _rrd_rows(whole / "autopilot.rrd"), _rrd_rows(parts / "autopilot.rrd")
     assert ra["/autopilot/sigma"] == 300 and rb["/autopilot/sigma"] == 30
+
+
+def test_record_rate_is_refused_where_it_cannot_apply(capsys):
+    import hil.run
+
+    smoke = str(ROOT / "hil" / "scenarios" / "smoke_10s.toml")
+    assert hil.run.run_command(smoke, "inproc", plots=False, progress=False,
+                               record_rate_hz=10.0) == 2
+    assert "--record-rate" in capsys.readouterr().err
+    assert hil.run.run_command(smoke, "mavlink", plots=False, progress=False,
+                               record_rate_hz=0.0) == 2
+    assert "must be in (0, 100] Hz" in capsys.readouterr().err
