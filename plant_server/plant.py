@@ -33,6 +33,15 @@ from plant_server.model import rhs_current_for, rhs_for, rk4_step
 from plant_server.params import VehicleParams, default_params
 
 
+def current_sway(state, c_ned) -> float:
+    """The current's sway component in the body frame (the y row of J1(eta)^T v_c^n) at the
+    attitude of ``state``; hil/sil/sil_mission.c computes it in the same order."""
+    cf, sf = math.cos(state[3]), math.sin(state[3])
+    st = math.sin(state[4])
+    cp, sp = math.cos(state[5]), math.sin(state[5])
+    return (sf * st * cp - cf * sp) * c_ned[0] + (sf * st * sp + cf * cp) * c_ned[1]
+
+
 @dataclass(frozen=True)
 class SensorNoise:
     """Gaussian noise standard deviations and constant biases, per state, SI (seeded)."""
@@ -142,11 +151,16 @@ class Plant:
         return np.array(self._current_log[:n], dtype=float).reshape(-1, 3)
 
     def sensors(self) -> list[float]:
-        """The sensed state: true state plus bias plus seeded Gaussian noise; psi wrapped."""
+        """The sensed state: true state plus bias plus seeded Gaussian noise; psi wrapped. In
+        a current the sway v is sensed through the water (v_r = v - v_c, a DVL's water track:
+        the hydrodynamic sway the heading laws' model (6.8) is written in; docs/montecarlo.md);
+        the other states as before."""
         s = list(self.state)
         nz = self.options.noise
         if nz.active:
             noise = self._rng.normal(size=12) * np.asarray(nz.std)
             s = [a + b + c for a, b, c in zip(s, nz.bias, noise.tolist())]
         s[5] = (s[5] + math.pi) % (2.0 * math.pi) - math.pi
+        if self.current is not None:
+            s[7] = s[7] - current_sway(self.state, self.current.ned())
         return s

@@ -151,3 +151,36 @@ def test_bad_input_is_refused_as_the_python_plant_refuses_it():
         fly(bad)
     with pytest.raises(ValueError, match="controllers must be one of"):
         fly(sc, "c-quad")
+
+
+def test_the_sway_is_sensed_through_the_water():
+    """In a current the plant reports the sway relative to the water (Plant.sensors; the C
+    loop the same, test_plant_options_in_c_equal_python): a vehicle drifting with the water
+    at 30 deg of heading senses v = 0, its true v being the current's body-frame sway."""
+    import math
+
+    from plant_server.plant import Plant, PlantOptions, current_sway
+
+    cur = CurrentOptions(0.2, math.radians(120.0))
+    p = Plant(options=PlantOptions(current=cur))
+    psi = math.radians(30.0)
+    v_c = current_sway([0.0, 0.0, 0.0, 0.0, 0.0, psi], p.current_ned())
+    assert v_c == pytest.approx(0.2 * math.sin(math.radians(90.0)))
+    p.state = [0.0] * 5 + [psi, 0.0, v_c] + [0.0] * 4
+    assert p.state[7] != 0.0 and p.sensors()[7] == pytest.approx(0.0, abs=1e-15)
+    assert Plant().sensors()[7] == 0.0  # no current: v as is
+
+
+@pytest.mark.parametrize("heading", ["sims", "cascaded"])
+def test_heading_holds_in_a_cross_current(heading):
+    """Table 7.2 in a 0.1 m/s current from the side: both heading laws end every segment
+    within 0.5 deg (fed the sway over ground they settled 10-180 deg off, docs/montecarlo.md)."""
+    import math
+
+    sc = load_scenario(TABLE_7_2).with_controllers(heading=heading)
+    sc = replace(sc, plant=replace(sc.plant, current=CurrentOptions(0.1, math.radians(90.0))))
+    res = run_mission(sc, "c-double")
+    errs = [abs(s["heading_error_end_deg"]) for s in res.summary["segments"]]
+    assert len(errs) == 5 and max(errs) <= 0.5, errs
+    calm = fly(load_scenario(TABLE_7_2).with_controllers(heading=heading), "c-double")
+    assert res.trajectory.state[-1, 1] - calm.state[-1, 1] > 10.0  # the water carried it east

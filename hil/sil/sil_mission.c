@@ -96,6 +96,15 @@ typedef struct {
     double a[6];
 } act_t;
 
+/* plant.current_sway: the y row of J1(eta)^T v_c^n */
+static double current_sway(const double *s, const double *c)
+{
+    const double cf = cos(s[3]), sf = sin(s[3]);
+    const double st = sin(s[4]);
+    const double cp = cos(s[5]), sp = sin(s[5]);
+    return (sf * st * cp - cf * sp) * c[0] + (sf * st * sp + cf * cp) * c[1];
+}
+
 /* Plant.gamma_of */
 static void gamma_of(const sil_options_t *o, const act_t *act, double t_s, double *g)
 {
@@ -156,6 +165,17 @@ int32_t sil_run(const double *k, const sil_options_t *o, const ap_params_t *ap,
             }
         }
         seen[5] = py_mod(seen[5] + SIL_PI, 2.0 * SIL_PI) - SIL_PI;
+        const double *cur = NULL; /* CurrentProcess.ned(): the current this tick holds */
+        if (o->has_current) {
+            const double speed = o->current_speed_m_s + d_speed;
+            const double dir = o->current_direction_rad + d_dir;
+            c[0] = speed * cos(dir);
+            c[1] = speed * sin(dir);
+            c[2] = 0.0;
+            cur = c;
+            /* the sway through the water (plant.current_sway) */
+            seen[7] = seen[7] - current_sway(s, c);
+        }
         ap_host_step(ap, st, t_k, seen, NULL, out);
         /* ActuatorCommand.from_gamma: upper = lower = delta_r, port = stbd = delta_s */
         cmd[0] = out[3];
@@ -172,14 +192,7 @@ int32_t sil_run(const double *k, const sil_options_t *o, const ap_params_t *ap,
         }
         gamma_of(o, &act, t_s, rec->gamma + (size_t)tick * 4U);
         /* Plant.advance */
-        const double *cur = NULL;
-        if (o->has_current) {
-            const double speed = o->current_speed_m_s + d_speed;
-            const double dir = o->current_direction_rad + d_dir;
-            c[0] = speed * cos(dir);
-            c[1] = speed * sin(dir);
-            c[2] = 0.0;
-            cur = c;
+        if (cur != NULL) {
             if (rec->current != NULL) {
                 for (int i = 0; i < 3; ++i) {
                     rec->current[(size_t)tick * 3U + (size_t)i] = c[i];
