@@ -138,8 +138,8 @@ reliability: setup
 	$(PY) -m hil.reliability --out runs/reliability
 
 ## soak: a 10 h simulated mission over MAVLink in lockstep, memory of every process sampled
-## (hil/soak.py; about 30 min of wall time): runs/soak/memory.png, soak.json. Refused at load
-## until SIM_Tick carries more than 16,777 s (python -m hil.soak --duration-s 16000 runs)
+## (hil/soak.py; about 30 min of wall time): runs/soak/memory.png, soak.json. (Since protocol
+## version 2 the wire carries 48 h and more: the 10 h scenario is no longer refused at load.)
 soak: setup
 	$(PY) -m hil.soak --duration-s 36000 --out runs/soak
 
