@@ -35,10 +35,12 @@ CHUNK_ENV = "TORK_RECORD_CHUNK_ROWS"
 #: machine: the loop would overrun), so a real-time run holds up to 2 h at 100 Hz (~150 MB per
 #: process) and streams only beyond that
 REALTIME_CHUNK_ROWS = 720_000
-#: samples kept exactly by :class:`Samples` (8 MB); past that every other one is dropped
-SAMPLES_EXACT = 1_000_000
-#: points of the static 3D path (/world/path) kept by :class:`Thinned`
-PATH_POINTS = 50_000
+#: samples kept exactly by :class:`Samples` (0.8 MB; Table 7.2 has 1,800 lockstep waits and
+#: compute times); past that every other one is dropped (a 5 h soak's plant crept +1.3 MB/h
+#: with 1,000,000)
+SAMPLES_EXACT = 100_000
+#: points of the static 3D path (/world/path) kept by :class:`Thinned` (Table 7.2: 18,001)
+PATH_POINTS = 20_000
 STATE_NAMES = ("x", "y", "z", "phi_deg", "theta_deg", "psi_deg", "u", "v", "w", "p_deg_s",
                "q_deg_s", "r_deg_s")
 
