@@ -133,3 +133,31 @@ def test_udp_pair_with_the_probe_delivers_every_answer_in_order():
         th.join(5.0)
         a.close()
         b.close()
+
+
+def test_can_hub_pair_with_the_probe_delivers_every_answer_in_order():
+    from hil.transports.can_link import CanTransport
+    from hil.transports.canhub import HubServer
+
+    srv = HubServer(0)
+    th = threading.Thread(target=srv.serve, kwargs={"stop_after_idle_s": 2.0}, daemon=True)
+    th.start()
+    a = CanTransport("torkhub", f"127.0.0.1:{srv.port}")
+    b = CanTransport("torkhub", f"127.0.0.1:{srv.port}")
+    a.probe = AnswerProbe(300e-6)
+    try:
+        for i in range(200):
+            a.send([Packet(Link.CAN, 0x100, i.to_bytes(8, "little"))])
+            got = []
+            while not got:
+                got = b.recv_batch(1.0)
+            b.send([Packet(Link.CAN, 0x180, p.data) for p in got])
+            back = []
+            while not back:
+                back = a.recv_batch(1.0)
+            assert [(p.id, p.data) for p in back] == [(0x180, i.to_bytes(8, "little"))]
+        st = a.stats()
+        assert st["probe_hits"] + st["probe_misses"] + st["probe_skipped"] == 200
+    finally:
+        a.close()
+        b.close()

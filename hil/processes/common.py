@@ -23,8 +23,9 @@ from protocol import kinds
 from protocol.can import CanLink
 from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
 
-#: lockstep: the longest spin of the answer probe, us (Table 7.2's answer comes 100-300 us
-#: after the tick on this machine's kind when it is idle)
+#: lockstep over MAVLink: the longest spin of the answer probe, us (Table 7.2's answer comes
+#: 100-300 us after the tick on this machine's kind; MAVLink loop 26.5x with vs 22.6x
+#: without at load 14-23, 19.7x vs 19.6x at load 22-27 beside a SCHED_FIFO soak)
 PROBE_US = 300.0
 
 __all__ = ["PROBE_US", "add_link_args", "add_loop_args", "answer_probe", "check_loop_args",
@@ -56,10 +57,11 @@ def add_loop_args(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--spin-us", type=float, default=0.0,
                     help="poll this long for a frame before sleeping (lockstep speed)")
-    ap.add_argument("--probe-us", type=float, default=PROBE_US,
+    ap.add_argument("--probe-us", type=float, default=None,
                     help="lockstep: spin at most this long on the clock to the time the "
                          "peer's answer is due, then look once, before sleeping "
-                         "(hil/transports/probe.py; 0: off; off with --spin-us)")
+                         f"(hil/transports/probe.py; default {PROBE_US:g} on MAVLink, 0 on "
+                         "CAN; 0: off; off with --spin-us)")
     ap.add_argument("--rt-priority", type=int, default=LOCKSTEP_PRIORITY,
                     help="lockstep: loop in SCHED_FIFO at this priority where allowed (0: the "
                          "ordinary class; never with --spin-us; see hil/realtime.py)")
@@ -69,7 +71,7 @@ def check_loop_args(args: argparse.Namespace, error: type[Exception] = ValueErro
     """--spin-us and --probe-us >= 0 and --rt-priority in 0..99, else ``error``."""
     for name in ("spin_us", "probe_us"):
         v = getattr(args, name)
-        if not (math.isfinite(v) and v >= 0.0):
+        if v is not None and not (math.isfinite(v) and v >= 0.0):
             raise error(f"--{name.replace('_', '-')} must be >= 0, got {v}")
     if not 0 <= args.rt_priority <= 99:
         raise error(f"--rt-priority must be in 0..99, got {args.rt_priority}")
@@ -87,11 +89,12 @@ def open_link(args: argparse.Namespace, side: str):
         tr = CanTransport(args.can_interface, args.can_channel, spin_s=spin_s, **opts)
         if args.can_interface != "torkhub":  # the hub never echoes: our ids from it are
             tr.ignore_ids = {k.frame_id for k in kinds.KINDS if k.side == side}  # a 2nd node
-        # not through the hub: it needs a CPU of the two between the sides' turns, which a
-        # spinning side takes (measured: can-server loop 21x without, 16-19x with a probe on
-        # either side or both, load 25; MAVLink 23x without, 26x with, load 14-23)
-        if args.can_interface != "torkhub":
-            tr.probe = answer_probe(args)
+        # on CAN only when asked for: through the hub the hub needs a CPU of the two between
+        # the sides' turns, which a spinning side takes (can-server loop 21x without, 16-19x
+        # with a probe on the plant, the autopilot or both, load 25), and udp_multicast's
+        # seven datagrams a tick are often caught in part (loop 18.0x without, 13.7x with,
+        # load 22-27; 18.8x vs 18.3x at load 14-23)
+        tr.probe = answer_probe(args, 0.0)
         return CanLink(), tr
     if not args.mavlink_port or not args.mavlink_peer_port:
         raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
@@ -99,17 +102,18 @@ def open_link(args: argparse.Namespace, side: str):
     link = MavlinkLink(PLANT_ID if side == "plant" else AUTOPILOT_ID, signing=signing)
     tr = UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)
     tr.signing = signing  # its counts in the transport's stats
-    tr.probe = answer_probe(args)
+    tr.probe = answer_probe(args, PROBE_US)
     return link, tr
 
 
-def answer_probe(args: argparse.Namespace) -> AnswerProbe | None:
-    """The lockstep answer probe of ``--probe-us`` (hil/transports/probe.py), or None: real
-    time, ``--spin-us`` polling instead, ``--probe-us 0``, or a clock read that is a system
-    call (a user-mode Linux guest)."""
-    if args.mode != "lockstep" or args.spin_us or not args.probe_us or not fast_clock():
+def answer_probe(args: argparse.Namespace, default_us: float) -> AnswerProbe | None:
+    """The lockstep answer probe of ``--probe-us`` (``default_us`` when not given; see
+    hil/transports/probe.py), or None: real time, ``--spin-us`` polling instead, 0, or a clock
+    read that is a system call (a user-mode Linux guest)."""
+    cap_us = default_us if args.probe_us is None else args.probe_us
+    if args.mode != "lockstep" or args.spin_us or not cap_us or not fast_clock():
         return None
-    return AnswerProbe(args.probe_us * 1e-6)
+    return AnswerProbe(cap_us * 1e-6)
 
 
 def hil_signing(path: str):
