@@ -169,6 +169,106 @@ void ap_params_for(const ap_vectors_t *v, ap_params_t *p)
     p->heading = v->choice_heading;
 }
 
+double ap_vectors_get(const ap_vectors_t *v, size_t row, const char *name)
+{
+    return ap_vectors_at(v, row, ap_vectors_col(v, name));
+}
+
+void ap_replay_heading(const char *dir, const char *set, bool sims)
+{
+    const char *law = sims ? "heading_sims" : "heading_cascaded";
+    char names[2][64];
+    ap_vectors_t v;
+    ap_params_t p;
+    ap_heading_sims_state_t st_sims;
+    ap_heading_cascaded_state_t st_cascaded;
+    ap_err_t e[2];
+    ap_vectors_load(&v, dir, set);
+    ap_params_for(&v, &p);
+    ap_heading_sims_init(&p.heading_sims, &st_sims);
+    ap_heading_cascaded_init(&p.heading_cascaded, &st_cascaded);
+    (void)snprintf(names[0], sizeof names[0], "%s delta_r (rad)", law);
+    (void)snprintf(names[1], sizeof names[1], "%s sigma", law);
+    ap_err_init(&e[0], names[0], AP_TOL(DELTA_R));
+    ap_err_init(&e[1], names[1], AP_TOL(SIGMA));
+    for (size_t k = 0U; k < v.rows; ++k) {
+        const ap_heading_input_t in = {
+            ap_s(ap_vectors_get(&v, k, "psi")), ap_s(ap_vectors_get(&v, k, "psi_ref")),
+            ap_s(0.0), ap_s(ap_vectors_get(&v, k, "v")), ap_s(ap_vectors_get(&v, k, "r"))};
+        ap_heading_output_t out;
+        if (sims) {
+            ap_heading_sims_step(&p.heading_sims, &st_sims, &in, &out, p.dt);
+        } else {
+            ap_heading_cascaded_step(&p.heading_cascaded, &st_cascaded, &in, &out, p.dt);
+        }
+        ap_err_add(&e[0], k, ap_d(out.delta_r), ap_vectors_get(&v, k, "delta_r"));
+        ap_err_add(&e[1], k, ap_d(out.sigma), ap_vectors_get(&v, k, "sigma"));
+    }
+    ap_err_check(&e[0]);
+    ap_err_check(&e[1]);
+    ap_vectors_free(&v);
+}
+
+void ap_replay_depth(const char *dir, const char *set, bool switched)
+{
+    const char *law = switched ? "depth_switched" : "depth_cascaded";
+    char names[2][64];
+    ap_vectors_t v;
+    ap_params_t p;
+    ap_depth_switched_state_t st_switched;
+    ap_depth_cascaded_state_t st_cascaded;
+    ap_err_t e[2];
+    size_t modes = 0U;
+    ap_vectors_load(&v, dir, set);
+    ap_params_for(&v, &p);
+    ap_depth_switched_init(&p.depth_switched, &st_switched);
+    ap_depth_cascaded_init(&p.depth_cascaded, &st_cascaded);
+    (void)snprintf(names[0], sizeof names[0], "%s delta_s (rad)", law);
+    (void)snprintf(names[1], sizeof names[1], "%s theta_d (rad)", law);
+    ap_err_init(&e[0], names[0], AP_TOL(DELTA_S));
+    ap_err_init(&e[1], names[1], AP_TOL(THETA_D));
+    for (size_t k = 0U; k < v.rows; ++k) {
+        /* the switched law has no integrator: the limits would change nothing */
+        const ap_depth_input_t in = {
+            ap_s(ap_vectors_get(&v, k, "z")), ap_s(ap_vectors_get(&v, k, "depth_ref")),
+            ap_s(ap_vectors_get(&v, k, "theta")), ap_s(ap_vectors_get(&v, k, "q")),
+            ap_s(ap_vectors_get(&v, k, "w")), ap_s(ap_vectors_get(&v, k, "u")),
+            (!switched) && (ap_vectors_flag(&v, k, "lim_delta_s_up") != 0),
+            (!switched) && (ap_vectors_flag(&v, k, "lim_delta_s_down") != 0)};
+        ap_depth_output_t out;
+        if (switched) {
+            ap_depth_switched_step(&p.depth_switched, &st_switched, &in, &out, p.dt);
+            if (out.mode != ap_vectors_flag(&v, k, "depth_mode")) {
+                modes++;
+            }
+        } else {
+            ap_depth_cascaded_step(&p.depth_cascaded, &st_cascaded, &in, &out, p.dt);
+        }
+        ap_err_add(&e[0], k, ap_d(out.delta_s), ap_vectors_get(&v, k, "delta_s"));
+        ap_err_add(&e[1], k, ap_d(out.theta_d), ap_vectors_get(&v, k, "theta_d"));
+    }
+    ap_err_check(&e[0]);
+    ap_err_check(&e[1]);
+    if (switched) {
+        CHECK(modes == 0U && st_switched.switch_count >= 4U);
+    }
+    ap_vectors_free(&v);
+}
+
+size_t ap_sat_differs(bool saturated, const ap_vectors_t *v, size_t row, const char *field,
+                      bool at_limit)
+{
+    const bool differs = (saturated ? 1 : 0) != ap_vectors_flag(v, row, field);
+    return (differs && ((ap_lsb() == 0.0) || !at_limit)) ? 1U : 0U;
+}
+
+void ap_replay_done(const ap_err_t *e, size_t flags, ap_vectors_t *v)
+{
+    ap_err_check(e);
+    CHECK(flags == 0U);
+    ap_vectors_free(v);
+}
+
 void ap_err_init(ap_err_t *e, const char *name, double tol)
 {
     e->name = name;

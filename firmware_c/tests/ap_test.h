@@ -61,6 +61,24 @@ void ap_err_init(ap_err_t *e, const char *name, double tol);
 void ap_err_add(ap_err_t *e, size_t row, double got, double want);
 void ap_err_check(const ap_err_t *e); /* CHECK(max_err <= tol) and print the figure */
 
+/* the column name at row */
+double ap_vectors_get(const ap_vectors_t *v, size_t row, const char *name);
+
+/* A heading law's replay of vector set `set` (sims, else cascaded): delta_r and sigma within
+ * AP_TOL. A depth law's (switched, else cascaded): delta_s and theta_d within AP_TOL, the
+ * cascaded law fed the vectors' measured-actuator limits; the switched law's mode on every
+ * row and at least 4 switches. Each prints its figures and CHECKs. */
+void ap_replay_heading(const char *dir, const char *set, bool sims);
+void ap_replay_depth(const char *dir, const char *set, bool switched);
+
+/* 1 where a unit's saturated flag differs from the vectors' `field` at row unexplained, else 0:
+ * a build that rounds (ap_lsb() > 0) may differ where the output is within its tolerance of a
+ * limit (at_limit) */
+size_t ap_sat_differs(bool saturated, const ap_vectors_t *v, size_t row, const char *field,
+                      bool at_limit);
+/* the end of a replay: ap_err_check(e), CHECK(flags == 0) and free v */
+void ap_replay_done(const ap_err_t *e, size_t flags, ap_vectors_t *v);
+
 /* the vectors directory: argv[1] or the build's default */
 const char *ap_test_vectors_dir(int argc, char **argv);
 

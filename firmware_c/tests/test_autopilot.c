@@ -33,6 +33,13 @@ static void zeros(ap_input_t *in, double t_s)
     }
 }
 
+/* ap_init and an input of zeros at t = 0 */
+static void start(const ap_params_t *p, ap_state_t *st, ap_input_t *in)
+{
+    ap_init(p, st);
+    zeros(in, 0.0);
+}
+
 static void test_zero_case(void)
 {
     const ap_params_t *p = &ap_defaults_table_7_2;
@@ -175,8 +182,7 @@ static void test_failsafe(void)
     ap_state_t st;
     ap_input_t in;
     ap_output_t out;
-    ap_init(p, &st);
-    zeros(&in, 0.0);
+    start(p, &st, &in);
     in.state[AP_Z] = ap_s(3.0);
     in.state[AP_U] = ap_s(1.5);
     ap_step(p, &st, &in, &out);
@@ -206,8 +212,7 @@ static void test_restart(void)
     ap_state_t st;
     ap_input_t in;
     ap_output_t out;
-    ap_init(p, &st);
-    zeros(&in, 0.0);
+    start(p, &st, &in);
     in.state[AP_U] = ap_s(1.0);
     for (int k = 0; k < 10; ++k) {
         in.t_s = ap_s(0.01 * (double)k);
@@ -240,8 +245,7 @@ static void test_nonfinite_state(void)
     ap_input_t in;
     ap_output_t first;
     ap_output_t second;
-    ap_init(p, &st);
-    zeros(&in, 0.0);
+    start(p, &st, &in);
     in.state[AP_U] = ap_s(1.0);
     in.state[AP_PSI] = ap_s(0.3);
     ap_step(p, &st, &in, &first);
@@ -252,8 +256,7 @@ static void test_nonfinite_state(void)
     CHECK(ap_nan_count(p, &st) == 1U && st.heading_sims.nan_count == 1U);
     CHECK(ap_is_finite(second.x_prop_n) && ap_is_finite(second.delta_s));
     /* u non-finite: surge and depth both count it; the first tick's ramp starts from 0 */
-    ap_init(p, &st);
-    zeros(&in, 0.0);
+    start(p, &st, &in);
     in.state[AP_U] = ap_s((double)INFINITY);
     ap_step(p, &st, &in, &first);
     CHECK(st.surge_fl.nan_count == 1U && st.depth_switched.nan_count == 1U);
@@ -321,8 +324,7 @@ static double surge_run(int mode, bool *held)
     ap_input_t in;
     ap_output_t out;
     memset(&out, 0, sizeof(out));
-    ap_init(p, &st);
-    zeros(&in, 0.0);
+    start(p, &st, &in);
     in.state[AP_U] = ap_s(0.5);
     double after_first = 0.0;
     for (int k = 0; k < 20; ++k) {

@@ -68,41 +68,9 @@ static void test_cases(void)
     CHECK(st.nan_count == 1U && ap_is_finite(out.delta_s));
 }
 
-static void replay(const char *dir)
-{
-    ap_vectors_t v;
-    ap_params_t p;
-    ap_depth_cascaded_state_t st;
-    ap_err_t e;
-    ap_err_t et;
-    ap_vectors_load(&v, dir, "table_7_2_alternatives");
-    ap_params_for(&v, &p);
-    ap_depth_cascaded_init(&p.depth_cascaded, &st);
-    ap_err_init(&e, "depth_cascaded delta_s (rad)", AP_TOL(DELTA_S));
-    ap_err_init(&et, "depth_cascaded theta_d (rad)", AP_TOL(THETA_D));
-    for (size_t k = 0U; k < v.rows; ++k) {
-        const ap_depth_input_t in = {
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "z"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "depth_ref"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "theta"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "q"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "w"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u"))),
-            ap_vectors_flag(&v, k, "lim_delta_s_up") != 0,
-            ap_vectors_flag(&v, k, "lim_delta_s_down") != 0};
-        ap_depth_output_t out;
-        ap_depth_cascaded_step(&p.depth_cascaded, &st, &in, &out, p.dt);
-        ap_err_add(&e, k, ap_d(out.delta_s), ap_vectors_at(&v, k, ap_vectors_col(&v, "delta_s")));
-        ap_err_add(&et, k, ap_d(out.theta_d), ap_vectors_at(&v, k, ap_vectors_col(&v, "theta_d")));
-    }
-    ap_err_check(&e);
-    ap_err_check(&et);
-    ap_vectors_free(&v);
-}
-
 int main(int argc, char **argv)
 {
     test_cases();
-    replay(ap_test_vectors_dir(argc, argv));
+    ap_replay_depth(ap_test_vectors_dir(argc, argv), "table_7_2_alternatives", false);
     return ap_test_done("depth_cascaded");
 }

@@ -167,49 +167,12 @@ static void test_floor_schedule_limits_nan(void)
     CHECK(out.mode == 0 && ap_d(out.delta_s) == 0.0 && st.mode == AP_DEPTH_MODE_UNSET);
 }
 
-static void replay(const char *dir)
-{
-    ap_vectors_t v;
-    ap_params_t p;
-    ap_depth_switched_state_t st;
-    ap_err_t e;
-    ap_err_t et;
-    size_t modes = 0U;
-    ap_vectors_load(&v, dir, "table_7_2");
-    ap_params_for(&v, &p);
-    ap_depth_switched_init(&p.depth_switched, &st);
-    ap_err_init(&e, "depth_switched delta_s (rad)", AP_TOL(DELTA_S));
-    ap_err_init(&et, "depth_switched theta_d (rad)", AP_TOL(THETA_D));
-    for (size_t k = 0U; k < v.rows; ++k) {
-        const ap_depth_input_t in = {
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "z"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "depth_ref"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "theta"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "q"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "w"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "u"))),
-            false, /* the switched law has no integrator: the limits change nothing */
-            false};
-        ap_depth_output_t out;
-        ap_depth_switched_step(&p.depth_switched, &st, &in, &out, p.dt);
-        ap_err_add(&e, k, ap_d(out.delta_s), ap_vectors_at(&v, k, ap_vectors_col(&v, "delta_s")));
-        ap_err_add(&et, k, ap_d(out.theta_d), ap_vectors_at(&v, k, ap_vectors_col(&v, "theta_d")));
-        if (out.mode != ap_vectors_flag(&v, k, "depth_mode")) {
-            modes++;
-        }
-    }
-    ap_err_check(&e);
-    ap_err_check(&et);
-    CHECK(modes == 0U && st.switch_count >= 4U);
-    ap_vectors_free(&v);
-}
-
 int main(int argc, char **argv)
 {
     test_zero_and_golden();
     test_thesis_f_q();
     test_switching();
     test_floor_schedule_limits_nan();
-    replay(ap_test_vectors_dir(argc, argv));
+    ap_replay_depth(ap_test_vectors_dir(argc, argv), "table_7_2", true);
     return ap_test_done("depth_switched");
 }

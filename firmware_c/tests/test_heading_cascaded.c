@@ -51,37 +51,9 @@ static void test_cases(void)
     CHECK(out.delta_r == held && st.nan_count == 1U && !out.saturated);
 }
 
-static void replay(const char *dir)
-{
-    ap_vectors_t v;
-    ap_params_t p;
-    ap_heading_cascaded_state_t st;
-    ap_err_t e;
-    ap_err_t es;
-    ap_vectors_load(&v, dir, "table_7_2_alternatives");
-    ap_params_for(&v, &p);
-    ap_heading_cascaded_init(&p.heading_cascaded, &st);
-    ap_err_init(&e, "heading_cascaded delta_r (rad)", AP_TOL(DELTA_R));
-    ap_err_init(&es, "heading_cascaded sigma", AP_TOL(SIGMA));
-    for (size_t k = 0U; k < v.rows; ++k) {
-        const ap_heading_input_t in = {
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "psi"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "psi_ref"))), ap_s(0.0),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "v"))),
-            ap_s(ap_vectors_at(&v, k, ap_vectors_col(&v, "r")))};
-        ap_heading_output_t out;
-        ap_heading_cascaded_step(&p.heading_cascaded, &st, &in, &out, p.dt);
-        ap_err_add(&e, k, ap_d(out.delta_r), ap_vectors_at(&v, k, ap_vectors_col(&v, "delta_r")));
-        ap_err_add(&es, k, ap_d(out.sigma), ap_vectors_at(&v, k, ap_vectors_col(&v, "sigma")));
-    }
-    ap_err_check(&e);
-    ap_err_check(&es);
-    ap_vectors_free(&v);
-}
-
 int main(int argc, char **argv)
 {
     test_cases();
-    replay(ap_test_vectors_dir(argc, argv));
+    ap_replay_heading(ap_test_vectors_dir(argc, argv), "table_7_2_alternatives", false);
     return ap_test_done("heading_cascaded");
 }

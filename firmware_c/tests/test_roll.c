@@ -62,14 +62,10 @@ static void replay(const char *dir, const char *name)
         ap_roll_step(&p.roll, &st, &in, &out, p.dt);
         const double want = ap_vectors_at(&v, k, c_k);
         ap_err_add(&e, k, ap_d(out.k_prop_nm), want);
-        if ((out.saturated ? 1 : 0) != ap_vectors_flag(&v, k, "sat_roll") &&
-            (ap_lsb() == 0.0 || fabs(fabs(want) - 2.0) > AP_TOL(K_PROP))) {
-            flags++;
-        }
+        flags += ap_sat_differs(out.saturated, &v, k, "sat_roll",
+                                fabs(fabs(want) - 2.0) <= AP_TOL(K_PROP));
     }
-    ap_err_check(&e);
-    CHECK(flags == 0U);
-    ap_vectors_free(&v);
+    ap_replay_done(&e, flags, &v);
 }
 
 int main(int argc, char **argv)

@@ -163,15 +163,11 @@ static void replay(const char *dir, const char *name, bool fl)
         }
         const double want = col(&v, k, "x_prop");
         ap_err_add(&e, k, ap_d(out.x_prop_n), want);
-        if ((out.saturated ? 1 : 0) != ap_vectors_flag(&v, k, "sat_surge") &&
-            (ap_lsb() == 0.0 || (fabs(want - 20.0) > AP_TOL(X_PROP) &&
-                                 fabs(want + 5.0) > AP_TOL(X_PROP)))) {
-            flags++;
-        }
+        flags += ap_sat_differs(out.saturated, &v, k, "sat_surge",
+                                (fabs(want - 20.0) <= AP_TOL(X_PROP)) ||
+                                    (fabs(want + 5.0) <= AP_TOL(X_PROP)));
     }
-    ap_err_check(&e);
-    CHECK(flags == 0U);
-    ap_vectors_free(&v);
+    ap_replay_done(&e, flags, &v);
 }
 
 int main(int argc, char **argv)
