@@ -168,6 +168,20 @@ def _rem_pio2(ax: float) -> tuple[int, float, float]:
     return _rem_pio2_medium(ax) if ax < MEDIUM_LIMIT else _rem_pio2_large(ax)
 
 
+def _sin_cos_reduced(ax: float, q: int) -> float:
+    """sin(ax) for q = 0, cos(ax) = sin(ax + pi/2) for q = 1, for finite ax >~ pi/4: with
+    ax - n pi/2 = y0 + y1, the kernel of quadrant (n + q) mod 4."""
+    n, y0, y1 = _rem_pio2(ax)
+    n = (n + q) & 3
+    if n == 0:
+        return _ksin(y0, y1)
+    if n == 1:
+        return _kcos(y0, y1)
+    if n == 2:
+        return -_ksin(y0, y1)
+    return -_kcos(y0, y1)
+
+
 def sin(x: float) -> float:
     """sin(x), < 1 ulp, the same bits everywhere (NaN for +-inf and NaN)."""
     ax = abs(x)
@@ -180,9 +194,7 @@ def sin(x: float) -> float:
         return x + z * x * (S1 + z * r)
     if not ax <= MAX_FINITE:
         return x * 0.0  # NaN
-    n, y0, y1 = _rem_pio2(ax)
-    s = _ksin(y0, y1) if n == 0 else _kcos(y0, y1) if n == 1 else (
-        -_ksin(y0, y1) if n == 2 else -_kcos(y0, y1))
+    s = _sin_cos_reduced(ax, 0)
     return s if x > 0.0 else -s
 
 
@@ -195,14 +207,7 @@ def cos(x: float) -> float:
         return _kcos(x, 0.0)
     if not ax <= MAX_FINITE:
         return x * 0.0  # NaN
-    n, y0, y1 = _rem_pio2(ax)
-    if n == 0:
-        return _kcos(y0, y1)
-    if n == 1:
-        return -_ksin(y0, y1)
-    if n == 2:
-        return -_kcos(y0, y1)
-    return _ksin(y0, y1)
+    return _sin_cos_reduced(ax, 1)
 
 
 # --- tanh, through expm1: fdlibm s_tanh.c, s_expm1.c ------------------------------------------

@@ -409,6 +409,26 @@ static uint32_t rem_pio2(ap_real_t ax, ap_real_t *y0, ap_real_t *y1)
     return (ax < K_MEDIUM_LIMIT) ? rem_pio2_medium(ax, y0, y1) : rem_pio2_large(ax, y0, y1);
 }
 
+/* sin(ax) for q = 0, cos(ax) = sin(ax + pi/2) for q = 1, for finite ax >~ pi/4: with
+ * ax - n pi/2 = y0 + y1, the kernel of quadrant (n + q) mod 4 */
+static ap_real_t sin_cos_reduced(ap_real_t ax, uint32_t q)
+{
+    ap_real_t y0;
+    ap_real_t y1;
+    const uint32_t n = (rem_pio2(ax, &y0, &y1) + q) & 3U;
+    ap_real_t r;
+    if (n == 0U) {
+        r = ksin(y0, y1);
+    } else if (n == 1U) {
+        r = kcos(y0, y1);
+    } else if (n == 2U) {
+        r = -ksin(y0, y1);
+    } else {
+        r = -kcos(y0, y1);
+    }
+    return r;
+}
+
 ap_real_t ap_math_sin(ap_real_t x)
 {
     const ap_real_t ax = abs_real(x);
@@ -426,19 +446,7 @@ ap_real_t ap_math_sin(ap_real_t x)
     } else if (!(ax <= K_MAX)) {
         r = x * K_ZERO; /* NaN */
     } else {
-        ap_real_t y0;
-        ap_real_t y1;
-        const uint32_t n = rem_pio2(ax, &y0, &y1);
-        ap_real_t s;
-        if (n == 0U) {
-            s = ksin(y0, y1);
-        } else if (n == 1U) {
-            s = kcos(y0, y1);
-        } else if (n == 2U) {
-            s = -ksin(y0, y1);
-        } else {
-            s = -kcos(y0, y1);
-        }
+        const ap_real_t s = sin_cos_reduced(ax, 0U);
         r = (x > K_ZERO) ? s : -s;
     }
     return r;
@@ -453,18 +461,7 @@ ap_real_t ap_math_cos(ap_real_t x)
     } else if (!(ax <= K_MAX)) {
         r = x * K_ZERO; /* NaN */
     } else {
-        ap_real_t y0;
-        ap_real_t y1;
-        const uint32_t n = rem_pio2(ax, &y0, &y1);
-        if (n == 0U) {
-            r = kcos(y0, y1);
-        } else if (n == 1U) {
-            r = -ksin(y0, y1);
-        } else if (n == 2U) {
-            r = -kcos(y0, y1);
-        } else {
-            r = ksin(y0, y1);
-        }
+        r = sin_cos_reduced(ax, 1U);
     }
     return r;
 }
