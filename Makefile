@@ -66,8 +66,12 @@ run: setup firmware-host
 	$(VENV)/bin/hil reproduce --no-doc
 	$(VENV)/bin/hil run hil/scenarios/table_7_2.toml --transport auto --out runs/table_7_2
 
-## test: lint, the firmware (C build and tests), generated files, then every Python test
-test: setup lint firmware check-generated pytest summary
+## test: lint, the firmware (C build and tests), generated files and MAVProxy's venv side by
+## side (their output grouped per step), then every Python test, then the skip summary
+test: setup
+	@$(MAKE) --no-print-directory --output-sync=target -j 4 lint firmware check-generated \
+	  mavproxy-venv
+	@$(MAKE) --no-print-directory pytest summary
 
 lint: setup
 	$(VENV)/bin/ruff check .
@@ -109,7 +113,7 @@ check-generated: setup
 ## vcan guest once); then the tests marked `serial` (wall-clock bounds, real time) one at a time.
 ## Each pass prints its 10 slowest tests and writes its skips for `summary`.
 PYTEST_JOBS ?= $(JOBS)
-pytest: setup
+pytest: setup mavproxy-venv
 	TORK_PYTEST_SKIPS=build/pytest-skips.txt \
 	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup -m "not serial" --durations=10
 	TORK_PYTEST_SKIPS=build/pytest-skips-serial.txt \
@@ -123,8 +127,10 @@ summary:
 MAVPROXY_VENV := build/mavproxy-venv
 mavproxy-venv: $(MAVPROXY_VENV)/bin/mavproxy.py
 $(MAVPROXY_VENV)/bin/mavproxy.py:
-	$(PYTHON) -m venv $(MAVPROXY_VENV)
-	$(MAVPROXY_VENV)/bin/pip install --quiet MAVProxy==1.8.75 pymavlink==2.4.50
+	@mkdir -p build; { $(PYTHON) -m venv $(MAVPROXY_VENV) && $(MAVPROXY_VENV)/bin/pip install --quiet \
+	    MAVProxy==1.8.75 pymavlink==2.4.50 >build/mavproxy-install.log 2>&1; } || \
+	  { rm -rf $(MAVPROXY_VENV); echo "mavproxy-venv: not installable" \
+	    "(build/mavproxy-install.log): the MAVProxy tests skip"; }
 
 ## fuzz: libFuzzer with ASan/UBSan on the C decoders and ap_step, 10^6 executions each
 ## (firmware_c/fuzz/run.py; make test runs a two-second smoke of each in tests/test_fuzz.py)

@@ -122,6 +122,12 @@ def test_two_ground_stations_and_hostile_input():
         wait(a, "AUTOPILOT_VERSION", timeout=15.0)
         a.mav.ping_send(int(time.time() * 1e6), 3, 0, 0)
         assert wait(a, "PING", lambda m: m.seq == 3, timeout=10.0).target_system == 255
+        # the flood's answers drained from b first: a full socket buffer would drop the next
+        quiet = time.monotonic() + 1.0
+        end = time.monotonic() + 30.0
+        while time.monotonic() < min(quiet, end):
+            if b.recv_match(blocking=True, timeout=0.2) is not None:
+                quiet = time.monotonic() + 1.0
         # an accepted set from one station reaches the other
         a.mav.param_set_send(1, 1, b"FS_PILOT_TMO", 4.0, M.MAV_PARAM_TYPE_REAL32)
         wait(b, "PARAM_VALUE", lambda m: m.param_id == "FS_PILOT_TMO" and m.param_value == 4.0,

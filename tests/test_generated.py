@@ -112,7 +112,9 @@ def test_the_kernels_change_lapack_and_blas_results_here():
 
 
 def test_check_generated_passes_under_every_kernel():
-    results = _run_all(_coretype_envs(), [PY, "-m", "hil.generated", "--check"])
+    """The forced kernels (the default kernel's run is the non-FMA test's, and make's own)."""
+    envs = {k: v for k, v in _coretype_envs().items() if k != "default"}
+    results = _run_all(envs, [PY, "-m", "hil.generated", "--check"])
     for name, (rc, text) in results.items():
         assert rc == 0, f"OPENBLAS_CORETYPE={name}:\n{text}"
         assert "every generated file is up to date" in text

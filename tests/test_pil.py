@@ -453,7 +453,7 @@ def test_no_qemu_left_after_ctrl_c_or_a_killed_hil_run(images, tmp_path, sig):
                             stderr=subprocess.PIPE, text=True)
     try:
         assert _wait_for(lambda: _qemus(str(tmp_path)), 60.0), "QEMU never started"
-        time.sleep(1.0)  # mid-run
+        time.sleep(0.2)  # mid-run (the whole in-process run takes about 4 s on an idle machine)
         proc.send_signal(getattr(signal, sig))
         _, err = proc.communicate(timeout=30)
     finally:

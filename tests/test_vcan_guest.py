@@ -35,6 +35,8 @@ pytestmark = [
                        reason=f"no user-mode Linux guest: {guest_reason()}"),
     pytest.mark.skipif(os.environ.get("TORK_VCAN_GUEST") == "1",
                        reason="inside the vcan guest already (no guest in the guest)"),
+    # under pytest-xdist: on the worker that runs the socketcan tests' guest, one guest at a time
+    pytest.mark.xdist_group("vcan-guest"),
 ]
 
 

@@ -46,6 +46,7 @@ def _port_free(port: int) -> bool:
     return True
 
 
+@pytest.mark.serial  # rerun's default port 9876, and its listen line races the window error
 def test_the_viewer_listens_on_127_0_0_1(tmp_path):
     """Started as `hil view` starts it, the viewer's gRPC server binds 127.0.0.1 (rerun's own
     default is 0.0.0.0). Without a display the viewer exits right after it starts listening."""
@@ -65,9 +66,12 @@ def test_the_viewer_listens_on_127_0_0_1(tmp_path):
            if k not in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")}
     env.update(HOME=str(home), XDG_CONFIG_HOME=str(home / ".config"),
                XDG_DATA_HOME=str(home / ".local" / "share"))
-    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
-    out = ANSI.sub("", r.stdout + r.stderr)
-    m = re.search(r"Listening for gRPC connections on (\S+):\d+", out)
+    for _ in range(3):  # the viewer may fail on the missing display before it logs the line
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+        out = ANSI.sub("", r.stdout + r.stderr)
+        m = re.search(r"Listening for gRPC connections on (\S+):\d+", out)
+        if m:
+            break
     assert m, out[-2000:]
     assert m.group(1) == "127.0.0.1"
 
