@@ -253,10 +253,11 @@ def test_sigterm_to_hil_run_stops_every_child(tmp_path):
                           str(SCEN / "table_7_2.toml"), "--transport", "can-server",
                           "--out", str(out), "--no-plots", "--no-progress"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
-    deadline = time.monotonic() + 30
-    while len(_children_of(str(out))) < 3 and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert len(_children_of(str(out))) >= 3  # hub, plant-server, autopilot
+    deadline = time.monotonic() + 120  # three Python processes' start on a busy machine
+    while (len(_children_of(str(out))) < 3 and time.monotonic() < deadline
+           and p.poll() is None):
+        time.sleep(0.05)
+    assert len(_children_of(str(out))) >= 3, (p.poll(), _children_of(str(out)))  # hub, plant, AP
     time.sleep(1.0)
     p.send_signal(signal.SIGTERM)
     rc = p.wait(timeout=30)

@@ -112,7 +112,9 @@ def test_the_kernels_change_lapack_and_blas_results_here():
 
 
 def test_check_generated_passes_under_every_kernel():
-    """The forced kernels (the default kernel's run is the non-FMA test's, and make's own)."""
+    """The forced kernels. The default environment is make's own check-generated step (before
+    pytest), and per file test_design_model_file_is_current, test_generated_defaults_are_current
+    and test_vectors_are_current."""
     envs = {k: v for k, v in _coretype_envs().items() if k != "default"}
     results = _run_all(envs, [PY, "-m", "hil.generated", "--check"])
     for name, (rc, text) in results.items():
@@ -159,7 +161,7 @@ def test_check_generated_passes_under_the_non_fma_libm():
     in _libm_envs): the design uses no libm, the autopilot's sin, cos and tanh are
     autopilot/controllers/detmath.py, and the vectors see the plant only through the CAN
     codecs (docs/numerics.md)."""
-    envs = _libm_envs()
+    envs = {k: v for k, v in _libm_envs().items() if k != "default"}  # default: make's step
     for name, (rc, text) in _run_all(envs, [PY, "-m", "hil.generated", "--check"]).items():
         assert rc == 0, f"{name}:\n{text}"
         assert "every generated file is up to date" in text
