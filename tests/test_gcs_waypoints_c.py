@@ -27,13 +27,17 @@ SIDE, DEPTH = 30.0, 5.0
 CORNERS = [(SIDE, 0.0), (SIDE, SIDE), (0.0, SIDE), (0.0, 0.0)]
 
 
-def fly_square(controllers: str):
+def _session(controllers: str):
+    """Table 7.2's vehicle, disarmed, with the py or a C autopilot, and a GCS for it."""
     sc = load_scenario(SCENARIO)
     ap = (Autopilot(sc.autopilot, sc.schedule) if controllers == "py"
           else CAutopilot(sc.autopilot, sc.schedule, controllers))
     v = Vehicle(ap, GcsConfig(arm_at_start=False))
-    s = GcsSession(v, ParamServer(sc.autopilot, v.gcs))
-    g = Gcs()
+    return sc, v, GcsSession(v, ParamServer(sc.autopilot, v.gcs)), Gcs()
+
+
+def fly_square(controllers: str):
+    sc, v, s, g = _session(controllers)
     items = [home_item(40.9, 29.1, 0.0), SPEED] + [wp(x, y, DEPTH) for x, y in CORNERS]
     got = upload(s, g, items)
     assert got[-1].get_type() == "MISSION_ACK" and got[-1].type == M.MAV_MISSION_ACCEPTED, got
@@ -116,12 +120,7 @@ def test_do_change_speed_on_a_c_build_in_a_waypoint_mission_only():
     why); in a waypoint mission the set point is per tick, so the speed changes, bit for bit
     as on the Python controllers."""
     def run(controllers: str):
-        sc = load_scenario(SCENARIO)
-        ap = (Autopilot(sc.autopilot, sc.schedule) if controllers == "py"
-              else CAutopilot(sc.autopilot, sc.schedule, controllers))
-        v = Vehicle(ap, GcsConfig(arm_at_start=False))
-        s = GcsSession(v, ParamServer(sc.autopilot, v.gcs))
-        g = Gcs()
+        sc, v, s, g = _session(controllers)
         speed = g(g.mav.command_long_encode(1, 1, M.MAV_CMD_DO_CHANGE_SPEED, 0, 0, 1.0, -1, 0,
                                             0, 0, 0))
         before = s.handle(speed, 0.0)

@@ -16,18 +16,11 @@ import time
 from pathlib import Path
 
 import pytest
+from test_process_kill import _alive  # a pid that runs (not a zombie)
 
 from hil.orchestration.transport_args import transport_reason
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_bytes()
-    except OSError:
-        return False
-    return stat[stat.rfind(b")") + 2:].split()[0] not in (b"Z", b"X")
 
 
 def _holder(pid: int) -> int:
