@@ -52,6 +52,7 @@ def _watch(script: str, stall_s: float):
         p.stdout.close()
 
 
+@pytest.mark.serial  # wall-clock stall times of 0.3-0.5 s: after the parallel pass
 def test_no_first_tick_times_out_with_its_own_message():
     verdict, took = _watch("import time; time.sleep(60)", stall_s=0.3)
     assert isinstance(verdict, TimedOut) and verdict
@@ -60,6 +61,7 @@ def test_no_first_tick_times_out_with_its_own_message():
     assert 0.85 <= took < 10.0  # three stall times for the start-up
 
 
+@pytest.mark.serial  # wall-clock stall times of 0.3-0.5 s: after the parallel pass
 def test_a_run_that_stops_advancing_times_out_after_the_stall_time():
     script = ("import sys, time\nprint('progress 0.5', flush=True)\ntime.sleep(0.2)\n"
               "print('progress 1.25', flush=True)\n"
@@ -70,6 +72,7 @@ def test_a_run_that_stops_advancing_times_out_after_the_stall_time():
     assert took < 8.0  # repeated lines at the same sim time are no progress
 
 
+@pytest.mark.serial  # wall-clock stall times of 0.3-0.5 s: after the parallel pass
 def test_a_slow_run_that_advances_is_not_stopped():
     script = ("import time\nfor i in range(1, 9):\n"
               "    print(f'progress {i * 0.1:.1f}', flush=True); time.sleep(0.15)\n")
