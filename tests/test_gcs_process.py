@@ -9,6 +9,7 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
+import pytest
 from pymavlink import mavutil
 
 from autopilot.config import parameters
@@ -158,6 +159,8 @@ def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
     assert mavutil.mode_string_v10(gcs.of("HEARTBEAT")[0]) == "AUTO"
 
 
+@pytest.mark.serial  # an in-process run at full speed: a busy machine can end it before
+# the GCS thread has asked for the parameters (0 PARAM_VALUE in a clean-clone parallel pass)
 def test_hil_run_gcs_key_signs_the_link(tmp_path):
     """``hil run --gcs-key FILE``: in process the endpoint signs with the key in FILE (every
     heartbeat signed); across processes the autopilot gets ``--gcs-key``; without --gcs the
