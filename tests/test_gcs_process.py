@@ -9,8 +9,8 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
-import pytest
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as common_v20
 
 from autopilot.config import parameters
 from autopilot.gcs.settings import gcs_parameters
@@ -35,6 +35,10 @@ class Listener(threading.Thread):
         super().__init__(daemon=True)
         self.c = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common",
                                             source_system=255)
+        # MAVLink 2 whatever MAVLINK20 says (mavutil's default is MAVLink 1, which cannot sign:
+        # the signing test passed only after another test had set MAVLINK20)
+        self.c.mav = common_v20.MAVLink(self.c, srcSystem=255)
+        self.c.mav.robust_parsing = True
         self.msgs: list = []
         self.stop = threading.Event()
 
@@ -159,8 +163,6 @@ def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
     assert mavutil.mode_string_v10(gcs.of("HEARTBEAT")[0]) == "AUTO"
 
 
-@pytest.mark.serial  # an in-process run at full speed: a busy machine can end it before
-# the GCS thread has asked for the parameters (0 PARAM_VALUE in a clean-clone parallel pass)
 def test_hil_run_gcs_key_signs_the_link(tmp_path):
     """``hil run --gcs-key FILE``: in process the endpoint signs with the key in FILE (every
     heartbeat signed); across processes the autopilot gets ``--gcs-key``; without --gcs the
