@@ -113,11 +113,12 @@ check-generated: setup
 ## vcan guest once); then the tests marked `serial` (wall-clock bounds, real time) one at a time.
 ## Each pass prints its 10 slowest tests and writes its skips for `summary`.
 PYTEST_JOBS ?= $(JOBS)
+PYTEST_DURATIONS ?= 10
 pytest: setup mavproxy-venv
 	TORK_PYTEST_SKIPS=build/pytest-skips.txt \
-	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup -m "not serial" --durations=10
+	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup -m "not serial" --durations=$(PYTEST_DURATIONS)
 	TORK_PYTEST_SKIPS=build/pytest-skips-serial.txt \
-	  $(PY) -m pytest -q -m serial --durations=10
+	  $(PY) -m pytest -q -m serial --durations=$(PYTEST_DURATIONS)
 
 ## summary: one line naming every skip of this `make test` (tools and pytest)
 summary:
