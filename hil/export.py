@@ -58,15 +58,18 @@ def channels(tr: Trajectory) -> dict[str, tuple[np.ndarray, tuple, np.ndarray]]:
 def run_epoch_of(run_dir: Path) -> int:
     """The run's epoch (whole seconds): the first timestamp of its bus capture, else the time
     the summary was written minus the run's wall time, else 0."""
+    import gzip
+
     bus, tlog = run_dir / "bus.log", run_dir / "link.tlog"
+    gz = lambda p: p.with_name(p.name + ".gz")  # noqa: E731  (a long run's compact capture)
     try:
-        if bus.exists():
-            with open(bus) as fh:
+        if bus.exists() or gz(bus).exists():
+            with (open(bus) if bus.exists() else gzip.open(gz(bus), "rt")) as fh:
                 line = fh.readline()
             if line.startswith("("):
                 return int(float(line[1:line.index(")")]))
-        if tlog.exists():
-            with open(tlog, "rb") as fh:
+        if tlog.exists() or gz(tlog).exists():
+            with (open(tlog, "rb") if tlog.exists() else gzip.open(gz(tlog), "rb")) as fh:
                 head = fh.read(8)
             if len(head) == 8:
                 return struct.unpack(">Q", head)[0] // 1_000_000

@@ -38,13 +38,14 @@ def remove_parts(target: Path) -> None:
 
 class NpzStream:
     """Rows of named arrays streamed to ``target`` (``fields``: name -> (dtype, row shape);
-    the order of the members). ``compress``: deflate the members (``np.savez_compressed``)."""
+    the order of the members). ``compress``: deflate the members (``np.savez_compressed``;
+    ``level``: the zlib level, default 6 as there)."""
 
     def __init__(self, target: Path, fields: dict[str, tuple[str, tuple[int, ...]]],
-                 compress: bool = False) -> None:
+                 compress: bool = False, level: int | None = None) -> None:
         self.target = Path(target)
         self.fields = {k: (np.dtype(d), tuple(s)) for k, (d, s) in fields.items()}
-        self.compress = compress
+        self.compress, self.level = compress, level
         self.rows = dict.fromkeys(self.fields, 0)
         remove_parts(self.target)
         self._fh = {k: open(part_path(self.target, k), "wb") for k in self.fields}
@@ -78,7 +79,8 @@ class NpzStream:
         for fh in self._fh.values():
             fh.flush()
         comp = zipfile.ZIP_DEFLATED if self.compress else zipfile.ZIP_STORED
-        with zipfile.ZipFile(self.target, mode="w", compression=comp, allowZip64=True) as zf:
+        with zipfile.ZipFile(self.target, mode="w", compression=comp, allowZip64=True,
+                             compresslevel=self.level if self.compress else None) as zf:
             for k, (dtype, shape) in self.fields.items():
                 header = {"descr": np.lib.format.dtype_to_descr(dtype), "fortran_order": False,
                           "shape": (self.rows[k], *shape)}

@@ -100,9 +100,11 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     if restart_on_crash and transport == "udp-multicast":
         raise TransportUnavailable("udp-multicast: --restart-on-crash needs the autopilot as a "
                                    "child of hil run (here both run under the netns helper)")
-    from hil.recordstream import decimation
+    from hil.recordstream import COMPACT_ENV
+    from hil.runfolder import record_plan
 
-    every = decimation(scenario.autopilot.rate_hz, record_rate_hz)  # a ValueError first
+    # a ValueError first; a long mission: compact records, thinned timelines (hil/runfolder.py)
+    every, compact = record_plan(scenario.duration_s, scenario.autopilot.rate_hz, record_rate_hz)
     faults = list(faults or [])
     for f in faults:
         parse_fault(f)  # reject a bad spec before starting anything
@@ -112,7 +114,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     from hil.runfolder import disk_note
 
     note = disk_note(out_dir, transport, scenario.duration_s, scenario.autopilot.rate_hz,
-                     every)
+                     every, compact)
     if note:
         print(note, file=sys.stderr)
     for stale in RECORD_FILES:
@@ -136,6 +138,8 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
     every_before = os.environ.pop(EVERY_ENV, None)
     if every > 1:  # the processes' timelines (hil.recording.Timeline) keep every m-th tick
         os.environ[EVERY_ENV] = str(every)
+    compact_before = os.environ.get(COMPACT_ENV)
+    os.environ[COMPACT_ENV] = "1" if compact else "0"  # the processes' npz and capture
     old = {s: signal.signal(s, raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     crashed = False
     cause = timed_out = None
@@ -203,7 +207,7 @@ def run_processes(scenario: Scenario, transport: str, mode: str, out_dir: Path,
             for s, h in old.items():
                 signal.signal(s, h)
             for name, before in ((EPOCH_ENV, epoch_before), (LIVE_ENV, live_before),
-                                 (EVERY_ENV, every_before)):
+                                 (EVERY_ENV, every_before), (COMPACT_ENV, compact_before)):
                 if before is None:
                     os.environ.pop(name, None)
                 else:

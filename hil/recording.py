@@ -365,6 +365,17 @@ def split_mavlink(data: bytes) -> list[bytes]:
     return out
 
 
+def _open_capture(path: Path, mode: str):
+    """A binary capture file; through gzip (level 1, written as it goes) when its name ends
+    in .gz (compact records, :func:`hil.recordstream.capture_name`)."""
+    if str(path).endswith(".gz"):
+        import gzip
+        import io
+
+        return io.BufferedWriter(gzip.GzipFile(path, mode, compresslevel=1), 1 << 16)
+    return open(path, mode)
+
+
 class TlogWriter:
     """MAVLink telemetry log: [uint64 big-endian microseconds][one packet]..., one entry per
     packet (a datagram of several packets is split), as mavlogdump.py reads it."""
@@ -372,7 +383,7 @@ class TlogWriter:
     def __init__(self, path: Path, epoch_s: float | None = None) -> None:
         """``epoch_s``: added to the sim time of every entry (default
         :func:`hil.capture_time.run_epoch`)."""
-        self.fh = open(path, "wb")
+        self.fh = _open_capture(path, "wb")
         self.epoch_us = int(round((run_epoch() if epoch_s is None else epoch_s) * 1e6))
 
     def write(self, t_us: int, data: bytes) -> None:

@@ -15,6 +15,11 @@ every ``every``-th tick only (:class:`hil.recording.Timeline` drops the rest); t
 records keep every tick, so the summary and ``trajectory_sha256`` are the same. The plant's
 series are those the viewer's blueprint shows (degrees for a person: the edge), heading
 unwrapped across chunks; the autopilot's are its shell's (:mod:`hil.live`).
+
+Compact records (:func:`compact`, ``$TORK_RECORD_COMPACT``, which ``hil run`` sets for a mission
+of more than :data:`hil.runfolder.COMPACT_FROM_S`): the ``.npz`` members deflated (level
+:data:`COMPACT_LEVEL`; ``np.load`` reads them the same) and the bus capture written through
+gzip as it goes (:func:`capture_name`: ``link.tlog.gz``, ``bus.log.gz``).
 """
 
 from __future__ import annotations
@@ -41,6 +46,10 @@ REALTIME_CHUNK_ROWS = 720_000
 SAMPLES_EXACT = 100_000
 #: points of the static 3D path (/world/path) kept by :class:`Thinned` (Table 7.2: 18,001)
 PATH_POINTS = 20_000
+#: ``hil run`` sets it to "1" for compact records (a long mission), "0" for full ones
+COMPACT_ENV = "TORK_RECORD_COMPACT"
+#: zlib level of compact records: level 1 keeps ~95 % of level 6's gain at a third of its CPU
+COMPACT_LEVEL = 1
 STATE_NAMES = ("x", "y", "z", "phi_deg", "theta_deg", "psi_deg", "u", "v", "w", "p_deg_s",
                "q_deg_s", "r_deg_s")
 
@@ -54,6 +63,17 @@ def decimation(rate_hz: float, record_rate_hz: float | None) -> int:
         raise ValueError(f"--record-rate must be in (0, {rate_hz:g}] Hz (the control rate), "
                          f"got {record_rate_hz:g}")
     return max(1, int(round(rate_hz / record_rate_hz)))
+
+
+def compact() -> bool:
+    """Compact records for this process (``$TORK_RECORD_COMPACT`` is "1")."""
+    return os.environ.get(COMPACT_ENV, "").strip() == "1"
+
+
+def capture_name(name: str) -> str:
+    """The bus capture's file name: ``name`` + ``.gz`` with compact records (gzip, written as
+    it goes: ``zcat bus.log.gz | canplayer``, ``gunzip link.tlog.gz`` for mavlogdump)."""
+    return name + ".gz" if compact() else name
 
 
 def chunk_rows(mode: str = "lockstep") -> int:
@@ -147,7 +167,7 @@ class PlantRecorder:
         self.core, self.tl = core, timeline
         self.npz = NpzStream(Path(out) / records.PLANT_NPZ, {
             "state": ("f8", (12,)), "gamma": ("f8", (4,)), "cmd_rx": ("f8", (6,)),
-            "lockstep_wait_s": ("f8", ())})
+            "lockstep_wait_s": ("f8", ())}, compress=compact(), level=COMPACT_LEVEL)
         self.waits = Samples()
         self.first_wait: float | None = None
         self.path = Thinned()
@@ -243,7 +263,8 @@ class AutopilotRecorder:
 
     def __init__(self, out: Path, rec, realtime: bool, timeline_chunk=None) -> None:
         self.rec, self.realtime, self.timeline_chunk = rec, realtime, timeline_chunk
-        self.npz = NpzStream(Path(out) / records.AUTOPILOT_NPZ, self.FIELDS)
+        self.npz = NpzStream(Path(out) / records.AUTOPILOT_NPZ, self.FIELDS, compress=compact(),
+                             level=COMPACT_LEVEL)
         self._new_figures()
         rec.on_chunk = self._chunk
         rec.on_restart = self._restarted

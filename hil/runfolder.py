@@ -9,8 +9,13 @@ cannot leave the previous run's passing ``summary.json`` beside its own partial 
 of other names are never touched. The lock goes with the process (the kernel drops a
 ``flock`` when its holder dies), so a killed run never leaves the folder locked.
 
-It also owns the estimate of what a long run writes there (:func:`disk_note`, printed before a
-run of more than an hour), from measured bytes per tick.
+It also owns the records' default by mission length (:func:`record_plan`, issue 14 item 2):
+a mission of more than :data:`COMPACT_FROM_S` gets compact records (deflated ``.npz`` parts,
+the bus capture through gzip: :mod:`hil.recordstream`) and its ``.rrd`` timelines at
+:data:`COMPACT_RECORD_RATE_HZ` unless ``--record-rate`` says otherwise;
+``$TORK_RECORD_COMPACT`` = 1 / 0 forces compact / full records at any length. And the estimate
+of what a run writes there (:func:`disk_note`, printed before a run of more than
+:data:`ESTIMATE_FROM_S`), from measured bytes per tick.
 """
 
 from __future__ import annotations
@@ -31,7 +36,8 @@ RESULT_FILES = (
     "summary.json", "summary.md", "trajectory.npz", "scenario.toml",
     "fig_7_2_speed.png", "fig_7_3_roll.png", "fig_7_4_heading.png", "fig_7_5_depth.png",
     "fig_7_6_path3d.png", "fins.png", "thrust.png",
-    "plant.rrd", "autopilot.rrd", "supervisor.rrd", "link.tlog", "autopilot.ready", "netns.pids",
+    "plant.rrd", "autopilot.rrd", "supervisor.rrd", "link.tlog", "link.tlog.gz", "bus.log.gz",
+    "autopilot.ready", "netns.pids",
     *RECORD_FILES, *HUB_FILES.values(),
 )
 
@@ -42,35 +48,80 @@ RESULT_FILES = (
 #: m with ``--record-rate``) and the capture (can-server's bus.log 413, MAVLink's link.tlog 292)
 BYTES_PER_TICK = {"records": 497, "recordings": 795, "capture": {"mavlink": 292}}
 CAPTURE_DEFAULT = 413  # a CAN capture (bus.log)
+#: the same with compact records (see :func:`record_plan`; the rerun recordings at
+#: ``--record-rate`` 5, so their fixed overhead counts), measured on the soak's mission
+#: (hil.soak: smoke_10s's held to the end) at 100 Hz: over MAVLink in 1 h (records:
+#: trajectory.npz 142, plant.npz 134, autopilot.npz 87; link.tlog.gz 125), over can-server in
+#: 600 s (the CAN-quantized values deflate better: records 197; bus.log.gz 71)
+COMPACT_BYTES_PER_TICK = {"records": {"mavlink": 363}, "recordings": 900,
+                          "capture": {"mavlink": 126}}
+COMPACT_DEFAULT = {"records": 200, "capture": 72}  # a CAN link's
+#: missions longer than this (simulated seconds) get compact records and thinned timelines
+COMPACT_FROM_S = 1800.0
+#: the rows per simulated second of a compact run's ``.rrd`` timelines (``--record-rate``)
+COMPACT_RECORD_RATE_HZ = 2.0
 #: runs longer than this get the estimate printed before they start (simulated seconds)
-ESTIMATE_FROM_S = 3600.0
+ESTIMATE_FROM_S = COMPACT_FROM_S
+
+
+def compact_records(duration_s: float) -> bool:
+    """Compact records for a mission of ``duration_s``: past :data:`COMPACT_FROM_S`, or as
+    ``$TORK_RECORD_COMPACT`` (1 / 0) says."""
+    from hil.recordstream import COMPACT_ENV
+
+    forced = os.environ.get(COMPACT_ENV, "").strip()
+    if forced in ("0", "1"):
+        return forced == "1"
+    return duration_s > COMPACT_FROM_S
+
+
+def record_plan(duration_s: float, rate_hz: float,
+                record_rate_hz: float | None) -> tuple[int, bool]:
+    """(ticks per timeline row, compact records) of a run: ``record_rate_hz``
+    (``--record-rate``) if given, else every tick, or :data:`COMPACT_RECORD_RATE_HZ` with
+    compact records; a ValueError for a rate not in (0, ``rate_hz``]."""
+    from hil.recordstream import decimation
+
+    compact = compact_records(duration_s)
+    if record_rate_hz is None and compact:
+        record_rate_hz = min(COMPACT_RECORD_RATE_HZ, rate_hz)
+    return decimation(rate_hz, record_rate_hz), compact
 
 
 def disk_estimate_bytes(transport: str, duration_s: float, rate_hz: float,
-                        every: int = 1) -> dict[str, float]:
+                        every: int = 1, compact: bool = False) -> dict[str, float]:
     """What a process run of ``duration_s`` at ``rate_hz`` writes into its folder, by part
-    (bytes; from :data:`BYTES_PER_TICK`) and in total; ``every``: the rerun recordings keep
-    every ``every``-th tick (``hil run --record-rate``)."""
+    (bytes; from :data:`BYTES_PER_TICK`, or :data:`COMPACT_BYTES_PER_TICK` with ``compact``
+    records) and in total; ``every``: the rerun recordings keep every ``every``-th tick
+    (``hil run --record-rate``)."""
     ticks = duration_s * rate_hz
-    cap = BYTES_PER_TICK["capture"].get(transport, CAPTURE_DEFAULT)
-    parts = {"records": BYTES_PER_TICK["records"] * ticks,
-             "recordings": BYTES_PER_TICK["recordings"] * ticks / max(1, every),
+    if compact:
+        per = COMPACT_BYTES_PER_TICK
+        rec = per["records"].get(transport, COMPACT_DEFAULT["records"])
+        cap = per["capture"].get(transport, COMPACT_DEFAULT["capture"])
+    else:
+        per, rec = BYTES_PER_TICK, BYTES_PER_TICK["records"]
+        cap = per["capture"].get(transport, CAPTURE_DEFAULT)
+    parts = {"records": rec * ticks,
+             "recordings": per["recordings"] * ticks / max(1, every),
              "capture": cap * ticks}
     parts["total"] = sum(parts.values())
     return parts
 
 
 def disk_note(out_dir: Path, transport: str, duration_s: float, rate_hz: float,
-              every: int = 1) -> str | None:
+              every: int = 1, compact: bool = False) -> str | None:
     """The line printed before a long run (over :data:`ESTIMATE_FROM_S`): the estimate, and a
     warning when the folder's file system has less room than that. None for a short run."""
     if duration_s <= ESTIMATE_FROM_S:
         return None
-    est = disk_estimate_bytes(transport, duration_s, rate_hz, every)
+    est = disk_estimate_bytes(transport, duration_s, rate_hz, every, compact)
     gb = lambda b: f"{b / 1e9:.1f} GB"  # noqa: E731
+    kind = "compact records" if compact else "full records"
     line = (f"hil run: a {duration_s / 3600:.3g} h mission writes about {gb(est['total'])} into "
-            f"{out_dir} (records {gb(est['records'])}, rerun recordings "
-            f"{gb(est['recordings'])}, capture {gb(est['capture'])})")
+            f"{out_dir} ({kind} {gb(est['records'])}, rerun recordings at "
+            f"{rate_hz / max(1, every):g} rows/s {gb(est['recordings'])}, capture "
+            f"{gb(est['capture'])})")
     with contextlib.suppress(OSError):
         free = shutil.disk_usage(out_dir).free
         if free < est["total"]:

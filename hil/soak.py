@@ -49,6 +49,7 @@ class SoakResult:
     record_rate_hz: float | None = None
     samples: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # (t, MB)
     growth: dict[str, dict[str, float]] = field(default_factory=dict)  # role -> figures
+    estimate_mb: float | None = None  # what hil run's estimate said (hil.runfolder)
 
     @property
     def disk_mb_per_hour(self) -> float:
@@ -59,6 +60,15 @@ class SoakResult:
     def max_growth_percent(self) -> float | None:
         g = [v["growth_percent"] for v in self.growth.values()]
         return max(g) if g else None
+
+
+def estimate_mb(duration_s: float, transport: str, record_rate_hz: float | None) -> float:
+    """The run folder's size by :func:`hil.runfolder.disk_estimate_bytes` (MB), with the
+    default :func:`hil.runfolder.record_plan` gives this mission (the soak's rate: 100 Hz)."""
+    from hil.runfolder import disk_estimate_bytes, record_plan
+
+    every, compact = record_plan(duration_s, 100.0, record_rate_hz)
+    return disk_estimate_bytes(transport, duration_s, 100.0, every, compact)["total"] / 1e6
 
 
 def rss_mb(pid: int) -> float | None:
@@ -146,6 +156,7 @@ def soak(duration_s: float, out: Path, transport: str = "mavlink", every_s: floa
     res.rc, res.wall_s = p.returncode, time.monotonic() - t0
     res.files_mb = files_mb(run_dir)
     res.disk_mb = sum(res.files_mb.values())
+    res.estimate_mb = estimate_mb(duration_s, transport, record_rate_hz)
     res.growth = growth(res.samples)
     return res
 
@@ -218,6 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {"duration_s": res.duration_s, "transport": res.transport, "rc": res.rc,
                "record_rate_hz": res.record_rate_hz, "wall_s": res.wall_s,
                "disk_mb": res.disk_mb, "disk_mb_per_sim_hour": res.disk_mb_per_hour,
+               "disk_estimate_mb": res.estimate_mb,
                "files_mb": {k: round(v, 2) for k, v in res.files_mb.items()},
                "growth": res.growth}
     (Path(args.out) / "soak.json").write_text(json.dumps(summary, indent=2) + "\n")

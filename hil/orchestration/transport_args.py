@@ -79,6 +79,8 @@ def link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "h
              f"ws://127.0.0.1:{port}/"]
         return a, list(a), info
     if transport == "can-server":
+        from hil.recordstream import capture_name
+
         port_file = out / "canhub.port"
         with contextlib.suppress(FileNotFoundError):
             port_file.unlink()
@@ -90,7 +92,8 @@ def link_args(transport: str, out: Path, group: ChildGroup, can_server: str = "h
         extra = (["--capture-hold-mb", "64", "--rt-priority", str(LOCKSTEP_PRIORITY)]
                  if mode == "lockstep" else ["--rt-priority", str(REALTIME_PRIORITY)])
         group.start("canhub", [py, "-m", "hil.transports.canhub", "--port", str(port),
-                               "--port-file", str(port_file), "--capture", str(out / "bus.log"),
+                               "--port-file", str(port_file), "--capture",
+                               str(out / capture_name("bus.log")),
                                *extra])
         info["can_server"] = f"torkhub 127.0.0.1:{port}"
         a = ["--link", "can", "--can-interface", "torkhub", "--can-channel", f"127.0.0.1:{port}"]

@@ -55,7 +55,7 @@ from hil.processes.exitcodes import (
 )
 from hil.realtime import realtime_setup, set_fifo, set_ordinary
 from hil.recording import CandumpWriter, Timeline, TlogWriter
-from hil.recordstream import PlantRecorder, chunk_rows
+from hil.recordstream import PlantRecorder, capture_name, chunk_rows
 from hil.stopping import Stop, ignore_stop_signals
 from hil.transports.base import TappedTransport, TransportError
 from plant_server.lockstep import RETRY_S, PlantLockstep
@@ -128,8 +128,9 @@ class PlantServer:
         self.plant, self.node = core.plant, core.node
         self.capture = self.tap = None
         if not args.no_capture:  # what the bus carries: after the faults
-            self.capture = (CandumpWriter(self.out / "bus.log") if args.link == "can"
-                            else TlogWriter(self.out / "link.tlog"))
+            self.capture = (CandumpWriter(self.out / capture_name("bus.log"))
+                            if args.link == "can"
+                            else TlogWriter(self.out / capture_name("link.tlog")))
             transport = self.tap = TappedTransport(transport, self.capture)
         if self.faults:
             transport = FaultyTransport(transport, self.faults, self.link.components)

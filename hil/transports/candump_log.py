@@ -29,7 +29,15 @@ class CandumpLog:
         in memory and format them in one go (at ``close`` or when the limit is passed):
         lockstep, where every microsecond after a forward is on the next hop's path; 0 formats
         each write at once (real time, where the hub has milliseconds to spare)."""
-        self.fh = open(path, "w", buffering=1 << 16)
+        if str(path).endswith(".gz"):  # a long run's compact capture: gzip as it goes
+            import gzip
+            import io
+
+            self.fh = io.TextIOWrapper(io.BufferedWriter(gzip.GzipFile(path, "wb",
+                                                                       compresslevel=1),
+                                                         1 << 16), newline="")
+        else:
+            self.fh = open(path, "w", buffering=1 << 16)
         self.channel = channel
         self.epoch_s = float(epoch_s)
         self.first: float | None = None
