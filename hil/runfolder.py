@@ -116,7 +116,7 @@ def disk_note(out_dir: Path, transport: str, duration_s: float, rate_hz: float,
     if duration_s <= ESTIMATE_FROM_S:
         return None
     est = disk_estimate_bytes(transport, duration_s, rate_hz, every, compact)
-    gb = lambda b: f"{b / 1e9:.1f} GB"  # noqa: E731
+    gb = lambda b: f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.0f} MB"  # noqa: E731
     kind = "compact records" if compact else "full records"
     line = (f"hil run: a {duration_s / 3600:.3g} h mission writes about {gb(est['total'])} into "
             f"{out_dir} ({kind} {gb(est['records'])}, rerun recordings at "

@@ -122,4 +122,4 @@ def test_a_long_run_gets_the_estimate_and_a_warning_when_it_does_not_fit(tmp_pat
     monkeypatch.setattr(sh, "disk_usage", lambda p: sh._ntuple_diskusage(10**10, 10**10 - 10**8,
                                                                          10**8))
     assert runfolder.disk_note(tmp_path, "mavlink", 36000.0, 100.0).endswith(
-        "; only 0.1 GB free there")
+        "; only 100 MB free there")
