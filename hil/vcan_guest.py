@@ -252,7 +252,10 @@ def main(argv: list[str], timeout_s: float = 3600.0) -> int:
     def on_term(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
-    old = signal.signal(signal.SIGTERM, on_term)
+    # SIGINT too, explicitly: Python raises KeyboardInterrupt only where SIGINT was SIG_DFL at
+    # start-up, and a command started in the background by a non-interactive shell (``make
+    # test &``, nohup) inherits SIGINT ignored; Ctrl-C to the group then left the guest running
+    old = {s: signal.signal(s, on_term) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         r = run_in_guest(argv, Path.cwd() if Path.cwd().resolve().is_relative_to(ROOT)
                          else ROOT, timeout_s, echo=True)
@@ -266,5 +269,6 @@ def main(argv: list[str], timeout_s: float = 3600.0) -> int:
         print("hil vcan-shell: interrupted; the guest was killed", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for s, h in old.items():
+            signal.signal(s, h)
     return r.returncode

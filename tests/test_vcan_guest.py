@@ -95,9 +95,18 @@ def _hil(*args, **kw) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
 
 
+def _as_a_background_job() -> None:
+    """In the child before exec: SIGINT and SIGQUIT ignored, as a non-interactive shell starts
+    a command with ``&`` (a ``make test &``): Python then installs no KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGQUIT, signal.SIG_IGN)
+
+
 def test_ctrl_c_to_vcan_shell_kills_the_guest():
+    """Even when vcan-shell inherits SIGINT ignored (it failed so in a background ``make
+    test``: 30 s, then the guest ran on): it handles SIGINT itself, like ``hil run``."""
     p = _hil("vcan-shell", "--", "sh", "-c", "echo ready; exec sleep 60",
-             start_new_session=True)
+             start_new_session=True, preexec_fn=_as_a_background_job)
     try:
         assert p.stdout.readline() == b"ready\n"
         assert _mine(p.pid)  # the guest runs
