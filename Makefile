@@ -28,7 +28,7 @@ TOOLS := \
   chromium:chromium \
   clang:clang,libclang-rt-14-dev
 
-.PHONY: setup tools run test lint firmware firmware-host check-generated pytest bench fuzz \
+.PHONY: setup tools run test lint firmware firmware-build firmware-host check-generated pytest bench fuzz \
         summary clean mavproxy-venv reliability soak
 
 $(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
@@ -66,10 +66,11 @@ run: setup firmware-host
 	$(VENV)/bin/hil reproduce --no-doc
 	$(VENV)/bin/hil run hil/scenarios/table_7_2.toml --transport auto --out runs/table_7_2
 
-## test: lint, the firmware (C build and tests), generated files and MAVProxy's venv side by
-## side (their output grouped per step), then every Python test, then the skip summary
+## test: lint, the firmware builds, generated files and MAVProxy's venv side by side (their
+## output grouped per step), then every Python test (the firmware's ctest and cppcheck among
+## them: tests/test_firmware_build.py), then the skip summary
 test: setup
-	@$(MAKE) --no-print-directory --output-sync=target -j 4 lint firmware check-generated \
+	@$(MAKE) --no-print-directory --output-sync=target -j 4 lint firmware-build check-generated \
 	  mavproxy-venv
 	@$(MAKE) --no-print-directory pytest summary
 
@@ -81,20 +82,15 @@ firmware-host: setup
 	cmake -S firmware_c -B $(FW)/host -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(FW)/host -j $(JOBS)
 
-## firmware: firmware_c/ for the host, each of double, float and Q16.16: build, ctest, the
-## same under ASan+UBSan, cppcheck with MISRA; then the Cortex-M4 builds and their size and
-## stack report (each tool-dependent step skipped, saying so, when its tool is missing)
-firmware: setup
+## firmware-build: every firmware tree built, no test run: for the host each of double, float
+## and Q16.16 (-Werror), the same under ASan+UBSan, then the Cortex-M4 builds and their size and
+## stack report (skipped, saying so, when arm-none-eabi-gcc is missing). `make test` builds
+## these and leaves ctest and cppcheck to tests/test_firmware_build.py (they ran twice before).
+firmware-build: setup
 	cmake -S firmware_c -B $(FW)/host -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(FW)/host -j $(JOBS)
-	ctest --test-dir $(FW)/host --output-on-failure -j $(JOBS)
 	cmake -S firmware_c -B $(FW)/sanitize -DCMAKE_BUILD_TYPE=Release -DAP_SANITIZE=ON
 	cmake --build $(FW)/sanitize -j $(JOBS)
-	ctest --test-dir $(FW)/sanitize --output-on-failure -j $(JOBS)
-	@if command -v cppcheck >/dev/null 2>&1; then \
-	  cmake -S firmware_c -B $(FW)/host >/dev/null && \
-	  cmake --build $(FW)/host --target cppcheck; \
-	else echo "firmware: cppcheck missing: static analysis skipped (apt-get install cppcheck)"; fi
 	@if command -v arm-none-eabi-gcc >/dev/null 2>&1; then \
 	  cmake -S firmware_c -B $(FW)/arm -DCMAKE_BUILD_TYPE=Release \
 	    -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake && \
@@ -102,6 +98,17 @@ firmware: setup
 	  $(PY) firmware_c/tools/target_report.py --json $(FW)/arm/report.json; \
 	else echo "firmware: arm-none-eabi-gcc missing: Cortex-M4 builds skipped" \
 	  "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi)"; fi
+
+## firmware: firmware_c/ built (firmware-build), ctest on the host trees (plain and under
+## ASan+UBSan), cppcheck with MISRA on each variant side by side (skipped, saying so, when
+## cppcheck is missing)
+firmware: firmware-build
+	ctest --test-dir $(FW)/host --output-on-failure -j $(JOBS)
+	ctest --test-dir $(FW)/sanitize --output-on-failure -j $(JOBS)
+	@if command -v cppcheck >/dev/null 2>&1; then \
+	  cmake -S firmware_c -B $(FW)/host >/dev/null && \
+	  cmake --build $(FW)/host --target cppcheck -j $(JOBS); \
+	else echo "firmware: cppcheck missing: static analysis skipped (apt-get install cppcheck)"; fi
 
 ## check-generated: every committed generated file regenerated into a temporary folder and
 ## compared (design model, C defaults, golden vectors, docs tables, protocol/generated)

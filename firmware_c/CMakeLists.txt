@@ -6,6 +6,7 @@
 #   test_*_<v>    unit tests (ctest), ap_bench_<v> (hil bench, callgrind)
 #   -DAP_SANITIZE=ON builds and tests everything under ASan + UBSan (build/firmware/sanitize)
 #   target cppcheck: cppcheck (with the MISRA C 2012 addon where it runs) on every variant
+#   (cppcheck_double, cppcheck_float, cppcheck_fixed: one each, side by side under -j)
 # Cortex-M4: -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake (build/firmware/arm)
 #   ap_float (-mfloat-abi=hard -mfpu=fpv4-sp-d16) and ap_fixed (-mfloat-abi=soft) static
 #   libraries, ap_image_<v>.elf linked images, -fstack-usage / -fcallgraph-info for
@@ -176,10 +177,18 @@ endforeach()
 # --- static analysis ----------------------------------------------------------------------
 find_program(CPPCHECK cppcheck)
 if(CPPCHECK)
-  add_custom_target(cppcheck
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/cppcheck
-    COMMAND ${CMAKE_COMMAND} -DCPPCHECK=${CPPCHECK} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
-            -DBUILD_DIR=${CMAKE_BINARY_DIR}/cppcheck -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/cppcheck.cmake
-    COMMENT "cppcheck (MISRA C 2012 addon) on every variant"
-    VERBATIM)
+  # one target per variant, so that `cmake --build ... --target cppcheck -j N` runs them at once
+  set(AP_CPPCHECK_TARGETS)
+  foreach(variant DOUBLE FLOAT FIXED)
+    string(TOLOWER ${variant} v)
+    add_custom_target(cppcheck_${v}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/cppcheck
+      COMMAND ${CMAKE_COMMAND} -DCPPCHECK=${CPPCHECK} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+              -DBUILD_DIR=${CMAKE_BINARY_DIR}/cppcheck -DVARIANTS=${variant}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/cppcheck.cmake
+      COMMENT "cppcheck (MISRA C 2012 addon) on the ${v} variant"
+      VERBATIM)
+    list(APPEND AP_CPPCHECK_TARGETS cppcheck_${v})
+  endforeach()
+  add_custom_target(cppcheck DEPENDS ${AP_CPPCHECK_TARGETS})
 endif()

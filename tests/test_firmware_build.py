@@ -66,7 +66,8 @@ def test_the_sanitizers_are_in_the_sanitize_build():
 def test_cppcheck_with_misra_is_clean():
     path, _ = fwbuild.build_tree("host", "ap_fixed")
     with fwbuild.locked():
-        proc = fwbuild.run(["cmake", "--build", str(path), "--target", "cppcheck"])
+        # the three variants side by side (cppcheck_double/_float/_fixed)
+        proc = fwbuild.run(["cmake", "--build", str(path), "--target", "cppcheck", "-j", "3"])
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     for v in ("DOUBLE", "FLOAT", "FIXED"):
         assert f"cppcheck {v}: clean" in proc.stdout

@@ -1,10 +1,15 @@
 # cppcheck on the firmware library, once per numeric variant, with the MISRA C 2012 addon
 # (cppcheck's misra.py; without the rule texts it still reports the rule numbers). Fails on
 # any finding that firmware_c/cppcheck/suppressions.txt does not list with its reason.
-# Called by the `cppcheck` target: cmake -DCPPCHECK=... -DSOURCE_DIR=... -DBUILD_DIR=... -P
+# Called by the `cppcheck_<variant>` targets (the `cppcheck` target runs the three side by side
+# under `cmake --build ... -j`): cmake -DCPPCHECK=... -DSOURCE_DIR=... -DBUILD_DIR=...
+# [-DVARIANTS=FLOAT] -P (VARIANTS: default all three, one after the other)
 file(GLOB AP_SOURCES ${SOURCE_DIR}/src/*.c ${SOURCE_DIR}/src/control/*.c
      ${SOURCE_DIR}/generated/*.c)
-foreach(variant DOUBLE FLOAT FIXED)
+if(NOT VARIANTS)
+  set(VARIANTS DOUBLE FLOAT FIXED)
+endif()
+foreach(variant ${VARIANTS})
   set(cache ${BUILD_DIR}/${variant})
   file(MAKE_DIRECTORY ${cache})
   execute_process(
