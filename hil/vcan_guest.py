@@ -7,7 +7,7 @@ kernel ``/usr/bin/linux.uml`` and its modules under ``/usr/lib/uml/modules/VERSI
 :func:`run_in_guest` boots it, runs ONE command and passes back its exit status and output:
 
     linux.uml mem=1536M root=/dev/root rootfstype=hostfs rootflags=/ ro
-              init=TMP/init quiet con=null con0=null,fd:2 ssl=null
+              init=TMP/init quiet pty.legacy_count=0 con=null con0=null,fd:2 ssl=null
               ssl0=null,fd:OUT ssl1=null,fd:ERR uml_dir=TMP umid=vcan-PID-TAG
 
 The guest's command line, init script and environment: :mod:`hil.vcan_guest_boot` (its

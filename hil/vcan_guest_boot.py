@@ -4,7 +4,7 @@ whether a guest can boot here at all (:func:`guest_reason`). Pure text and paths
 watching and killing the guest is :mod:`hil.vcan_guest`'s.
 
     linux.uml mem=1536M root=/dev/root rootfstype=hostfs rootflags=/ ro
-              init=TMP/init quiet con=null con0=null,fd:2 ssl=null
+              init=TMP/init quiet pty.legacy_count=0 con=null con0=null,fd:2 ssl=null
               ssl0=null,fd:OUT ssl1=null,fd:ERR uml_dir=TMP umid=vcan-PID-TAG
 
 - ``root=/dev/root rootfstype=hostfs rootflags=/ ro``: the guest's root is the host's ``/``
@@ -31,6 +31,10 @@ watching and killing the guest is :mod:`hil.vcan_guest`'s.
 - ``con=null con0=null,fd:2``: the kernel's console (its messages, and init's before the serial
   lines are set) goes to ``TMP/kernel.log``, with linux.uml's own stdout and stderr; its tail
   is shown when the guest fails. ``quiet`` keeps it short.
+- ``pty.legacy_count=0``: no BSD ptys (the kernel's default registers 256 pairs, 512 tty
+  devices, at boot; nothing here uses them, Unix98 ptys stay): a boot to power-off measured
+  0.51-0.55 s of host CPU with it, 1.43-1.50 s without (``initcall_debug``: ``pty_init`` was
+  the longest initcall; under load 12-17 s wall against 56-66 s).
 - ``mem=``: the guest's RAM, a sparse file that linux.uml maps from ``$TMPDIR`` (set to
   ``/dev/shm`` when it has room, else TMP); untouched pages cost nothing.
 - ``uml_dir=TMP umid=vcan-PID-TAG``: linux.uml's pid file and mconsole socket go to TMP, not
@@ -129,14 +133,14 @@ def init_script(argv: list[str], cwd: Path, env: dict[str, str], ctl: Path,
     mounts = "\n".join(f"mkdir -p {q(str(d))} 2>/dev/null; "
                        f"mount -t hostfs -o {q(str(d))} none {q(str(d))} || "
                        f"fail 'cannot mount {d} read-write'" for d in rw_dirs())
-    mods = " ".join(q(m) for m in MODULES)
-    vcan = (f"""for m in {mods}; do
-  n=$(basename "$m" .ko); [ -d /sys/module/$(echo "$n" | tr - _) ] && continue
-  insmod "$M/$m" || fail "insmod $m failed"
-done
-ip link add dev vcan0 type vcan || fail "ip link add dev vcan0 type vcan failed"
-ip link set vcan0 up || fail "ip link set vcan0 up failed"
-""" if setup_vcan else "")
+    # no subshell and few programs: in the guest every fork and exec costs a new host process
+    # (one line per module, its /sys/module name from here; one ``ip -batch`` for the links)
+    mods = "".join(f"[ -d /sys/module/{Path(m).stem.replace('-', '_')} ] || "
+                   f"insmod \"$M/{m}\" || fail {q('insmod ' + m + ' failed')}\n"
+                   for m in MODULES)
+    links = ("link set lo up\nlink add dev vcan0 type vcan\nlink set vcan0 up" if setup_vcan
+             else "link set lo up")
+    vcan = mods if setup_vcan else ""
     envs = " ".join(f"{k}={q(v)}" for k, v in sorted(env.items()))
     return f"""#!/bin/sh
 # the init of one hil.vcan_guest call (written by hil/vcan_guest_boot.py)
@@ -149,10 +153,13 @@ mount -t tmpfs -o mode=1777 tmpfs /tmp && mount -t tmpfs tmpfs /run && mkdir /ru
 mount -t hostfs -o {q(str(ctl))} none /run/ctl || {{ echo "vcan-guest: no /run/ctl" >&2; off; }}
 mkdir -p /dev/shm && mount -t tmpfs -o mode=1777 tmpfs /dev/shm
 {mounts}
-ip link set lo up
-M=/usr/lib/uml/modules/$(uname -r)/kernel
-{vcan}ip -o link show vcan0 2>/dev/null | grep -q '[<,]UP[,>]' || \\
-  fail "vcan0 is missing inside the guest (kernel $(uname -r)): no socketcan here"
+read R < /proc/sys/kernel/osrelease; M=/usr/lib/uml/modules/$R/kernel
+{vcan}ip -batch - <<'LINKS' || fail "ip -batch ({links.replace(chr(10), '; ')}) failed"
+{links}
+LINKS
+F=0; {{ read F < /sys/class/net/vcan0/flags; }} 2>/dev/null
+[ $(( ${{F:-0}} & 1 )) = 1 ] || \\
+  fail "vcan0 is missing inside the guest (kernel $R): no socketcan here"
 date +%s.%N > /run/ctl/ready
 cd {q(str(cwd))} || fail "cannot cd to {cwd}"
 B=; {"command -v chrt >/dev/null && B='chrt -b 0'" if batch else ":"}
@@ -180,6 +187,6 @@ def umid_of(tmp: Path) -> str:
 
 def uml_command(tmp: Path, out_fd: int, err_fd: int, mem: str = MEM) -> list[str]:
     return [str(KERNEL), f"mem={mem}", "root=/dev/root", "rootfstype=hostfs", "rootflags=/",
-            "ro", f"init={tmp / 'init'}", "quiet", "con=null", "con0=null,fd:2", "ssl=null",
-            f"ssl0=null,fd:{out_fd}", f"ssl1=null,fd:{err_fd}", f"uml_dir={tmp}",
-            f"umid={umid_of(tmp)}"]
+            "ro", f"init={tmp / 'init'}", "quiet", "pty.legacy_count=0", "con=null",
+            "con0=null,fd:2", "ssl=null", f"ssl0=null,fd:{out_fd}", f"ssl1=null,fd:{err_fd}",
+            f"uml_dir={tmp}", f"umid={umid_of(tmp)}"]
