@@ -46,6 +46,7 @@ IO_FUNCTIONS = {("tomllib", "load"), ("os", "open"), ("io", "open")}
 #: module -> the package data it reads (its docstring says so): the only file reads allowed
 PACKAGE_DATA_READERS = {
     Path("protocol/can/dbc.py"): "tork.dbc",
+    Path("protocol/can/tables.py"): "tork.dbc",  # its bytes, for the sha256 check
     Path("plant_server/params.py"): "data/remus100.toml",
     Path("autopilot/vehicle_model.py"): "data/remus100_design.toml",
 }
@@ -145,7 +146,8 @@ def test_no_import_points_against_the_rule(rel):
 def test_the_pure_packages_do_no_io(rel):
     uses = io_uses((ROOT / rel).read_text(encoding="utf-8"))
     if rel in PACKAGE_DATA_READERS:  # file reads only, of its own data
-        uses = [u for u in uses if not u.endswith((".read_text()", ".load_file()"))]
+        uses = [u for u in uses
+                if not u.endswith((".read_text()", ".read_bytes()", ".load_file()"))]
     assert uses == []
 
 

@@ -1,7 +1,8 @@
 """protocol/ is the lowest layer: its modules (read as source, with ast) import nothing of the
 project's other packages and do no I/O of their own (no files, sockets, clocks, processes,
 printing or exec); reading its own DBC and XML at load goes through cantools and the
-generated dialect."""
+generated dialect, and protocol.can.tables reads the DBC's bytes for their sha256 (the check
+that the generated frame tables come from it)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ IO_MODULES = {"os", "socket", "subprocess", "time", "threading", "multiprocessin
 # (io is allowed: the encoder hands pymavlink an in-memory io.BytesIO)
 IO_CALLS = {"open", "print", "exec", "eval", "compile", "input", "__import__"}
 IO_METHODS = {"read_text", "write_text", "read_bytes", "write_bytes", "open", "mkdir", "unlink"}
+#: the one read allowed outside cantools: the DBC's bytes, hashed (protocol.can.tables)
+ALLOWED_METHODS = {"can/tables.py": {"read_bytes"}}
 # the mavgen output is vendored code (it imports os, sys, time for its file and log helpers)
 MODULES = sorted(p for p in ROOT.rglob("*.py") if p.name != "mavlink_tork.py")
 
@@ -44,7 +47,8 @@ def test_imports_point_down_and_nothing_does_io(path):
     methods = {n.func.attr for n in ast.walk(tree)
                if isinstance(n, ast.Call) and isinstance(n.func, ast.Attribute)}
     assert not calls & IO_CALLS, calls & IO_CALLS
-    assert not methods & IO_METHODS, methods & IO_METHODS
+    allowed = ALLOWED_METHODS.get(str(path.relative_to(ROOT)), set())
+    assert not methods & (IO_METHODS - allowed), methods & IO_METHODS
 
 
 def test_the_scan_sees_the_package_and_would_catch_an_arrow():

@@ -42,8 +42,6 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from pymavlink import mavutil
-
 from autopilot.config import AutopilotConfig
 from autopilot.gcs import GcsConfig, GcsSession, ParamServer, Vehicle, parse_gcs
 from hil.files import file_store, load_gcs_params, save_gcs_params
@@ -125,6 +123,8 @@ class GcsEndpoint:
             save_key(self.key_file, key)
 
     def _open(self, url: str):
+        from pymavlink import mavutil  # here: its v1.0 dialect costs every autopilot 0.1 s
+
         kind, host, port = parse_url(url)
         s = self.session
         conn = mavutil.mavlink_connection(f"{kind}:{host}:{port}", source_system=s.sysid,

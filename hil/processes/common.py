@@ -16,12 +16,11 @@ from pathlib import Path
 from hil.logsetup import setup_logging
 from hil.realtime import LOCKSTEP_PRIORITY, quick_gil_handoff, set_ordinary
 from hil.stopping import install_stop_handlers
-from hil.transports.can_link import CanTransport, parse_can_options
-from hil.transports.mavlink_udp import UdpTransport, udp_port
 from hil.transports.probe import AnswerProbe, fast_clock
 from protocol import kinds
-from protocol.can import CanLink
-from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
+
+# The link's modules are imported by open_link, for the link asked for only: python-can (with
+# asyncio, about 0.15 s of CPU) on CAN, the MAVLink dialect (25 000 lines) on MAVLink.
 
 #: lockstep over MAVLink: the longest spin of the answer probe, us (Table 7.2's answer comes
 #: 100-300 us after the tick on this machine's kind; MAVLink loop 26.5x with vs 22.6x
@@ -30,6 +29,14 @@ PROBE_US = 300.0
 
 __all__ = ["PROBE_US", "add_link_args", "add_loop_args", "answer_probe", "check_loop_args",
            "hil_signing", "open_link", "say", "start_process", "wait_for"]
+
+
+def udp_port(text: str) -> int:
+    """argparse type: a UDP port number 1..65535 (:func:`hil.transports.mavlink_udp.udp_port`,
+    imported when a port is given)."""
+    from hil.transports.mavlink_udp import udp_port as parse
+
+    return parse(text)
 
 
 def add_link_args(ap: argparse.ArgumentParser, peer: str) -> None:
@@ -83,6 +90,9 @@ def open_link(args: argparse.Namespace, side: str):
     the hub, which echoes nothing: a frame of our ids from it is a second node's)."""
     spin_s = args.spin_us * 1e-6
     if args.link == "can":
+        from hil.transports.can_link import CanTransport, parse_can_options
+        from protocol.can import CanLink
+
         if not args.can_interface:
             check_can_config()
         opts = parse_can_options(args.can_option)
@@ -98,6 +108,9 @@ def open_link(args: argparse.Namespace, side: str):
         return CanLink(), tr
     if not args.mavlink_port or not args.mavlink_peer_port:
         raise ValueError("--link mavlink needs --mavlink-port and --mavlink-peer-port")
+    from hil.transports.mavlink_udp import UdpTransport
+    from protocol.mavlink import AUTOPILOT_ID, PLANT_ID, MavlinkLink
+
     signing = hil_signing(args.hil_signing_key) if args.hil_signing_key else None
     link = MavlinkLink(PLANT_ID if side == "plant" else AUTOPILOT_ID, signing=signing)
     tr = UdpTransport(args.mavlink_port, args.mavlink_peer_port, spin_s)

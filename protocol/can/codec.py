@@ -19,7 +19,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from protocol.can import dbc, e2e, fastgen
+from protocol.can import dbc, e2e, fastgen, tables
 from protocol.can.dbc import DBC_PATH, FRAME_LENGTH, Frame, FrameInfo
 from protocol.errors import DefinitionError, ProtocolError
 from protocol.messages import CanMessage, Decoded, DecodeStatus
@@ -33,6 +33,11 @@ class TorkCanCodec:
     Keep one instance and share it: loading the DBC takes tens of milliseconds. The stateful
     parts (alive counters) are :class:`protocol.can.counters.E2ESender` and ``E2EReceiver``.
 
+    With ``fast`` (the default) and the DBC the generated module was generated from (same
+    sha256), the frames come from the module's tables and cantools is not imported until the
+    reference path or :attr:`db` is first used (:mod:`protocol.can.tables`); else the DBC is
+    loaded with cantools at once.
+
     ``encode`` and ``decode`` run the generated fast path (one pack and one unpack function
     per frame; its signal tables must equal this DBC's, else :class:`DefinitionError`: run
     ``python -m hil.protocol_tools.codegen`` or pass ``fast=False``); anything it does not
@@ -41,16 +46,23 @@ class TorkCanCodec:
     makes ``encode`` and ``decode`` the reference path only."""
 
     def __init__(self, dbc_path: Path | str = DBC_PATH, *, fast: bool = True) -> None:
-        self.db, frames = dbc.load(dbc_path)
-        self._by_id: dict[int, Frame] = {f.info.frame_id: f for f in frames}
-        self._by_type: dict[type, Frame] = {f.info.message_type: f for f in frames}
-        self._by_name: dict[str, Frame] = {f.info.name: f for f in frames}
+        self._dbc_path = dbc_path
+        self._db: Any = None
         self.fast = bool(fast)
-        self._fast_encode: dict[type, Any] = {}
-        self._fast_decode: dict[int, Any] = {}
+        frames = None
         if self.fast:
             from protocol.generated import tork_can_fast as generated
 
+            # the generator's tables, when dbc_path is the DBC they come from: no cantools
+            frames = tables.current_frames(generated, dbc_path)
+        if frames is None:
+            self._db, frames = dbc.load(dbc_path)
+        self._by_id: dict[int, Frame] = {f.info.frame_id: f for f in frames}
+        self._by_type: dict[type, Frame] = {f.info.message_type: f for f in frames}
+        self._by_name: dict[str, Frame] = {f.info.name: f for f in frames}
+        self._fast_encode: dict[type, Any] = {}
+        self._fast_decode: dict[int, Any] = {}
+        if self.fast:
             for frame in frames:
                 name = frame.info.name
                 if generated.SIGNATURES.get(name) != fastgen.signature(frame):
@@ -63,6 +75,29 @@ class TorkCanCodec:
                 self._fast_decode[frame.info.frame_id] = dec
 
     # -- introspection
+    @property
+    def db(self) -> Any:
+        """cantools' database of the DBC (loaded on first use when the frames came from the
+        generated tables, and then checked to give the same frames: else DefinitionError)."""
+        if self._db is None:
+            db, frames = dbc.load(self._dbc_path)
+            for f in frames:
+                mine = self._by_name[f.info.name]
+                if (f.info, f.signals) != (mine.info, mine.signals):
+                    raise DefinitionError(
+                        f"{f.info.name}: the frame table of protocol/generated/"
+                        f"{fastgen.GENERATED_NAME} differs from {self._dbc_path} read by "
+                        "cantools: run python -m hil.protocol_tools.codegen")
+                mine.db_message = f.db_message
+            self._db = db
+        return self._db
+
+    def _message(self, frame: Frame) -> Any:
+        """cantools' message of ``frame`` (the reference packer)."""
+        if frame.db_message is None:
+            _ = self.db
+        return frame.db_message
+
     @property
     def frames(self) -> tuple[FrameInfo, ...]:
         """Every frame, in id (priority) order."""
@@ -112,7 +147,7 @@ class TorkCanCodec:
         data = dict(raw)
         data["Crc"] = 0
         data["Counter"] = counter
-        out = bytearray(frame.db_message.encode(data, scaling=False, strict=False))
+        out = bytearray(self._message(frame).encode(data, scaling=False, strict=False))
         out[0] = e2e.e2e_crc(frame.info.data_id, out)
         return bytes(out)
 
@@ -152,7 +187,7 @@ class TorkCanCodec:
             return DecodeStatus.WRONG_LENGTH, None
         if not e2e.check_crc(frame.info.data_id, data):
             return DecodeStatus.BAD_CRC, None
-        raw = frame.db_message.decode(data, decode_choices=False, scaling=False)
+        raw = self._message(frame).decode(data, decode_choices=False, scaling=False)
         if int.from_bytes(data, "little") & ~frame.info.defined_mask:
             return DecodeStatus.UNDEFINED_BITS, dict(raw)
         return DecodeStatus.OK, dict(raw)

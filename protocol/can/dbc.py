@@ -8,7 +8,10 @@ polynomial where :mod:`protocol.can.e2e` expects them; every min/max a whole num
 that fits its bits; enum value tables equal to the enums. A violation is a DefinitionError.
 
 The one file read here is the package's own data, ``tork.dbc`` beside this module
-(cantools.database.load_file): protocol/ otherwise does no I/O (tests/test_layering.py)."""
+(cantools.database.load_file): protocol/ otherwise does no I/O (tests/test_layering.py).
+cantools (with python-can, which it imports: about 0.3 s of CPU) is imported by :func:`load`
+only; a process that runs the generated fast path builds its frames from the generator's
+tables instead (:mod:`protocol.can.tables`)."""
 
 from __future__ import annotations
 
@@ -16,8 +19,6 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
-
-import cantools
 
 from protocol.can import e2e
 from protocol.can.binding import BINDINGS, Bind, Conversion
@@ -121,7 +122,8 @@ class FrameInfo:
 
 
 class Frame:
-    """One frame as the codec uses it: its info, cantools' message and the bound signals."""
+    """One frame as the codec uses it: its info, cantools' message (None for a frame built
+    from the generated tables until the codec loads the DBC) and the bound signals."""
 
     def __init__(self, info: FrameInfo, db_message: Any, signals: tuple[Signal, ...]) -> None:
         self.info = info
@@ -132,6 +134,8 @@ class Frame:
 def load(dbc_path: Path | str = DBC_PATH) -> tuple[Any, tuple[Frame, ...]]:
     """The cantools database of ``dbc_path`` (strict) and every frame, checked, in the kind
     table's order."""
+    import cantools  # here, not at module level: see the module doc
+
     db = cantools.database.load_file(str(dbc_path), strict=True)
     attrs = db.dbc.attributes if db.dbc is not None else {}
     if "ProtocolVersion" not in attrs:

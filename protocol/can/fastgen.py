@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-from protocol.can import e2e
+from protocol.can import e2e, tables
 from protocol.can.binding import Conversion
-from protocol.can.dbc import FRAME_LENGTH, Frame
+from protocol.can.dbc import DBC_PATH, FRAME_LENGTH, Frame
 
 __all__ = ["GENERATED_NAME", "factory_name", "module_source", "signature"]
 
@@ -153,8 +153,12 @@ def _frame_source(frame: Frame) -> list[str]:
     return head + enc + [""] + dec + ["", "    return encode, decode"]
 
 
-def module_source(frames: Iterable[Frame]) -> str:
-    """The whole generated module for ``frames`` (in the codec's order)."""
+def module_source(frames: Iterable[Frame], dbc_sha256: str | None = None) -> str:
+    """The whole generated module for ``frames`` (in the codec's order), with the frame
+    tables (:mod:`protocol.can.tables`) and ``dbc_sha256``, the sha256 of the DBC they come
+    from (default: ``protocol/can/tork.dbc``'s)."""
+    if dbc_sha256 is None:
+        dbc_sha256 = tables.sha256_of(DBC_PATH)
     frames = sorted(frames, key=lambda f: f.info.frame_id)
     types = sorted({f.info.message_type.__name__ for f in frames})
     enums = sorted({s.bind.enum_type.__name__ for f in frames for s in f.signals
@@ -188,5 +192,18 @@ def module_source(frames: Iterable[Frame]) -> str:
     lines += [f"    {f.info.name!r}: {factory_name(f)}," for f in frames]
     lines += ["}", "", "SIGNATURES = {"]
     lines += [f"    {f.info.name!r}:\n        {signature(f)!r}," for f in frames]
+    lines += ["}", "", "#: the sha256 of the DBC the tables below were generated from",
+              f"DBC_SHA256 = {dbc_sha256!r}", "",
+              "#: each frame as protocol.can.dbc reads it from the DBC (protocol.can.tables):",
+              "#: (frame_id, data_id, cycle_time_ms, sender, receivers, defined_mask, type,",
+              "#:  ((signal, field, scale, offset, raw_min, raw_max, unit, start, length,",
+              "#:    is_signed), ...))",
+              "FRAMES = {"]
+    for f in frames:
+        row = tables.frame_row(f)
+        lines.append(f"    {f.info.name!r}: (")
+        lines.append(f"        {repr(row[:-1])[1:-1]}, (")
+        lines += [f"            {s!r}," for s in row[-1]]
+        lines.append("        )),")
     lines += ["}", ""]
     return "\n".join(lines)

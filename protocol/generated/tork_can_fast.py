@@ -1255,3 +1255,104 @@ SIGNATURES = {
     'SIM_Status':
         "('SIM_Status', 1796, 23300, 252, 4294967295, 'SimStatus', (('State', 'state', 'enum', 'PlantState', 12, 4, False, 1.0, 0.0, 0, 3), ('LockstepTimeouts', 'lockstep_timeouts', 'int', None, 16, 16, False, 1.0, 0.0, 0, 65535)))",
 }
+
+#: the sha256 of the DBC the tables below were generated from
+DBC_SHA256 = '6957323826c9888744f740cd2877b5ce618c5211adccb831f70ba6a76a98ab4a'
+
+#: each frame as protocol.can.dbc reads it from the DBC (protocol.can.tables):
+#: (frame_id, data_id, cycle_time_ms, sender, receivers, defined_mask, type,
+#:  ((signal, field, scale, offset, raw_min, raw_max, unit, start, length,
+#:    is_signed), ...))
+FRAMES = {
+    'SIM_Tick': (
+        16, 21520, 10, 'SIM', ('AP',), 18446744073709551615, 'Tick', (
+            ('TickCounter', 'tick', 1.0, 0.0, 0, 4294967295, '', 16, 32, False),
+            ('SimTime', 'sim_time_s', 0.001, 0.0, 0, 65535, 's', 48, 16, False),
+            ('ProtocolVersion', 'version', 1.0, 0.0, 0, 15, '', 12, 4, False),
+        )),
+    'AP_FinCmd': (
+        32, 21536, 10, 'AP', ('FIN', 'SIM'), 18446744073709551615, 'FinCommand', (
+            ('UpperRudder', 'upper_rudder_rad', 0.01, 0.0, -4000, 4000, 'deg', 12, 13, True),
+            ('LowerRudder', 'lower_rudder_rad', 0.01, 0.0, -4000, 4000, 'deg', 25, 13, True),
+            ('PortStern', 'port_stern_rad', 0.01, 0.0, -4000, 4000, 'deg', 38, 13, True),
+            ('StbdStern', 'stbd_stern_rad', 0.01, 0.0, -4000, 4000, 'deg', 51, 13, True),
+        )),
+    'AP_ThrusterCmd': (
+        33, 21537, 10, 'AP', ('SIM', 'THR'), 4611686018427387903, 'ThrusterCommand', (
+            ('XProp', 'x_prop_n', 0.001, 0.0, -64000, 64000, 'N', 28, 17, True),
+            ('KProp', 'k_prop_nm', 0.0001, 0.0, -65000, 65000, 'N.m', 45, 17, True),
+            ('TickEcho', 'tick_echo', 1.0, 0.0, 0, 65535, '', 12, 16, False),
+        )),
+    'NAV_Attitude': (
+        256, 21760, 10, 'NAV', ('AP',), 1152921504606846975, 'Attitude', (
+            ('Phi', 'phi_rad', 0.01, 0.0, -18000, 17999, 'deg', 12, 16, True),
+            ('Theta', 'theta_rad', 0.01, 0.0, -9000, 9000, 'deg', 28, 16, True),
+            ('Psi', 'psi_rad', 0.01, 0.0, -18000, 17999, 'deg', 44, 16, True),
+        )),
+    'NAV_Rates': (
+        257, 21761, 10, 'NAV', ('AP',), 1152921504606846975, 'Rates', (
+            ('P', 'p_rad_s', 0.01, 0.0, -32000, 32000, 'deg/s', 12, 16, True),
+            ('Q', 'q_rad_s', 0.01, 0.0, -32000, 32000, 'deg/s', 28, 16, True),
+            ('R', 'r_rad_s', 0.01, 0.0, -32000, 32000, 'deg/s', 44, 16, True),
+        )),
+    'NAV_Velocity': (
+        258, 21762, 10, 'NAV', ('AP',), 1152921504606846975, 'BodyVelocity', (
+            ('U', 'u_m_s', 0.001, 0.0, -20000, 20000, 'm/s', 12, 16, True),
+            ('V', 'v_m_s', 0.001, 0.0, -20000, 20000, 'm/s', 28, 16, True),
+            ('W', 'w_m_s', 0.001, 0.0, -20000, 20000, 'm/s', 44, 16, True),
+        )),
+    'NAV_Depth': (
+        259, 21763, 10, 'NAV', ('AP',), 8589934591, 'Depth', (
+            ('Depth', 'depth_m', 0.001, 0.0, -10000, 1000000, 'm', 12, 21, True),
+        )),
+    'NAV_Position': (
+        260, 21764, 100, 'NAV', ('AP',), 1152921504606846975, 'Position', (
+            ('X', 'x_m', 0.001, 0.0, -8000000, 8000000, 'm', 12, 24, True),
+            ('Y', 'y_m', 0.001, 0.0, -8000000, 8000000, 'm', 36, 24, True),
+        )),
+    'FIN_Feedback': (
+        384, 21888, 20, 'FIN', ('AP',), 18446744073709551615, 'FinFeedback', (
+            ('UpperRudder', 'upper_rudder_rad', 0.01, 0.0, -4000, 4000, 'deg', 12, 13, True),
+            ('LowerRudder', 'lower_rudder_rad', 0.01, 0.0, -4000, 4000, 'deg', 25, 13, True),
+            ('PortStern', 'port_stern_rad', 0.01, 0.0, -4000, 4000, 'deg', 38, 13, True),
+            ('StbdStern', 'stbd_stern_rad', 0.01, 0.0, -4000, 4000, 'deg', 51, 13, True),
+        )),
+    'THR_Feedback': (
+        385, 21889, 20, 'THR', ('AP',), 70368744177663, 'ThrusterFeedback', (
+            ('XProp', 'x_prop_n', 0.001, 0.0, -64000, 64000, 'N', 12, 17, True),
+            ('KProp', 'k_prop_nm', 0.0001, 0.0, -65000, 65000, 'N.m', 29, 17, True),
+        )),
+    'AP_Status': (
+        1792, 23296, 100, 'AP', ('FIN', 'NAV', 'SIM', 'THR'), 4503599627370495, 'ApStatus', (
+            ('Mode', 'mode', 1.0, 0.0, 0, 3, '', 12, 4, False),
+            ('FailsafeCause', 'failsafe_cause', 1.0, 0.0, 0, 10, '', 16, 4, False),
+            ('ErrorFlags', 'error_flags', 1.0, 0.0, 0, 65535, '', 20, 16, False),
+            ('OverrunCount', 'overrun_count', 1.0, 0.0, 0, 65535, '', 36, 16, False),
+        )),
+    'FIN_Status': (
+        1793, 23297, 100, 'FIN', ('AP', 'SIM'), 281474976710655, 'FinStatus', (
+            ('State', 'state', 1.0, 0.0, 0, 2, '', 12, 4, False),
+            ('RejectedE2ECount', 'rejected_e2e_count', 1.0, 0.0, 0, 65535, '', 16, 16, False),
+            ('RejectedRangeCount', 'rejected_range_count', 1.0, 0.0, 0, 65535, '', 32, 16, False),
+        )),
+    'THR_Status': (
+        1794, 23298, 100, 'THR', ('AP', 'SIM'), 281474976710655, 'ThrusterStatus', (
+            ('State', 'state', 1.0, 0.0, 0, 2, '', 12, 4, False),
+            ('RejectedE2ECount', 'rejected_e2e_count', 1.0, 0.0, 0, 65535, '', 16, 16, False),
+            ('RejectedRangeCount', 'rejected_range_count', 1.0, 0.0, 0, 65535, '', 32, 16, False),
+        )),
+    'NAV_Status': (
+        1795, 23299, 100, 'NAV', ('AP', 'SIM'), 2097151, 'NavStatus', (
+            ('State', 'state', 1.0, 0.0, 0, 3, '', 12, 4, False),
+            ('AttitudeValid', 'attitude_valid', 1.0, 0.0, 0, 1, '', 16, 1, False),
+            ('RatesValid', 'rates_valid', 1.0, 0.0, 0, 1, '', 17, 1, False),
+            ('VelocityValid', 'velocity_valid', 1.0, 0.0, 0, 1, '', 18, 1, False),
+            ('DepthValid', 'depth_valid', 1.0, 0.0, 0, 1, '', 19, 1, False),
+            ('PositionValid', 'position_valid', 1.0, 0.0, 0, 1, '', 20, 1, False),
+        )),
+    'SIM_Status': (
+        1796, 23300, 100, 'SIM', ('AP',), 4294967295, 'SimStatus', (
+            ('State', 'state', 1.0, 0.0, 0, 3, '', 12, 4, False),
+            ('LockstepTimeouts', 'lockstep_timeouts', 1.0, 0.0, 0, 65535, '', 16, 16, False),
+        )),
+}
