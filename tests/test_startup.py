@@ -2,7 +2,8 @@
 
 Read from ``sys.modules`` of a fresh interpreter, not timed: the plant-server and autopilot
 shells, the CAN hub and ``hil``'s parser load no cantools, no python-can, no rerun and no
-pymavlink's own dialects (each 0.1-0.7 s of CPU); the CAN codec builds its frames from the
+pymavlink's own dialects (each 0.1-0.7 s of CPU), and no MAVLink dialect unless the link or
+a ground station speaks it; the CAN codec builds its frames from the
 generated tables (cantools only for the reference path, then checked against them); a CAN link
 loads no MAVLink dialect. The tables' agreement with cantools' reading of the DBC is tested
 here too (the codec's behaviour itself: tests/test_protocol_*.py).
@@ -43,9 +44,9 @@ def test_the_process_shells_load_no_cantools_can_rerun_or_pymavlink():
                          "hil.processes.plant.build_parser()\n"
                          "hil.processes.autopilot.build_parser()")
     assert "hil.processes.plant" in mods and "plant_server.server" in mods
-    assert _of(mods, HEAVY) == []
-    plant = _loaded_after("import hil.processes.plant\nhil.processes.plant.build_parser()")
-    assert _of(plant, MAVLINK) == []  # the dialect only on --link mavlink
+    assert "hil.gcs.args" in mods  # the flags, not the endpoint
+    # the dialect only on --link mavlink or with a ground station
+    assert _of(mods, HEAVY + MAVLINK + ("hil.gcs.endpoint", "autopilot.gcs.session")) == []
 
 
 def test_the_hub_and_the_hil_parser_load_none_of_them():
@@ -54,7 +55,7 @@ def test_the_hub_and_the_hil_parser_load_none_of_them():
     assert _of(hub, HEAVY + MAVLINK + ("numpy",)) == []
     cli = _loaded_after("import hil.cli\nhil.cli.build_parser()")
     assert "hil.run" in cli
-    assert _of(cli, HEAVY) == []
+    assert _of(cli, HEAVY + MAVLINK) == []
 
 
 def test_a_can_link_loads_python_can_and_no_mavlink_dialect():

@@ -15,11 +15,28 @@ sets at a tick boundary). Modules:
 * :mod:`autopilot.gcs.session`: message dispatch, commands, streams, failsafes, signing setup.
 """
 
-from autopilot.gcs.modes import FlightMode, heartbeat
-from autopilot.gcs.paramproto import ParamServer
-from autopilot.gcs.session import GcsSession
-from autopilot.gcs.settings import GcsConfig, parse_gcs
-from autopilot.gcs.vehicle import Vehicle
+
+import importlib
+
+_HOMES = {"FlightMode": "modes", "heartbeat": "modes", "ParamServer": "paramproto",
+          "GcsSession": "session", "GcsConfig": "settings", "parse_gcs": "settings",
+          "Vehicle": "vehicle"}
 
 __all__ = ["FlightMode", "GcsConfig", "GcsSession", "ParamServer", "Vehicle", "heartbeat",
            "parse_gcs"]
+
+
+def __getattr__(name: str):
+    """The names above load their module on first use (PEP 562): ``autopilot.gcs.settings``
+    (the scenario's ``[gcs]`` table) is read by every run, the protocol and its MAVLink dialect
+    only by a run with a ground station."""
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -45,12 +45,12 @@ from pathlib import Path
 from autopilot.config import AutopilotConfig
 from autopilot.gcs import GcsConfig, GcsSession, ParamServer, Vehicle, parse_gcs
 from hil.files import file_store, load_gcs_params, save_gcs_params
+from hil.gcs.args import DEFAULT_URL, add_gcs_arguments  # re-exported
 from protocol.generated import mavlink_tork as mavlink
 
 __all__ = ["DEFAULT_URL", "GcsEndpoint", "add_gcs_arguments", "attach", "attach_saved",
            "gcs_urls", "open_gcs", "parse_url", "seed"]
 
-DEFAULT_URL = "udpout:127.0.0.1:14550"
 LOOPBACK = ("127.0.0.1", "localhost")
 WILDCARD = ("0.0.0.0", "::", "*", "[::]")
 
@@ -248,24 +248,6 @@ def save_key(path: Path, key: bytes | None) -> None:
     tmp.write_text((key or bytes(32)).hex() + "\n", encoding="ascii")
     os.chmod(tmp, 0o600)
     os.replace(tmp, path)
-
-
-def add_gcs_arguments(ap: argparse.ArgumentParser) -> None:
-    """``--gcs URL`` (repeatable), ``--gcs-port`` (= udpout:127.0.0.1:PORT), ``--gcs-params``."""
-    from hil.transports.mavlink_udp import udp_port
-
-    ap.add_argument("--gcs", action="append", default=[], metavar="URL",
-                    help="ground-station link (MAVLink 2, ArduSub modes), repeatable: "
-                         f"udpout:HOST:PORT or udpin:HOST:PORT (e.g. {DEFAULT_URL}); HOST "
-                         "is the one place to widen it beyond 127.0.0.1 (hil/gcs/endpoint.py)")
-    ap.add_argument("--gcs-port", type=udp_port, help="the same as --gcs "
-                    "udpout:127.0.0.1:PORT (QGroundControl and MAVProxy: 14550)")
-    ap.add_argument("--gcs-key", metavar="FILE", help="MAVLink 2 signing on the GCS link: "
-                    "the key (64 hex digits) is read from FILE when it exists, and "
-                    "SETUP_SIGNING writes it there")
-    ap.add_argument("--gcs-params", metavar="TOML", help="parameters set by a ground station "
-                    "are saved here and loaded from here at the start (default: "
-                    "OUT/gcs_params.toml, saved only)")
 
 
 def gcs_urls(args: argparse.Namespace) -> list[str]:

@@ -17,6 +17,7 @@ import os
 import selectors
 import signal
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -147,7 +148,11 @@ def raise_interrupt(signum, frame):
 def compile_packages() -> None:
     """Byte-compile the project's packages (a no-op when up to date): with
     PYTHONDONTWRITEBYTECODE set, every child would otherwise compile them from source at
-    start-up (0.3 s for the generated MAVLink dialect alone)."""
+    start-up (0.3 s for the generated MAVLink dialect alone). Without it the children write
+    their own bytecode as Python does, and the walk (a stat and a read of every .pyc) is
+    skipped."""
+    if not sys.flags.dont_write_bytecode:
+        return
     import compileall
 
     root = Path(__file__).resolve().parents[2]
@@ -182,6 +187,11 @@ def _plant_may_go_neutral(procs: dict[str, subprocess.Popen], failed: list[str],
             and plant.poll() is None)
 
 
+#: wall seconds per simulated second the processes may take to pack their records at the end
+#: (after the plant's ``finishing`` line) on top of the stall time: 30 min for a 10 h mission
+FINISH_S_PER_SIM_S = 0.05
+
+
 def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: str,
           progress: bool | None, timeout_s: float | None,
           restart: Callable[[str, int, float], bool] | None = None,
@@ -206,6 +216,7 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
     sim_s = 0.0
     seen = False
     neutral, grace = False, 0.0
+    finishing = False
     while True:
         for _key, _ in sel.select(timeout=0.02):
             chunk = stdout.read() or b""
@@ -215,6 +226,8 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
                 parts = ln.decode(errors="replace").split()
                 if len(parts) == 2 and parts[0] in ("neutral", "commands"):
                     neutral = parts[0] == "neutral"  # the plant's actuators, latest
+                if len(parts) == 2 and parts[0] == "finishing":
+                    finishing = True  # the plant packs its records now (no progress lines)
                 if len(parts) == 2 and parts[0] in ("progress", "done"):
                     with contextlib.suppress(ValueError):
                         t = float(parts[1])
@@ -242,6 +255,8 @@ def watch(procs: dict[str, subprocess.Popen], stdout, scenario: Scenario, mode: 
                                f"at sim time {sim_s:.1f} s of {scenario.duration_s:g} s")
             break
         allowed = stall_s if seen else stall_s * START_STALLS
+        if finishing:  # the end's packing of a long run's records: minutes on a loaded machine
+            allowed = stall_s + FINISH_S_PER_SIM_S * scenario.duration_s
         if now - last_advance > allowed:
             what = (f"the plant's sim time to advance past {sim_s:.1f} s of "
                     f"{scenario.duration_s:g} s" if seen else "the plant's first tick")

@@ -45,7 +45,7 @@ from autopilot.process import StepRecords
 from hil import records
 from hil.faults import FaultError, FaultInjector, FaultyTransport
 from hil.files import load_autopilot_config, load_scenario_doc, scenario_duration_s
-from hil.gcs import add_gcs_arguments, open_gcs
+from hil.gcs.args import add_gcs_arguments
 from hil.live import LiveFeed
 from hil.live import start as live_start
 from hil.processes.common import (
@@ -141,9 +141,14 @@ class AutopilotProcess:
             if not (math.isfinite(v) and v > 0.0):
                 raise ConfigError(f"--{name.replace('_', '-')} must be > 0, got {v}")
         check_loop_args(args, ConfigError)
-        cfg, self.ap, self.gcs = open_gcs(args, cfg, schedule, load_scenario_doc(args.scenario),
-                                          lambda c, s: make_autopilot(c, s, args.controllers),
-                                          args.out)
+        if args.gcs or args.gcs_port:  # the endpoint (pymavlink, the dialect) only then
+            from hil.gcs import open_gcs
+
+            cfg, self.ap, self.gcs = open_gcs(
+                args, cfg, schedule, load_scenario_doc(args.scenario),
+                lambda c, s: make_autopilot(c, s, args.controllers), args.out)
+        else:  # what open_gcs gives without a URL
+            self.ap, self.gcs = make_autopilot(cfg, schedule, args.controllers), None
         self.rate = cfg.rate_hz
         self.dt = 1.0 / self.rate
         self.n = int(round(self.duration_s / self.dt))
