@@ -20,6 +20,9 @@ from hil.transports.mavlink_udp import free_udp_ports
 from protocol.generated import mavlink_tork as M
 
 SCEN = Path(__file__).resolve().parents[1] / "hil" / "scenarios"
+#: no .rrd timelines for the runs of run_processes: nothing here reads them, and loading rerun
+#: is about half of a short run's CPU (the npz and json records are all written)
+NO_RERUN = ["--no-rerun"]
 
 
 def _short(seconds: float):
@@ -64,8 +67,9 @@ def _fly(sc, out: Path, mode: str, may_crash: bool = False, extra=(), **kw):
     gcs.start()
     try:
         _, s, crashed = run_processes(sc, "mavlink", mode, out, progress=False,
+                                      extra_plant=NO_RERUN,
                                       extra_autopilot=["--gcs", f"udpout:127.0.0.1:{port}",
-                                                       *extra], **kw)
+                                                       *extra, *NO_RERUN], **kw)
     finally:
         gcs.stop.set()
         gcs.join(5)
@@ -77,7 +81,8 @@ def _fly(sc, out: Path, mode: str, may_crash: bool = False, extra=(), **kw):
 def test_lockstep_with_a_gcs_is_bit_for_bit_the_run_without(tmp_path):
     sc = _short(4.0)
     _, s0, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path / "plain",
-                                   progress=False)
+                                   progress=False, extra_plant=NO_RERUN,
+                                   extra_autopilot=NO_RERUN)
     s1, gcs = _fly(sc, tmp_path / "gcs", "lockstep")
     assert not crashed and s1["trajectory_sha256"] == s0["trajectory_sha256"]
     hbs = gcs.of("HEARTBEAT")
@@ -141,23 +146,21 @@ def test_hil_run_inproc_with_a_gcs(tmp_path):
 
 def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
     import json
-    import subprocess
-    import sys
+
+    from hil.cli import main
 
     (port,) = free_udp_ports(1)
     gcs = Listener(port)
     gcs.start()
     url = f"udpout:127.0.0.1:{port}"
-    try:
-        r = subprocess.run([sys.executable, "-m", "hil.cli", "run",
-                            str(SCEN / "smoke_10s.toml"), "--transport", "mavlink",
-                            "--out", str(tmp_path), "--no-plots", "--no-progress", "--gcs", url],
-                           capture_output=True, text=True, cwd=SCEN.parents[1], timeout=120)
+    try:  # the command line's entry in this process (a process of its own adds its start)
+        rc = main(["run", str(SCEN / "smoke_10s.toml"), "--transport", "mavlink",
+                   "--out", str(tmp_path), "--no-plots", "--no-progress", "--gcs", url])
     finally:
         gcs.stop.set()
         gcs.join(5)
         gcs.c.close()
-    assert r.returncode == 0, r.stderr[-2000:]
+    assert rc == 0, (tmp_path / "autopilot.stderr.log").read_text()[-2000:]
     info = json.loads((tmp_path / "autopilot.json").read_text())
     assert info["gcs"]["urls"] == [url]
     assert mavutil.mode_string_v10(gcs.of("HEARTBEAT")[0]) == "AUTO"

@@ -21,6 +21,9 @@ from protocol.messages import ActuatorState
 
 SCEN = Path(__file__).resolve().parents[1] / "hil" / "scenarios"
 DT = 0.01
+#: no .rrd timelines: nothing here reads them, and loading rerun is about half of a short
+#: run's CPU (the npz and json records, the summary and the trajectory are all written)
+NO_RERUN = ["--no-rerun"]
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +41,8 @@ def clean(short, tmp_path_factory):
     def get(transport):
         if transport not in cache:
             out = tmp_path_factory.mktemp(f"clean-{transport}")
-            _, s, crashed = run_processes(short, transport, "lockstep", out, progress=False)
+            _, s, crashed = run_processes(short, transport, "lockstep", out, progress=False,
+                                          extra_plant=NO_RERUN, extra_autopilot=NO_RERUN)
             assert not crashed and s["acceptance"]["checks"]
             cache[transport] = s
         return cache[transport]
@@ -68,7 +72,7 @@ def test_5_percent_sensor_and_command_loss_change_nothing_and_cost_little(transp
     faults = [SENSOR_LOSS[transport], "drop:ap_fincmd:p=0.05:seed=1",
               "drop:ap_thrustercmd:p=0.05:seed=2"]
     _, s, crashed = run_processes(short, transport, "lockstep", tmp_path, progress=False,
-                                  faults=faults)
+                                  faults=faults, extra_plant=NO_RERUN, extra_autopilot=NO_RERUN)
     assert not crashed and s["acceptance"]["passed"] == ref["acceptance"]["passed"]
     assert s["trajectory_sha256"] == ref["trajectory_sha256"]  # lost frames cost only time
     loss = s["link_loss"]
@@ -82,7 +86,8 @@ def test_5_percent_sensor_and_command_loss_change_nothing_and_cost_little(transp
 def test_20_percent_sensor_loss_completes_and_the_summary_says_what_it_cost(short, clean,
                                                                          tmp_path):
     _, s, crashed = run_processes(short, "can-server", "lockstep", tmp_path, progress=False,
-                                  faults=["drop:nav_depth:p=0.2"])
+                                  faults=["drop:nav_depth:p=0.2"], extra_plant=NO_RERUN,
+                                  extra_autopilot=NO_RERUN)
     assert not crashed
     loss = s["link_loss"]
     assert loss["frames_hit"] == {"drop:nav_depth:p=0.2": loss["frames_lost"]}
@@ -94,7 +99,8 @@ def test_20_percent_sensor_loss_completes_and_the_summary_says_what_it_cost(shor
 
 def test_every_sensor_frame_lost_fails_safe_within_3_periods(short, tmp_path):
     tr, s, crashed = run_processes(short, "can-server", "lockstep", tmp_path, progress=False,
-                                   faults=["drop:nav_depth:from_s=2"])
+                                   faults=["drop:nav_depth:from_s=2"], extra_plant=NO_RERUN,
+                                   extra_autopilot=NO_RERUN)
     assert not crashed  # the mission runs on, in failsafe: acceptance fails (exit 1)
     aj = _json(tmp_path, "autopilot.json")
     (fs,) = [e for e in aj["events"] if e["event"] == "failsafe"]
@@ -115,7 +121,8 @@ def test_every_answer_lost_fails_safe_and_ends_with_lockstep_lost(short, tmp_pat
     _, s, crashed = run_processes(short, "can-server", "lockstep", tmp_path, progress=False,
                                   faults=faults, timeout_s=40.0,
                                   extra_plant=["--lockstep-timeout-s", "0.1",
-                                               "--lockstep-retries", "16"])
+                                               "--lockstep-retries", "16", *NO_RERUN],
+                                  extra_autopilot=NO_RERUN)
     assert crashed and s["exit_codes"]["plant-server"] == EXIT_LOCKSTEP_LOST
     assert "lockstep lost at tick 200" in s["error"] and "time limit" not in s["error"]
     aj, pj = _json(tmp_path, "autopilot.json"), _json(tmp_path, "plant.json")
@@ -130,7 +137,8 @@ def test_a_permanently_silent_position_is_declined_a_bounded_number_of_times(sho
     """--fault off:nav_position:from_s=2: 50 declines and 30 s of wall time for 10 s before;
     now DECLINE_LIMIT declines at its first due tick, then the kind is lost (SENSOR_TIMEOUT)."""
     _, s, crashed = run_processes(short, "can-server", "lockstep", tmp_path, progress=False,
-                                  faults=["off:nav_position:from_s=2"])
+                                  faults=["off:nav_position:from_s=2"], extra_plant=NO_RERUN,
+                                  extra_autopilot=NO_RERUN)
     assert not crashed
     aj = _json(tmp_path, "autopilot.json")
     assert aj["ticks_declined_for_lost_frames"] == DECLINE_LIMIT
