@@ -152,3 +152,30 @@ def test_a_compact_can_server_run_keeps_its_capture_readable(tmp_path, monkeypat
                           str(ROOT / "protocol" / "can" / "tork.dbc")], input=text[:20_000],
                          capture_output=True, text=True, timeout=60)
     assert dec.returncode == 0 and "SIM_Tick(" in dec.stdout, dec.stderr[-500:]
+
+
+@pytest.mark.parametrize("finishing", [True, False])
+def test_the_end_packing_of_a_long_run_is_not_a_stall(finishing):
+    """The plant says ``finishing`` before it packs its records (minutes for a 10 h mission on
+    a loaded machine: the first 10 h soak was stopped there as a stall, 60 s after its last
+    progress line); from then on the watch allows ``FINISH_S_PER_SIM_S`` per simulated second
+    more. A fake plant: progress, then 8 s of silence with a 3 s stall limit (a 300 s
+    mission: 18 s allowed once it says ``finishing``)."""
+    from types import SimpleNamespace
+
+    from hil.orchestration.supervision import TimedOut, watch
+
+    say = "print('finishing 300.0', flush=True); " if finishing else ""
+    p = subprocess.Popen([sys.executable, "-c", "import time; print('progress 300.0', "
+                          f"flush=True); {say}time.sleep(8.0)"], stdout=subprocess.PIPE)
+    try:
+        got = watch({"plant-server": p}, p.stdout, SimpleNamespace(duration_s=300.0, name="x"),
+                    "lockstep", False, None, stall_s=3.0)
+    finally:
+        p.kill()
+        p.wait()
+        p.stdout.close()
+    if finishing:
+        assert got is False
+    else:
+        assert isinstance(got, TimedOut) and "300.0 s of 300 s" in str(got)

@@ -342,6 +342,7 @@ def main(argv: list[str] | None = None) -> int:
         ignore_stop_signals()
         server.t_loop1 = time.monotonic()
         set_ordinary()  # the records (and rerun's threads) in the ordinary class
+        say(f"finishing {server.k_done * server.dt:.3f}")  # the records' packing: no stall
         server.finish(rc)
     if server.error:
         log.error("%s", server.error)
