@@ -153,13 +153,17 @@ def test_restart_on_crash_resumes_the_mission_after_a_kill9_of_the_autopilot(tmp
     _no_traceback(out)
 
 
-def test_restart_on_crash_is_refused_where_it_cannot_act(tmp_path):
+def test_restart_on_crash_is_refused_where_it_cannot_act(tmp_path, capsys):
+    """The command line's own entry (``hil.cli.main``, what ``hil run`` calls), in this
+    process: a refusal starts nothing, so a process of its own would only add its start-up."""
+    from hil.cli import main
+
     for transport in ("inproc", "udp-multicast"):
-        p = subprocess.run([*HIL, "run", str(_scenario(tmp_path)), "--transport", transport,
-                            "--out", str(tmp_path / transport), "--restart-on-crash"],
-                           cwd=ROOT, capture_output=True, text=True, timeout=60)
-        assert p.returncode == 2, (transport, p.stderr)
-        lines = p.stderr.strip().splitlines()
+        rc = main(["run", str(_scenario(tmp_path)), "--transport", transport,
+                   "--out", str(tmp_path / transport), "--restart-on-crash"])
+        err = capsys.readouterr().err
+        assert rc == 2, (transport, err)
+        lines = err.strip().splitlines()
         assert len(lines) == 1 and "--restart-on-crash" in lines[0], (transport, lines)
 
 
