@@ -56,6 +56,13 @@ class DaskProcesses:
              "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(self.file)],
             **common)
         self.procs.append(self.scheduler)
+        try:  # a start that fails (e.g. times out) stops what it started
+            self._start_workers(common, n_workers)
+        except BaseException:
+            self.close()
+            raise
+
+    def _start_workers(self, common: dict, n_workers: int) -> None:
         _wait_for(self.file.exists, 60, "the scheduler file")
         time.sleep(0.2)
         self.address = json.loads(self.file.read_text())["address"]
