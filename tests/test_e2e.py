@@ -61,8 +61,14 @@ def reference_sha(table):
     return out
 
 
+#: one xdist worker for the tests of ``reference_sha`` (two in-process Table 7.2 runs), so
+#: they are flown once (the socketcan case keeps the vcan guest's group: tests/socketcan_guest.py)
+TABLE_GROUP = pytest.mark.xdist_group("e2e-table-7-2")
+
+
 @pytest.mark.parametrize("transport", [pytest.param(t, marks=pytest.mark.socketcan)
-                                       if t == "socketcan" else t for t in TRANSPORTS])
+                                       if t == "socketcan" else pytest.param(t, marks=TABLE_GROUP)
+                                       for t in TRANSPORTS])
 def test_table_7_2_lockstep_is_bit_identical_to_inproc(transport, table, reference_sha, tmp_path):
     need(transport)
     tr, s, crashed = run_processes(table, transport, "lockstep", tmp_path, progress=False)
@@ -144,10 +150,19 @@ def _short(smoke, seconds):
     return replace(smoke, duration_s=seconds, schedule=replace(smoke.schedule, segments=(seg,)))
 
 
-def test_sensor_loss_enters_failsafe_and_says_so_on_the_bus(smoke, tmp_path):
-    sc = _short(smoke, 6.0)
-    tr, s, crashed = run_processes(sc, "can-server", "lockstep", tmp_path, progress=False,
-                                   faults=["off:nav_depth:from_s=3"])
+@pytest.fixture(scope="module")
+def depth_lost(smoke, tmp_path_factory):
+    """5 s of the smoke mission over can-server in lockstep, the depth frames off from 3 s:
+    the sensor-loss test and the recordings test read this one run."""
+    out = tmp_path_factory.mktemp("depth_lost")
+    tr, s, crashed = run_processes(_short(smoke, 5.0), "can-server", "lockstep", out,
+                                   progress=False, faults=["off:nav_depth:from_s=3"])
+    return tr, s, crashed, out
+
+
+@pytest.mark.xdist_group("e2e-depth-lost")  # one worker: depth_lost once
+def test_sensor_loss_enters_failsafe_and_says_so_on_the_bus(depth_lost):
+    tr, s, crashed, tmp_path = depth_lost
     assert not crashed
     aj = json.loads((tmp_path / "autopilot.json").read_text())
     ev = [e for e in aj["events"] if e["event"] == "failsafe"]
@@ -178,10 +193,14 @@ def test_invalid_frames_are_counted_and_fail_safe(smoke, tmp_path):
 @pytest.mark.parametrize("transport", ["can-server", "mavlink"])
 def test_lost_commands_are_asked_again_and_change_nothing(transport, smoke, tmp_path):
     """Lockstep with 5 % of the answers lost: the plant republishes the tick, the autopilot
-    answers from its cache without stepping again, and the trajectory is the fault-free one."""
+    answers from its cache without stepping again, and the trajectory is the fault-free one:
+    the in-process loop with the link's quantization, which a fault-free lockstep run gives bit
+    for bit (test_table_7_2_lockstep_is_bit_identical_to_inproc; a process run is not flown
+    again for it)."""
     sc = _short(smoke, 5.0)
     fast = ["--lockstep-timeout-s", "0.02"]
-    _, clean, _ = run_processes(sc, transport, "lockstep", tmp_path / "clean", progress=False)
+    clean = build_summary(run_inproc(sc, make_quantizing_link(LINK[transport], sc)), sc,
+                          "inproc")
     fault = "drop:ap_thrustercmd:p=0.05" if transport != "mavlink" else "drop:ap_fincmd:p=0.05"
     _, s, crashed = run_processes(sc, transport, "lockstep", tmp_path / "lossy", progress=False,
                                   faults=[fault], extra_plant=fast)
@@ -266,18 +285,17 @@ def test_sigterm_to_hil_run_stops_every_child(tmp_path):
     assert _children_of(str(out)) == []
 
 
-def test_recordings_read_back_with_rerun(table, tmp_path):
+@pytest.mark.xdist_group("e2e-depth-lost")
+def test_recordings_read_back_with_rerun(depth_lost, tmp_path):
     from rerun.chunk import RrdReader
 
-    _, s, crashed = run_processes(_short(load_scenario(SCEN / "smoke_10s.toml"), 5.0),
-                                  "can-server", "lockstep", tmp_path, progress=False,
-                                  faults=["off:nav_depth:from_s=3"])
+    _, s, crashed, run = depth_lost
     assert not crashed
     rec_ids = set()
     rows: dict[str, dict[str, int]] = {}
     timelines: dict[str, set] = {}
     for name in ("plant.rrd", "autopilot.rrd"):
-        r = RrdReader(tmp_path / name)
+        r = RrdReader(run / name)
         (entry,) = r.recordings()
         rec_ids.add(entry.recording_id)
         rows[name] = {}
@@ -294,7 +312,7 @@ def test_recordings_read_back_with_rerun(table, tmp_path):
     assert plant["/plant/actuators/delta_s_deg"] == 500
     assert ap["/autopilot/cmd/delta_s_deg"] == 500 and ap["/autopilot/ref/depth_m"] == 500
     assert ap["/autopilot/events"] >= 1  # the failsafe event
-    assert RrdReader(tmp_path / "plant.rrd").blueprints()  # the thesis layout
+    assert RrdReader(run / "plant.rrd").blueprints()  # the thesis layout
 
     _, s, crashed = run_processes(_short(load_scenario(SCEN / "smoke_10s.toml"), 5.0),
                                   "mavlink", "lockstep", tmp_path / "mav", progress=False)
@@ -363,6 +381,7 @@ def test_a_ground_station_sees_the_submarine(smoke, tmp_path):
     assert "RUNNING" in seen["STATUSTEXT"].text
 
 
+@TABLE_GROUP
 @pytest.mark.parametrize("variant", ["c-double", "c-float", "c-fixed"])
 def test_table_7_2_across_processes_with_each_c_build(variant, table, reference_sha, tmp_path):
     """The firmware's controllers fly the mission across processes and pass the same
