@@ -1,21 +1,28 @@
 """`make check-generated` (hil/generated.py): every committed generated file is what its
-generator makes now, under every OpenBLAS kernel (docs/numerics.md).
+generator makes now, under every OpenBLAS kernel and glibc's two libm builds (docs/numerics.md).
 
-* ``python -m hil.generated --check`` passes in subprocesses under OPENBLAS_CORETYPE=Prescott,
-  Haswell and the default kernel, and the control shows that those values do change LAPACK and
-  BLAS results here (else the check under them would prove nothing);
-* the whole check, golden vectors included, also passes under glibc's libm built without FMA
-  (what a CPU without FMA gets), with its own control (sin, cos, tanh, expm1 differ) and a
-  second one (the plant's trajectory differs: the vectors are the same because the autopilot
-  sees its inputs on the CAN grid and computes with detmath, not because libm is);
-* the autopilot's outputs (Python and C double) on the golden inputs are bit-identical under
-  both libm builds and equal the stored ones;
+* the whole check (``hil.generated.main(["--check"])``, what ``python -m hil.generated
+  --check`` runs) passes in two subprocesses side by side: OPENBLAS_CORETYPE=Prescott with
+  glibc's libm built without FMA (what a CPU without FMA gets: an SSE3 kernel and the non-FMA
+  libm), and OPENBLAS_CORETYPE=Haswell with the default libm (an FMA CPU's); the default
+  environment is make's own check-generated step (before pytest). So each forced kernel and the
+  non-FMA libm is under one full check, with controls: the kernels give other LAPACK and BLAS
+  bits here, the two libms other sin, cos, tanh and expm1 (else a check under them would prove
+  nothing), and the plant's trajectory in those two checks differs (their digests of the
+  vectors' flight) while the CAN-quantized inputs the autopilot saw do not: the vectors are the
+  same because the autopilot sees its inputs on the CAN grid and computes with detmath, not
+  because nothing changed;
+* the autopilot's outputs on the golden inputs: the Python mirror's are the stored outputs,
+  telemetry and flags in both checks (the vectors generator replays the inputs through a fresh
+  Python Autopilot and the check compares every byte), the C double build's are the stored
+  ones under both libm builds;
 * the check itself: a changed file is named with its generator and a diff, a missing file is
   named, ``--write`` repairs, bad options are refused.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -79,26 +86,41 @@ def _env(**extra: str) -> dict[str, str]:
     return env
 
 
-def _coretype_envs() -> dict[str, dict[str, str]]:
+def _coretypes_or_reason() -> dict[str, dict[str, str]] | str:
+    """The environments of the default and the forced kernels, or why they cannot be forced."""
     if not _openblas_dynamic():
-        pytest.skip("numpy is not built on OpenBLAS with DYNAMIC_ARCH: OPENBLAS_CORETYPE "
-                    "selects nothing")
+        return ("numpy is not built on OpenBLAS with DYNAMIC_ARCH: OPENBLAS_CORETYPE selects "
+                "nothing")
     flags = _pni(_cpu_flags())
     missing = {c: [f for f in need if f not in flags] for c, need in CORETYPES.items()}
     if any(missing.values()):
-        pytest.skip(f"this CPU cannot run the forced kernels: {missing}")
+        return f"this CPU cannot run the forced kernels: {missing}"
     return {"default": _env(), **{c: _env(OPENBLAS_CORETYPE=c) for c in CORETYPES}}
 
 
-def _run_all(envs: dict[str, dict[str, str]], argv: list[str]) -> dict[str, tuple[int, str]]:
+def _coretype_envs() -> dict[str, dict[str, str]]:
+    envs = _coretypes_or_reason()
+    if isinstance(envs, str):
+        pytest.skip(envs)
+    return envs
+
+
+def _run_all(envs: dict[str, dict[str, str]], argv: list[str],
+             timeout_s: float = 600.0) -> dict[str, tuple[int, str]]:
     """The same command under each environment, concurrently."""
     procs = {name: subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
              for name, env in envs.items()}
     out = {}
-    for name, p in procs.items():
-        text, _ = p.communicate(timeout=600)
-        out[name] = (p.returncode, text)
+    try:
+        for name, p in procs.items():
+            text, _ = p.communicate(timeout=timeout_s)
+            out[name] = (p.returncode, text)
+    finally:  # a timeout (or any error) leaves no child running
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
     return out
 
 
@@ -109,17 +131,6 @@ def test_the_kernels_change_lapack_and_blas_results_here():
     hashes = {name: text.strip() for name, (_, text) in results.items()}
     print(hashes)
     assert len(set(hashes.values())) > 1, f"every kernel gave the same bits: {hashes}"
-
-
-def test_check_generated_passes_under_every_kernel():
-    """The forced kernels. The default environment is make's own check-generated step (before
-    pytest), and per file test_design_model_file_is_current, test_generated_defaults_are_current
-    and test_vectors_are_current."""
-    envs = {k: v for k, v in _coretype_envs().items() if k != "default"}
-    results = _run_all(envs, [PY, "-m", "hil.generated", "--check"])
-    for name, (rc, text) in results.items():
-        assert rc == 0, f"OPENBLAS_CORETYPE={name}:\n{text}"
-        assert "every generated file is up to date" in text
 
 
 KERNEL_PROBE = """
@@ -144,27 +155,136 @@ def test_what_the_plant_and_the_autopilot_compute_at_start_is_the_same_under_eve
     assert len({text for _, text in results.values()}) == 1, results
 
 
-def _libm_envs() -> dict[str, dict[str, str]]:
+@functools.cache
+def _libm_selectable() -> str | None:
+    """None if GLIBC_TUNABLES selects glibc's non-FMA libm here (its sin, cos, tanh and expm1
+    give other bits than the default's), else why not."""
     if not sys.platform.startswith("linux"):
-        pytest.skip("GLIBC_TUNABLES is glibc's")
-    envs = {"default": _env(), "no-fma": _env(GLIBC_TUNABLES=NO_FMA_LIBM)}
-    got = _run_all(envs, [PY, "-c", LIBM_PROBE])
+        return "GLIBC_TUNABLES is glibc's"
+    got = _run_all({"default": _env(), "no-fma": _env(GLIBC_TUNABLES=NO_FMA_LIBM)},
+                   [PY, "-c", LIBM_PROBE])
+    assert all(rc == 0 for rc, _ in got.values()), got
     if len({text for _, text in got.values()}) == 1:
-        pytest.skip(f"{NO_FMA_LIBM} selects no other libm here (no FMA variant, or not "
-                    "glibc >= 2.33): the libm-independence of the design is not exercised")
-    return envs
+        return (f"{NO_FMA_LIBM} selects no other libm here (no FMA variant, or not glibc >= "
+                "2.33): the libm-independence of the generated files is not exercised")
+    return None
 
 
-def test_check_generated_passes_under_the_non_fma_libm():
+def _libm_envs() -> dict[str, dict[str, str]]:
+    why = _libm_selectable()
+    if why:
+        pytest.skip(why)
+    return {"default": _env(), "no-fma": _env(GLIBC_TUNABLES=NO_FMA_LIBM)}
+
+
+#: make's check-generated (``python -m hil.generated --check`` is this ``main``), then the
+#: digests of the vectors' Table 7.2 flight it made (gen_vectors.FLIGHT_DIGESTS): the plant's
+#: states and what the autopilot was given, for the libm control without a second flight
+CHECK_PROBE = """
+import sys
+from hil import generated
+rc = generated.main(["--check"])
+gv = generated._tool("gen_vectors")
+print("flight", *gv.FLIGHT_DIGESTS["table_7_2"])
+sys.exit(rc)
+"""
+
+
+@pytest.fixture(scope="module")
+def checks() -> dict[str, dict]:
+    """The full check in each environment, side by side, once for the tests below (one xdist
+    group: one worker runs them). Each value: ``rc``, ``text``, ``flight`` (the digests), and
+    what the environment forces (``kernel``, ``libm``).
+
+    Two runs instead of one per kernel plus one per libm: a forced kernel changes only what
+    passes through BLAS and LAPACK and the tunable only what passes through libm, and every
+    generated file has to be the same under each of them; a run under both at once shows a
+    file either of them changed (unless the other changed it back, to the same bytes: the
+    two act on different calls), so Prescott + non-FMA (a CPU without FMA, both together)
+    and Haswell + the default libm (an FMA CPU) put each forced kernel and the non-FMA libm
+    under one full check. Where a kernel cannot be forced, or the tunable selects nothing,
+    the other runs alone and the tests that need the missing one skip, naming why."""
+    kernels = _coretypes_or_reason()
+    libm_why = _libm_selectable()
+    runs: dict[str, dict] = {}
+    if isinstance(kernels, dict):
+        runs["Prescott"] = {"kernel": "Prescott", "libm": "default" if libm_why else "no-fma"}
+        runs["Haswell"] = {"kernel": "Haswell", "libm": "default"}
+    elif not libm_why:
+        runs["no-fma"] = {"kernel": "default", "libm": "no-fma"}
+    envs = {}
+    for name, r in runs.items():
+        extra = {}
+        if r["kernel"] != "default":
+            extra["OPENBLAS_CORETYPE"] = r["kernel"]
+        if r["libm"] == "no-fma":
+            extra["GLIBC_TUNABLES"] = NO_FMA_LIBM
+        envs[name] = _env(**extra)
+    # two full checks at once (about 35 s of CPU each) on a shared 2-core machine: at a load
+    # average of 33 they got 1.5 % of a core each, so the bound is generous, not a timing claim
+    for name, (rc, text) in _run_all(envs, [PY, "-c", CHECK_PROBE], 3600.0).items():
+        digests = [line.split()[1:] for line in text.splitlines() if line.startswith("flight ")]
+        runs[name].update(rc=rc, text=text, flight=digests[-1] if digests else None)
+    return {"runs": runs, "kernels": kernels, "libm": libm_why}
+
+
+def _passed(name: str, r: dict) -> None:
+    assert r["rc"] == 0, f"{name} (OPENBLAS_CORETYPE={r['kernel']}, libm {r['libm']}):\n" \
+                         f"{r['text']}"
+    assert "every generated file is up to date" in r["text"]
+
+
+@pytest.mark.xdist_group("generated-checks")
+def test_check_generated_passes_under_every_kernel(checks):
+    """The forced kernels, each under one full check (the fixture: Prescott together with the
+    non-FMA libm, Haswell with the default libm). The default kernel is make's own
+    check-generated step (before pytest), and per file test_design_model_file_is_current,
+    test_generated_defaults_are_current and test_vectors_are_current."""
+    if not isinstance(checks["kernels"], dict):
+        pytest.skip(checks["kernels"])
+    for name in CORETYPES:
+        _passed(name, checks["runs"][name])
+
+
+@pytest.mark.xdist_group("generated-checks")
+def test_check_generated_passes_under_the_non_fma_libm(checks):
     """Every committed generated file, the golden vectors included, is what its generator
     makes with glibc's non-FMA libm, whose sin, cos, tanh and expm1 differ here (the control
-    in _libm_envs): the design uses no libm, the autopilot's sin, cos and tanh are
+    in _libm_selectable): the design uses no libm, the autopilot's sin, cos and tanh are
     autopilot/controllers/detmath.py, and the vectors see the plant only through the CAN
-    codecs (docs/numerics.md)."""
-    envs = {k: v for k, v in _libm_envs().items() if k != "default"}  # default: make's step
-    for name, (rc, text) in _run_all(envs, [PY, "-m", "hil.generated", "--check"]).items():
-        assert rc == 0, f"{name}:\n{text}"
-        assert "every generated file is up to date" in text
+    codecs (docs/numerics.md). The run is the fixture's Prescott one where a kernel can be
+    forced (a CPU without FMA: the SSE3 kernel and the non-FMA libm together)."""
+    if checks["libm"]:
+        pytest.skip(checks["libm"])
+    (name, r), = [(n, r) for n, r in checks["runs"].items() if r["libm"] == "no-fma"]
+    _passed(name, r)
+
+
+@pytest.mark.xdist_group("generated-checks")
+def test_the_plant_trajectory_does_depend_on_libm_but_not_what_the_autopilot_sees(checks):
+    """Control for the test above: in the check under the non-FMA libm and the one under the
+    default libm, the plant's own trajectory of the vectors' Table 7.2 flight (libm's sin, cos,
+    expm1 at run time) differs, and the CAN-quantized inputs it handed the autopilot (the
+    sensors and the actuator feedback) do not. (The two checks also force different kernels;
+    the plant computes no BLAS or LAPACK at run time, and its generated right-hand side is the
+    same under every kernel: the test above the libm ones. A difference here is libm's.)
+    Without a forced kernel the pair is make's default check against the fixture's non-FMA
+    one, flown here again only for the default."""
+    if checks["libm"]:
+        pytest.skip(checks["libm"])
+    runs = checks["runs"]
+    (fma,) = [r for r in runs.values() if r["libm"] == "no-fma"]
+    default = [r for r in runs.values() if r["libm"] == "default"]
+    if default:
+        other = default[0]["flight"]
+    else:
+        got = _run_all({"default": _env()}, [PY, "-c", PLANT_PROBE])["default"]
+        assert got[0] == 0, got
+        other = got[1].split()
+    assert fma["flight"] and other, runs
+    (state_a, seen_a), (state_b, seen_b) = fma["flight"], other
+    assert state_a != state_b, "the plant's trajectory is the same under both libms here"
+    assert seen_a == seen_b
 
 
 PLANT_PROBE = """
@@ -175,17 +295,6 @@ seen, _, states = gv.fly(gv.scenario_for("table_7_2"))
 print(hashlib.sha256(states.tobytes()).hexdigest(),
       hashlib.sha256(repr(seen).encode()).hexdigest())
 """
-
-
-def test_the_plant_trajectory_does_depend_on_libm_but_not_what_the_autopilot_sees():
-    """Control for the test above: the plant's own trajectory (libm's sin, cos, expm1 at run
-    time) differs between the two libm builds, the CAN-quantized inputs it hands the autopilot
-    (the sensors and the actuator feedback) do not."""
-    got = _run_all(_libm_envs(), [PY, "-c", PLANT_PROBE])
-    assert all(rc == 0 for rc, _ in got.values()), got
-    (state_a, seen_a), (state_b, seen_b) = (text.split() for _, text in got.values())
-    assert state_a != state_b, "the plant's trajectory is the same under both libms here"
-    assert seen_a == seen_b
 
 
 REPLAY_PROBE = """
@@ -200,25 +309,28 @@ for name in gv.SETS:
     c_x, c_fb = head["cols"].index("x"), head["cols"].index("fb_x_prop")
     seen = [(float(r[0]), r[c_x:c_x + 12].tolist(), r[c_fb:c_fb + 4].tolist()) for r in data]
     sc = gv.scenario_for(name)
-    py = gv.replay(sc, seen)
     ap = CAutopilot(sc.autopilot, sc.schedule, "c-double")
     c = np.array([ap.step_values(t, s, m) for t, s, m in seen])
     c_out = head["cols"].index("x_prop")
-    out += [hashlib.sha256(py.tobytes()).hexdigest(), hashlib.sha256(c.tobytes()).hexdigest(),
-            str(np.array_equal(py, data)), str(np.array_equal(c, data[:, c_out:c_out + 4]))]
+    out += [hashlib.sha256(c.tobytes()).hexdigest(),
+            str(np.array_equal(c, data[:, c_out:c_out + 4]))]
 print(" ".join(out))
 """
 
 
 def test_the_autopilots_outputs_on_the_golden_inputs_do_not_depend_on_libm():
-    """The stored inputs through a fresh Python Autopilot and the C double build, under both
-    libm builds: the same bits everywhere, and the stored outputs, telemetry and flags."""
+    """The stored inputs through the C double build under both libm builds: the same bits, and
+    the stored outputs. The Python mirror's half is in the checks above: the vectors generator
+    replays the flight's inputs (the stored ones, byte for byte, when the check passes) through
+    a fresh Python Autopilot for the outputs, telemetry and flags, and the check compares them
+    with the stored file under the non-FMA and the default libm (make's step, and the Haswell
+    run); so Python and C give the same bits under both."""
     got = _run_all(_libm_envs(), [PY, "-c", REPLAY_PROBE])
     assert all(rc == 0 for rc, _ in got.values()), got
     texts = {text.strip() for _, text in got.values()}
     assert len(texts) == 1, got
     words = texts.pop().split()
-    assert len(words) == 4 * 2 and all(w == "True" for w in words[2::4] + words[3::4]), words
+    assert len(words) == 2 * 2 and all(w == "True" for w in words[1::2]), words
 
 
 # --- the check itself -------------------------------------------------------------------------

@@ -172,10 +172,21 @@ def fly(sc: Scenario, feedback: bool = True) -> tuple[list[Seen], np.ndarray, np
     return seen, cmds, states
 
 
-def record(sc: Scenario) -> np.ndarray:
+#: set name -> (sha256 of the plant's states t_0 .. t_n, sha256 of repr(what the autopilot was
+#: given)) of each set :func:`render` flew in this process: tests/test_generated.py reads them
+#: after ``hil.generated --check`` to compare the flights of two environments without flying
+#: them again
+FLIGHT_DIGESTS: dict[str, tuple[str, str]] = {}
+
+
+def record(sc: Scenario, key: str | None = None) -> np.ndarray:
     """rows x len(COLUMNS): fly ``sc`` in process with feedback, then replay the inputs through
-    a fresh Python Autopilot for the telemetry (checked against the run's commands)."""
-    seen, cmds, _ = fly(sc)
+    a fresh Python Autopilot for the telemetry (checked against the run's commands);
+    ``key``: keep the flight's digests in :data:`FLIGHT_DIGESTS` under it."""
+    seen, cmds, states = fly(sc)
+    if key is not None:
+        FLIGHT_DIGESTS[key] = (hashlib.sha256(states.tobytes()).hexdigest(),
+                               hashlib.sha256(repr(seen).encode()).hexdigest())
     rows = replay(sc, seen)
     c_out = COLUMNS.index("x_prop")
     for k in range(len(rows)):
@@ -197,7 +208,7 @@ def codes(sc: Scenario) -> dict[str, int]:
 def render(name: str) -> tuple[str, bytes]:
     """The (header text, data bytes) of vector set ``name``."""
     sc = scenario_for(name)
-    data = np.ascontiguousarray(record(sc), dtype="<f8").tobytes()
+    data = np.ascontiguousarray(record(sc, name), dtype="<f8").tobytes()
     rows = len(data) // (8 * len(COLUMNS))
     lines = [f"format {FORMAT}",
              "# recorded from the Python mirror by firmware_c/tools/gen_vectors.py: do not edit",
