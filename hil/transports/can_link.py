@@ -13,7 +13,8 @@ fly on get a direct path under python-can's bus (:mod:`hil.transports.fastpath`)
 records in one ``send`` and one ``recv``; socketcan and udp_multicast on the bus's own socket,
 a tick's frames in one ``sendmmsg`` and everything queued in one ``recvmmsg``. The others go
 through python-can's ``send`` / ``recv`` per frame. :meth:`CanTransport.recv_batch` hands over
-everything that is pending at once (waiting in one ``ppoll`` when nothing is).
+everything that is pending at once (waiting in one ``ppoll`` when nothing is; on socketcan
+the wait is the ``recvmmsg`` itself, blocking until the first frame: one call a wait).
 
 python-can's ``udp_multicast`` (in the netns) delivers a node its own frames and does not
 isolate groups that share a port, so every node drops the ids it sends itself (the bus nodes
@@ -178,14 +179,24 @@ class CanTransport(Transport):
                     break
         if self._waiter is None:
             self._waiter = Waiter(fast.fileno())
+        # socketcan: the wait and the read in one blocking recvmmsg (one system call a tick
+        # fewer; each costs 16-80 us in the user-mode Linux guest)
+        wait_drain = getattr(fast, "wait_drain", None)
         deadline = None
         wait = timeout
         while True:
-            if not self._waiter.wait(wait):
+            if wait_drain is not None:
+                frames, self._more, woken = wait_drain(wait)
+                if not woken:
+                    if timeout is None:  # a signal ended the wait: wait on
+                        continue
+                    return []
+            elif not self._waiter.wait(wait):
                 if timeout is None:  # a signal ended the wait: wait on
                     continue
                 return []
-            frames, self._more = fast.drain()
+            else:
+                frames, self._more = fast.drain()
             out = self._keep(frames)
             if out:
                 if probe is not None:

@@ -110,6 +110,15 @@ class _SocketcanPath(_DatagramPath):
 
     def drain(self) -> tuple[list[tuple[int, bytes]], bool]:
         datagrams, more = self.ms.recv_all()
+        return self._frames(datagrams), more
+
+    def wait_drain(self, timeout: float | None) -> tuple[list[tuple[int, bytes]], bool, bool]:
+        """The wait and the read in one blocking ``recvmmsg`` (:meth:`MultiSocket.recv_wait`):
+        (frames, more, woken); one system call a wait fewer than ``ppoll`` + :meth:`drain`."""
+        datagrams, more, woken = self.ms.recv_wait(timeout)
+        return self._frames(datagrams), more, woken
+
+    def _frames(self, datagrams: list[bytes]) -> list[tuple[int, bytes]]:
         out = []
         head = CAN_HEAD.unpack_from
         for d in datagrams:
@@ -121,7 +130,7 @@ class _SocketcanPath(_DatagramPath):
                     self.other_frames += 1
                 continue
             out.append((can_id & CAN_SFF_MASK, d[8:8 + n]))
-        return out, more
+        return out
 
     def send(self, frames: Sequence[Packet], timestamp: float) -> None:
         pack = CAN_FRAME.pack

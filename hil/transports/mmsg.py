@@ -20,9 +20,11 @@ import ctypes
 import errno
 import select
 import socket
+import struct
 
 MSG_DONTWAIT = 0x40
 MSG_TRUNC = 0x20
+MSG_WAITFORONE = 0x10000
 
 
 class _Iovec(ctypes.Structure):
@@ -122,6 +124,7 @@ class MultiSocket:
         self.slot, self.slots = int(slot), int(slots)
         self.peer = peer
         self.truncated = 0
+        self._rcvtimeo = -1.0  # the SO_RCVTIMEO that recv_wait set last (-1: never set)
         self.mmsg = use_mmsg and _LIBC is not None
         if not self.mmsg:
             return
@@ -164,6 +167,36 @@ class MultiSocket:
             if err == errno.ECONNREFUSED:  # UDP: an earlier send found no peer
                 return [], True
             raise OSError(err, f"recvmmsg: {errno.errorcode.get(err, err)}")
+        return self._taken(n), n == self.slots
+
+    def recv_wait(self, timeout: float | None) -> tuple[list[bytes], bool, bool]:
+        """Wait at most ``timeout`` seconds (None: for ever) for the first datagram, then take
+        every one queued, in ONE blocking ``recvmmsg`` (``MSG_WAITFORONE``; the wait is the
+        socket's ``SO_RCVTIMEO``, set again only when ``timeout`` changes): the datagrams,
+        ``more`` (as :meth:`recv_all`) and whether any came (False: the time ran out or a
+        signal came). For a blocking socket (the caller checks); else as ``ppoll`` +
+        :meth:`recv_all`."""
+        if not self.mmsg or self.sock.gettimeout() is not None:
+            if not select.select((self.fd,), (), (), timeout)[0]:
+                return [], False, False
+            out, more = self.recv_all()
+            return out, more, True
+        t = 0.0 if timeout is None else max(1e-6, timeout)  # SO_RCVTIMEO 0: no time limit
+        if t != self._rcvtimeo:
+            sec = int(t)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                                 struct.pack("ll", sec, int((t - sec) * 1e6)))
+            self._rcvtimeo = t
+        n = _LIBC[0](self.fd, self._rvec, self.slots, MSG_WAITFORONE, None)
+        if n < 0:
+            err = ctypes.get_errno()
+            if err in (errno.EAGAIN, errno.EWOULDBLOCK, errno.EINTR):
+                return [], False, False
+            raise OSError(err, f"recvmmsg: {errno.errorcode.get(err, err)}")
+        out = self._taken(n)
+        return out, n == self.slots, True
+
+    def _taken(self, n: int) -> list[bytes]:
         out = []
         view, size, vec = self._rview, self.slot, self._rvec
         for i in range(n):
@@ -172,7 +205,7 @@ class MultiSocket:
                 self.truncated += 1
                 continue
             out.append(bytes(view[i * size:i * size + h.msg_len]))
-        return out, n == self.slots
+        return out
 
     def _recv_loop(self) -> tuple[list[bytes], bool]:
         out = []
