@@ -170,12 +170,13 @@ def test_lockstep_loops_in_sched_fifo_where_allowed_and_not_when_told(extra, tmp
     sc = load_scenario(ROOT / "hil" / "scenarios" / "smoke_10s.toml")
     sc = replace(sc, duration_s=1.0, schedule=replace(sc.schedule, segments=(
         replace(sc.schedule.segments[0], t1_s=1.0),)))
+    extra = [*extra, "--no-rerun"]  # no .rrd timelines: plant.json and autopilot.json are read
     _, s, crashed = orchestrate.run_processes(sc, "mavlink", "lockstep", tmp_path,
                                               progress=False, extra_plant=extra,
                                               extra_autopilot=extra)
     assert not crashed
     pj = json.loads((tmp_path / "plant.json").read_text())
     aj = json.loads((tmp_path / "autopilot.json").read_text())
-    fifo = _fifo_allowed() and not extra
+    fifo = _fifo_allowed() and "--rt-priority" not in extra
     assert pj["sched"] == ("fifo" if fifo else "other")
     assert (aj["realtime_setup"] or {}).get("sched", "other") == ("fifo" if fifo else "other")
