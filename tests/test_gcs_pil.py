@@ -58,7 +58,9 @@ def fly_legs(controllers: str):
             reached.extend((m.seq, v.last_state) for m in s.poll(t)
                            if m.get_type() == "MISSION_ITEM_REACHED")
 
-        traj = fly(sc, v, s, SECONDS, each)
+        # until the last point's MISSION_ITEM_REACHED (at most SECONDS): the flight after it
+        # is the vehicle holding there, which no test here looks at
+        traj = fly(sc, v, s, SECONDS, each, until=lambda: len(reached) == len(POINTS))
         return v, reached, traj
     finally:
         if controllers.startswith("pil-"):

@@ -47,9 +47,11 @@ def make(gcs: GcsConfig | None = None, save=None):
     return sc, v, s
 
 
-def fly(sc, v, s, seconds: float, each=None) -> np.ndarray:
+def fly(sc, v, s, seconds: float, each=None, until=None) -> np.ndarray:
     """Close the loop on the plant for ``seconds`` at the scenario's rate; ``each(k, t)`` is
-    called before every step (the GCS's messages arrive between ticks)."""
+    called before every step (the GCS's messages arrive between ticks); ``until()``, asked
+    after ``each``, ends the flight before that step (e.g. once the mission's last item is
+    reached: the rest would be the vehicle holding its last point)."""
     plant = Plant(sc.initial_state, options=sc.plant)
     dt = 1.0 / sc.autopilot.rate_hz
     out = []
@@ -57,6 +59,8 @@ def fly(sc, v, s, seconds: float, each=None) -> np.ndarray:
         t = k * dt
         if each is not None:
             each(k, t)
+        if until is not None and until():
+            break
         gamma = v.step_values(t, plant.sensors())
         plant.command(ActuatorCommand.from_gamma(*gamma))
         plant.advance(dt)

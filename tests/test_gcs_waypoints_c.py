@@ -50,7 +50,9 @@ def fly_square(controllers: str):
         reached.extend((m.seq, v.last_state) for m in s.poll(t)
                        if m.get_type() == "MISSION_ITEM_REACHED")
 
-    traj = fly(sc, v, s, 100.0, each)
+    # until the last corner's MISSION_ITEM_REACHED (at most 100 s): the flight after it is
+    # the vehicle holding there, which no test here looks at
+    traj = fly(sc, v, s, 100.0, each, until=lambda: len(reached) == len(CORNERS))
     return v, reached, traj
 
 
