@@ -30,13 +30,15 @@ import fixed_bounds  # noqa: E402
 import fwbuild  # noqa: E402
 import gen_vectors  # noqa: E402
 
-from autopilot import Autopilot  # noqa: E402
 from hil import cbinding as cb  # noqa: E402
 from hil import generated  # noqa: E402
 from hil.cbinding import CAutopilot  # noqa: E402
 from hil.inproc import run_inproc  # noqa: E402
 from hil.summary import build_summary  # noqa: E402
 
+#: one xdist worker for the module: its fixtures (replays, python_replays, stale_vectors,
+#: python_runs) are computed once, not once per worker that runs one of their tests
+pytestmark = pytest.mark.xdist_group("firmware-parity")
 VARIANTS = ("c-double", "c-float", "c-fixed")
 SETS = tuple(gen_vectors.SETS)
 OUTPUTS = {"x_prop": "X_PROP", "k_prop": "K_PROP", "delta_s": "DELTA_S", "delta_r": "DELTA_R"}
@@ -210,16 +212,16 @@ def test_vectors_are_current(name, stale_vectors):
 
 @pytest.mark.parametrize("name", SETS)
 def test_vectors_are_the_python_mirrors_outputs(name, vectors, python_replays):
+    """A fresh Python Autopilot fed the stored inputs (``python_replays``: every tick's
+    step_values on the stored t, states and feedback) gives the stored outputs, telemetry and
+    flags, every tick bit for bit."""
     head, data = vectors[name]
-    sc = gen_vectors.scenario_for(name)
-    ap = Autopilot(sc.autopilot, sc.schedule)
     cols = head["cols"]
-    c_x, c_out, c_fb = cols.index("x"), cols.index("x_prop"), cols.index("fb_x_prop")
-    for k in range(0, len(data)):
-        out = ap.step_values(float(data[k, 0]), data[k, c_x:c_x + 12].tolist(),
-                             data[k, c_fb:c_fb + 4].tolist())
-        assert out == tuple(data[k, c_out:c_out + 4]), k
-    assert np.array_equal(python_replays[name], data)  # telemetry and flags too
+    c_out = cols.index("x_prop")
+    py = python_replays[name]
+    differ = np.flatnonzero(np.any(py[:, c_out:c_out + 4] != data[:, c_out:c_out + 4], axis=1))
+    assert differ.size == 0, ("outputs differ from tick", differ[:5])
+    assert np.array_equal(py, data)  # telemetry and flags too
     assert head["nrows"] == len(data) and len(cols) == len(gen_vectors.COLUMNS)
     assert len(data) * len(cols) * 8 < 5_000_000  # a few MB per set at most (4.0 MB with feedback)
 
