@@ -48,7 +48,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        restart_on_crash=args.restart_on_crash,
                        hil_signing_key=args.hil_signing_key,
                        overwrite=args.overwrite, stall_timeout_s=args.stall_timeout_s,
-                       view=args.view, record_rate_hz=args.record_rate)
+                       view=args.view, record_rate_hz=args.record_rate,
+                       rerun=not args.no_rerun)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -208,6 +209,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write no PNG plots (saves a few seconds)")
     rn.add_argument("--no-progress", action="store_true",
                     help="print no progress lines while the run goes")
+    rn.add_argument("--no-rerun", action="store_true",
+                    help="write no rerun recordings (.rrd): plant-server and autopilot start "
+                         "without loading rerun (about a second of CPU each); the npz "
+                         "records, summary, plots and bus capture as always")
     rn.add_argument("--record-rate", type=float, metavar="HZ",
                     help="long missions: the processes' rerun timelines (.rrd) keep HZ rows "
                          "per simulated second (every m-th tick; default every tick); the "

@@ -66,12 +66,13 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 gcs_key: str | None = None, restart_on_crash: int = 0,
                 hil_signing_key: str | None = None, overwrite: bool = False,
                 stall_timeout_s: float = 60.0, view: str | None = None,
-                record_rate_hz: float | None = None) -> int:
+                record_rate_hz: float | None = None, rerun: bool = True) -> int:
     """``out``: the run folder as given; None: a new ``runs/SCENARIO-TRANSPORT-CONTROLLERS-
     STAMP`` (refused when it exists unless ``overwrite``) and ``runs/latest`` linked to it.
     ``view``: stream live to a viewer (``"web"``: rerun's web viewer started here and served
     on after the run until Ctrl-C; else a rerun gRPC proxy URL). ``record_rate_hz``: the
-    processes' rerun timelines keep that many rows per simulated second (``--record-rate``)."""
+    processes' rerun timelines keep that many rows per simulated second (``--record-rate``).
+    ``rerun=False`` (``--no-rerun``): the processes write no ``.rrd``."""
     import time
 
     from hil.runfolder import RunFolderExists, default_folder, point_latest, refuse_existing
@@ -83,6 +84,10 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
     if view and transport == "inproc":
         print("hil run: --view streams from the plant and autopilot processes: use "
               "--transport can-server, mavlink, ...", file=sys.stderr)
+        return 2
+    if view and not rerun:
+        print("hil run: --view streams the processes' rerun timelines: not with --no-rerun",
+              file=sys.stderr)
         return 2
     if view and view != "web" and not view.startswith(("rerun://", "rerun+http://",
                                                        "rerun+https://")):
@@ -147,7 +152,7 @@ def run_command(scenario_path: str, transport: str = "inproc", mode: str = "lock
                 return _fly(scenario, scenario_path, transport, mode, out_dir, controllers,
                             quantize, plots, faults, progress, can_server, gcs, gcs_key,
                             restart_on_crash, hil_signing_key, stall_timeout_s, view_url,
-                            record_rate_hz)
+                            record_rate_hz, rerun)
     except RunFolderBusy as exc:
         print(f"hil run: {exc}", file=sys.stderr)
         return 2
@@ -189,7 +194,8 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
          progress: bool | None, can_server: str, gcs: list[str] | None,
          gcs_key: str | None, restart_on_crash: int = 0,
          hil_signing_key: str | None = None, stall_timeout_s: float = 60.0,
-         view_url: str | None = None, record_rate_hz: float | None = None) -> int:
+         view_url: str | None = None, record_rate_hz: float | None = None,
+         rerun: bool = True) -> int:
     """The run itself, in a folder :func:`run_command` holds (:mod:`hil.runfolder`)."""
     if restart_on_crash < 0:
         print(f"hil run: --restart-on-crash {restart_on_crash}: give N >= 0", file=sys.stderr)
@@ -236,12 +242,14 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
                 from hil.gcs import process_args
 
                 extra = process_args(gcs, scenario, scenario_path, out_dir, gcs_key)
-            sign = ["--hil-signing-key", str(Path(hil_signing_key).resolve())] if (
+            shared = ["--hil-signing-key", str(Path(hil_signing_key).resolve())] if (
                 hil_signing_key) else []
+            if not rerun:  # --no-rerun: no .rrd, and no rerun loaded in either process
+                shared.append("--no-rerun")
             tr, summary, crashed = run_processes(scenario, transport, mode, out_dir,
                                                  controllers, faults or [], progress,
-                                                 extra_plant=sign or None,
-                                                 extra_autopilot=[*(extra or []), *sign] or None,
+                                                 extra_plant=shared or None,
+                                                 extra_autopilot=[*(extra or []), *shared] or None,
                                                  can_server=can_server,
                                                  restart_on_crash=restart_on_crash,
                                                  stall_timeout_s=stall_timeout_s,
