@@ -8,7 +8,6 @@ build is a no-op and ctest runs again); from a clean tree these tests build them
 
 from __future__ import annotations
 
-import os
 import re
 import sys
 from pathlib import Path
@@ -35,55 +34,17 @@ def _ctest_names(out: str) -> set[str]:
     return set(re.findall(r"Test\s+#\d+: (\S+) \.+\s+Passed", out))
 
 
-def _last_ctest(path: Path) -> tuple[set[str], set[str]] | None:
-    """(passed, failed) of ctest's last complete run of tree ``path`` (its
-    Testing/Temporary/LastTest.log), when that run is newer than every executable and library
-    of the tree (``make firmware`` configures the host tree again after its ctest: the
-    Makefiles are newer, the binaries not) and every golden vector (their input): the same
-    binaries on the same inputs. None: no such run."""
-    log = path / "Testing" / "Temporary" / "LastTest.log"
-    binaries = [f for f in path.iterdir() if f.is_file() and (
-        os.access(f, os.X_OK) or f.suffix in (".a", ".so"))]
-    inputs = [*binaries, *(f for f in (ROOT / "tests" / "vectors").iterdir() if f.is_file())]
-    if not log.exists() or not inputs or log.stat().st_mtime <= max(
-            f.stat().st_mtime for f in inputs):
-        return None
-    text = log.read_text(errors="replace")
-    if not text.startswith("Start testing:") or "\nEnd testing:" not in text:
-        return None  # cut short
-    passed, failed, name = set(), set(), None
-    for line in text.splitlines():
-        if m := re.fullmatch(r"\d+/\d+ Test: (\S+)", line):
-            name = m.group(1)
-        elif line in ("Test Passed.", "Test Failed.") and name:
-            (passed if line == "Test Passed." else failed).add(name)
-            name = None
-        elif line.startswith("Test Failed") or line.startswith("***"):
-            failed.add(name or line)
-    return passed, failed
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("tree", ["host", "sanitize"])
 def test_every_variant_builds_and_passes_ctest(tree):
-    """ctest runs here unless its last run of the tree (``make firmware`` runs it just before
-    the tests) is newer than every executable, library and golden vector: then its record is
-    read (every test passed, none failed), not the same binaries run again on the same
-    inputs."""
     path, build = fwbuild.build_tree(tree)
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
     assert "warning" not in (build.stdout + build.stderr).lower()
-    want = {f"{v}.{t}" for v in VARIANTS for t in TESTS} | MATH_TESTS
-    with fwbuild.locked():
-        last = _last_ctest(path)
-    if last is not None and last[0] == want and not last[1]:
-        names = last[0]
-    else:
-        run = fwbuild.ctest(path)
-        assert run.returncode == 0, run.stdout[-4000:]
-        names = _ctest_names(run.stdout)
-        assert "100% tests passed" in run.stdout
-    assert names == want, sorted(names)
+    run = fwbuild.ctest(path)
+    assert run.returncode == 0, run.stdout[-4000:]
+    names = _ctest_names(run.stdout)
+    assert names == {f"{v}.{t}" for v in VARIANTS for t in TESTS} | MATH_TESTS, sorted(names)
+    assert "100% tests passed" in run.stdout
     for v in VARIANTS:
         assert (path / f"libap_{v}.a").exists() and (path / f"libap_{v}.so").exists()
 
