@@ -135,6 +135,9 @@ def run_inproc(scenario: Scenario, link=None, controllers: str = "py",
     tr.current = plant.current_history(tr.n)  # None without an ocean current
     tr.meta["wall_time_s"] = time.perf_counter() - t_wall
     tr.meta["nan_count"] = ap.nan_count
+    close = getattr(ap, "close", None) if autopilot is None else None
+    if close is not None:  # the PIL target stopped here, not in a finalizer at garbage
+        close()  # collection, where a Ctrl-C meanwhile would be "ignored" and the run go on
     tr.meta["controllers"] = controllers
     tr.meta["link"] = link.name
     return tr

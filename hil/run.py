@@ -218,10 +218,22 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
 
             ap = inproc_autopilot(gcs, scenario, scenario_path, controllers, out_dir,
                                   paced=mode == "realtime", key_file=gcs_key)
+        def interrupt(signum, frame):
+            raise KeyboardInterrupt(f"signal {signum}")
+
+        # SIGINT and SIGTERM handled here, as the process runs do (hil.orchestrate): a hil
+        # run started with SIGINT ignored (a non-interactive shell's '&', nohup) would else
+        # fly on to the end through a Ctrl-C to its group
+        old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
             tr = run_inproc(scenario, make_link(quantize, scenario), controllers, prog,
                             autopilot=ap)
+        except KeyboardInterrupt:
+            print("hil run: interrupted", file=sys.stderr)
+            return 130
         finally:
+            for s, h in old.items():
+                signal.signal(s, h)
             if ap is not None:
                 ap.endpoint.close()
         prog.done()
