@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from socketcan_guest import pytest_collection_modifyitems as _socketcan_items
 from socketcan_guest import (  # noqa: F401  (hooks: socketcan tests on a kernel vcan0)
-    pytest_collection_modifyitems,
     pytest_configure,
     pytest_runtest_logreport,
     pytest_runtest_setup,
@@ -30,6 +30,18 @@ def params():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20170614)
+
+
+@pytest.hookimpl(trylast=True)  # after -m / -k deselection
+def pytest_collection_modifyitems(session, config, items):
+    """The socketcan stand-ins (tests/socketcan_guest.py), then: every test without an
+    xdist group of its own goes to its module's group, so that under ``pytest -n N --dist
+    loadgroup`` (``make pytest``) a file's tests share one worker and its module-scoped
+    fixtures (a flown mission, a C build, golden vectors) are made once, not once per worker."""
+    _socketcan_items(session, config, items)
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

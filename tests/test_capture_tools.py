@@ -22,6 +22,8 @@ BIN = Path(sys.executable).parent
 DBC = ROOT / "protocol" / "can" / "tork.dbc"
 SCENARIO = ROOT / "hil" / "scenarios" / "smoke_10s.toml"
 DT = 0.01  # smoke_10s: 100 Hz
+#: one xdist worker: the two runs of ``runs`` are flown once for the module
+pytestmark = pytest.mark.xdist_group("capture-tools")
 
 
 def _run(out: Path, transport: str, epoch: int) -> None:

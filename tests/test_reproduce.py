@@ -16,6 +16,10 @@ pitch.poles_re pitch.poles_im pitch.zeta pitch.omega_n pitch.K_theta_p pitch.K_t
 depth.closed_loop_poles_re depth.closed_loop_poles_im trim.X_prop""".split()
 
 
+#: one xdist worker: ``records`` is built once for the module
+pytestmark = pytest.mark.xdist_group("reproduce")
+
+
 @pytest.fixture(scope="module")
 def records():
     return {r.id: r for r in rp.build_records()}
