@@ -31,10 +31,12 @@ TOOLS := \
 .PHONY: setup tools run test lint firmware firmware-build firmware-host check-generated pytest bench fuzz \
         summary clean mavproxy-venv reliability soak
 
+# --no-compile: pip byte-compiles nothing (every file of numpy, scipy, matplotlib, ... took
+# about half of the install's CPU); Python compiles what is imported, once, on first use
 $(STAMP): pyproject.toml constraints.txt protocol/generated/mavlink_tork.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -c constraints.txt -e '.[dev]'
+	$(PY) -m pip install --quiet --no-compile -c constraints.txt -e '.[dev]'
 	$(PY) -m hil.dialect  # the tork dialect where pymavlink's tools find it (--dialect tork)
 	@touch $(STAMP)
 
@@ -135,7 +137,7 @@ summary:
 MAVPROXY_VENV := build/mavproxy-venv
 mavproxy-venv: $(MAVPROXY_VENV)/bin/mavproxy.py
 $(MAVPROXY_VENV)/bin/mavproxy.py:
-	@mkdir -p build; { $(PYTHON) -m venv $(MAVPROXY_VENV) && $(MAVPROXY_VENV)/bin/pip install --quiet \
+	@mkdir -p build; { $(PYTHON) -m venv $(MAVPROXY_VENV) && $(MAVPROXY_VENV)/bin/pip install --quiet --no-compile \
 	    MAVProxy==1.8.75 pymavlink==2.4.50 >build/mavproxy-install.log 2>&1; } || \
 	  { rm -rf $(MAVPROXY_VENV); echo "mavproxy-venv: not installable" \
 	    "(build/mavproxy-install.log): the MAVProxy tests skip"; }
