@@ -13,6 +13,7 @@ import contextlib
 import json
 import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -218,22 +219,23 @@ def _fly(scenario: Scenario, scenario_path: str, transport: str, mode: str, out_
 
             ap = inproc_autopilot(gcs, scenario, scenario_path, controllers, out_dir,
                                   paced=mode == "realtime", key_file=gcs_key)
+
         def interrupt(signum, frame):
             raise KeyboardInterrupt(f"signal {signum}")
 
-        # SIGINT and SIGTERM handled here, as the process runs do (hil.orchestrate): a hil
-        # run started with SIGINT ignored (a non-interactive shell's '&', nohup) would else
-        # fly on to the end through a Ctrl-C to its group
-        old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+        # SIGINT raises KeyboardInterrupt here whatever the disposition this process started
+        # with, as in the process runs (hil.orchestrate): a hil run started with SIGINT
+        # ignored (a non-interactive shell's '&', nohup) would else fly on to the end through
+        # a Ctrl-C to its group. Only the main thread may set handlers (run_command called
+        # from another thread keeps what it has).
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, interrupt) if main else None
         try:
             tr = run_inproc(scenario, make_link(quantize, scenario), controllers, prog,
                             autopilot=ap)
-        except KeyboardInterrupt:
-            print("hil run: interrupted", file=sys.stderr)
-            return 130
         finally:
-            for s, h in old.items():
-                signal.signal(s, h)
+            if main:
+                signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
             if ap is not None:
                 ap.endpoint.close()
         prog.done()
