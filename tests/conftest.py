@@ -42,6 +42,25 @@ def pytest_collection_modifyitems(session, config, items):
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+    # the longest groups first (xdist hands groups out in collection order), so that the pass
+    # does not end with one worker busy on a long group the other could have shared
+    items.sort(key=lambda it: -LONG_GROUPS.get(_group(it), 0.0))  # stable: order kept within
+
+
+def _group(item) -> str:
+    mark = item.get_closest_marker("xdist_group")
+    return str(mark.args[0] if mark.args else mark.kwargs.get("name", "")) if mark else ""
+
+
+#: seconds a group took in a clean-clone make test (2 workers; pytest --durations, summed per
+#: group); only the order of the parallel pass depends on these
+LONG_GROUPS = {"vcan-guest": 170.0, "tests/test_e2e.py": 110.0, "generated-checks": 90.0,
+               "tests/test_pil.py": 72.0, "tests/test_process_kill.py": 59.0,
+               "tests/test_gcs_mavproxy.py": 52.0, "tests/test_firmware_build.py": 50.0,
+               "tests/test_mission.py": 48.0, "firmware-parity": 37.0,
+               "tests/test_view.py": 37.0, "tests/test_feedback.py": 35.0,
+               "tests/test_gcs_endpoint.py": 32.0, "tests/test_disk_default.py": 32.0,
+               "e2e-table-7-2": 30.0}
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
