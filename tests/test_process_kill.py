@@ -58,17 +58,31 @@ def _alive(pid: int) -> bool:
     return stat[stat.rfind(b")") + 2:].split()[0] not in (b"Z", b"X")
 
 
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
+
+
 def _start(tmp_path: Path, transport: str, extra: tuple[str, ...] | list[str] = ()
            ) -> tuple[subprocess.Popen, Path]:
+    """``hil run`` of the 120 s mission, 1 s into its flight: over MAVLink once the plant's
+    ``link.tlog`` has its first packets (the plant is in its loop: under load the autopilot's
+    ready file alone may come before the plant has even started), else once the autopilot is
+    ready. ``--no-rerun``: no test here reads the processes' .rrd timelines, and loading rerun
+    is a second or two of CPU in each process (``supervisor.rrd``, hil's own, is written)."""
     out = tmp_path / "run"
     p = subprocess.Popen([*HIL, "run", str(_scenario(tmp_path)), "--transport", transport,
                           "--mode", "lockstep", "--out", str(out), "--no-plots",
-                          "--no-progress", *extra], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                          "--no-progress", "--no-rerun", *extra], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    tlog = out / "link.tlog"
     deadline = time.monotonic() + 60
-    while not (out / "autopilot.ready").exists():
+    while not (out / "autopilot.ready").exists() or (transport == "mavlink"
+                                                     and not _size(tlog)):
         assert p.poll() is None, p.communicate()
-        assert time.monotonic() < deadline, "the autopilot never came up"
+        assert time.monotonic() < deadline, "the run never came up"
         time.sleep(0.05)
     time.sleep(1.0)  # mid-mission
     return p, out
@@ -181,8 +195,8 @@ def test_after_sigstop_and_sigcont_in_real_time_the_failsafe_has_taken_over(tmp_
     sc.write_text(text.replace("duration_s = 10.0", "duration_s = 6.0"))
     out = tmp_path / "run"
     p = subprocess.Popen([*HIL, "run", str(sc), "--transport", "mavlink", "--mode", "realtime",
-                          "--out", str(out), "--no-plots", "--no-progress"], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                          "--out", str(out), "--no-plots", "--no-progress", "--no-rerun"],
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while not (out / "autopilot.ready").exists():
         assert p.poll() is None and time.monotonic() < deadline, p.communicate()
