@@ -32,13 +32,18 @@ DT = 0.01
 SIM_TICK_ID = kinds.kind("sim_tick").frame_id
 START = 150  # the forger's first tick
 FS_DEPTH_MAX_M = AutopilotConfig().fs_depth_max_m
+#: no .rrd timelines: nothing here reads them, and loading rerun is about half of a short
+#: run's CPU (the npz and json records, the capture and the trajectory are all written)
+NO_RERUN = ["--no-rerun"]
 
 
 @pytest.fixture(scope="module")
 def short():
+    """smoke_10s cut to 3 s of real time: the forging starts at 1.5 s (START), the failsafe
+    follows within 3 ticks, and 1.5 s more show the mission running on to its own end."""
     sc = load_scenario(SCEN / "smoke_10s.toml")
-    seg = replace(sc.schedule.segments[0], t1_s=4.0)
-    return replace(sc, duration_s=4.0, schedule=replace(sc.schedule, segments=(seg,)))
+    seg = replace(sc.schedule.segments[0], t1_s=3.0)
+    return replace(sc, duration_s=3.0, schedule=replace(sc.schedule, segments=(seg,)))
 
 
 class Forger(threading.Thread):
@@ -140,7 +145,8 @@ def test_a_second_talker_ends_in_the_safe_state_with_the_cause(what, short, tmp_
     forger.start()
     try:
         tr, s, crashed = run_processes(short, "can-server", "realtime", tmp_path,
-                                       progress=False, timeout_s=60.0)
+                                       progress=False, timeout_s=60.0,
+                                       extra_plant=NO_RERUN, extra_autopilot=NO_RERUN)
     finally:
         forger.stop.set()
         forger.join(5.0)
