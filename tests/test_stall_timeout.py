@@ -142,8 +142,10 @@ def test_captures_start_on_the_run_start_epoch(tmp_path, monkeypatch, transport,
     monkeypatch.delenv(EPOCH_ENV, raising=False)
     monkeypatch.setattr(hil.orchestrate, "run_epoch", epoch)
     t0 = time.time()
+    no_rerun = ["--no-rerun"]  # no .rrd timelines: the capture is what is read here
     _, _, crashed = hil.orchestrate.run_processes(_short(2.0), transport, "lockstep", tmp_path,
-                                                  progress=False)
+                                                  progress=False, extra_plant=no_rerun,
+                                                  extra_autopilot=no_rerun)
     assert not crashed
     assert EPOCH_ENV not in os.environ  # restored after the run
     assert len(seen) == 1 and int(t0) <= seen[0] <= t0 + 1
