@@ -79,9 +79,11 @@ class MissionGcs(threading.Thread):
 
 
 def test_lockstep_run_started_by_an_uploaded_mission_equals_the_toml_run(tmp_path):
+    """Both runs without .rrd timelines (``rerun=False``, ``--no-rerun``): nothing here reads
+    them, and loading rerun is a second or two of CPU in each process."""
     plain = tmp_path / "plain"
     assert run_command(str(SCEN), "mavlink", "lockstep", out=str(plain), plots=False,
-                       progress=False) == 0
+                       progress=False, rerun=False) == 0
     scen = tmp_path / "smoke_10s.toml"  # the same scenario, waiting for a GCS to arm it
     scen.write_text(SCEN.read_text() + "\n[gcs]\narm_at_start = false\narm_wait_s = 15.0\n")
     items, _ = items_from_schedule(load_scenario(SCEN).schedule, home_item(40.9, 29.1, 0.0))
@@ -90,7 +92,8 @@ def test_lockstep_run_started_by_an_uploaded_mission_equals_the_toml_run(tmp_pat
     gcs.start()
     try:
         rc = run_command(str(scen), "mavlink", "lockstep", out=str(tmp_path / "gcs"),
-                         plots=False, progress=False, gcs=[f"udpout:127.0.0.1:{port}"])
+                         plots=False, progress=False, gcs=[f"udpout:127.0.0.1:{port}"],
+                         rerun=False)
     finally:
         gcs.stop.set()
         gcs.join(5)
