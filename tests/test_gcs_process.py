@@ -20,7 +20,7 @@ from hil.transports.mavlink_udp import free_udp_ports
 from protocol.generated import mavlink_tork as M
 
 SCEN = Path(__file__).resolve().parents[1] / "hil" / "scenarios"
-#: no .rrd timelines for the runs of run_processes: nothing here reads them, and loading rerun
+#: no .rrd timelines for the runs across processes: nothing here reads them, and loading rerun
 #: is about half of a short run's CPU (the npz and json records are all written)
 NO_RERUN = ["--no-rerun"]
 
@@ -155,7 +155,8 @@ def test_hil_run_cli_passes_gcs_to_the_autopilot_process(tmp_path):
     url = f"udpout:127.0.0.1:{port}"
     try:  # the command line's entry in this process (a process of its own adds its start)
         rc = main(["run", str(SCEN / "smoke_10s.toml"), "--transport", "mavlink",
-                   "--out", str(tmp_path), "--no-plots", "--no-progress", "--gcs", url])
+                   "--out", str(tmp_path), "--no-plots", "--no-progress", "--no-rerun",
+                   "--gcs", url])
     finally:
         gcs.stop.set()
         gcs.join(5)

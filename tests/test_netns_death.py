@@ -45,11 +45,11 @@ def test_a_dead_netns_ends_the_run_with_its_cause_and_leaves_nothing(tmp_path):
     text = (ROOT / "hil" / "scenarios" / "smoke_10s.toml").read_text()
     scenario = tmp_path / "long.toml"
     scenario.write_text(text.replace("duration_s = 10.0", "duration_s = 600.0"))
-    out = tmp_path / "run"
+    out = tmp_path / "run"  # --no-rerun: nothing here reads the .rrd timelines
     p = subprocess.Popen([sys.executable, "-m", "hil.cli", "run", str(scenario), "--transport",
                           "udp-multicast", "--mode", "lockstep", "--out", str(out),
-                          "--no-plots", "--no-progress"], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                          "--no-plots", "--no-progress", "--no-rerun"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 90
         while not (out / "autopilot.ready").exists() or not (out / "netns.pids").exists():
