@@ -174,10 +174,13 @@ def _listeners(ports: set[int]) -> set[tuple[str, int]]:
     return got
 
 
-@pytest.fixture
-def web(tmp_path):
+@pytest.fixture(scope="module")
+def web(tmp_path_factory):
+    """One web viewer on a recording, shared by the tests that load its page (each start of
+    the viewer costs its own CPU; tests/conftest.py keeps a file's tests on one worker)."""
     from hil.view import start_web
 
+    tmp_path = tmp_path_factory.mktemp("web")
     _timeline_run(tmp_path)
     home = tmp_path / "home"
     env = {**os.environ, "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
