@@ -30,7 +30,8 @@ def _run(out: Path, transport: str, epoch: int) -> None:
     env = {**os.environ, "TORK_RUN_EPOCH": str(epoch)}
     r = subprocess.run([sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--transport",
                         transport, "--mode", "lockstep", "--out", str(out), "--no-plots",
-                        "--no-progress"], cwd=ROOT, env=env, capture_output=True, text=True,
+                        "--no-progress", "--no-rerun"],  # the captures are read, no .rrd
+                       cwd=ROOT, env=env, capture_output=True, text=True,
                        timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
 
