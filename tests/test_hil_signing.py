@@ -116,7 +116,7 @@ def test_lockstep_over_a_signed_mavlink_link_is_the_inproc_run_bit_for_bit(tmp_p
     scen.write_text((ROOT / "hil" / "scenarios" / "smoke_10s.toml").read_text()
                     .replace("duration_s = 10.0", "duration_s = 3.0"))
     rc = run_command(str(scen), "mavlink", "lockstep", str(out), plots=False, progress=False,
-                     hil_signing_key=str(key))
+                     hil_signing_key=str(key), rerun=False)  # no .rrd read here
     s = json.loads((out / "summary.json").read_text())
     assert rc in (0, 1) and s["acceptance"]["passed"] == ref["acceptance"]["passed"]  # 3 s
     assert s["trajectory_sha256"] == ref["trajectory_sha256"]
