@@ -97,7 +97,9 @@ def test_the_process_shells_write_what_the_schema_reads(tmp_path):
     sc = load_scenario(ROOT / "hil" / "scenarios" / "smoke_10s.toml")
     sc = replace(sc, duration_s=1.0, schedule=replace(sc.schedule, segments=(
         replace(sc.schedule.segments[0], t1_s=1.0),)))
-    _, _, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path, progress=False)
+    _, _, crashed = run_processes(sc, "mavlink", "lockstep", tmp_path, progress=False,
+                                  extra_plant=["--no-rerun"],  # the npz records, not the .rrd
+                                  extra_autopilot=["--no-rerun"])
     assert not crashed
     plant, pilot = records.read_plant(tmp_path), records.read_autopilot(tmp_path)
     n = int(round(sc.duration_s * sc.autopilot.rate_hz))
