@@ -66,12 +66,13 @@ def _scenario(tmp_path: Path, seconds: float):
     return load_scenario(p)
 
 
-def _hil_run(tmp_path: Path, transport: str, out: Path) -> dict:
-    """``hil run mission.toml --transport T --out OUT --no-plots`` (lockstep); its summary."""
+def _hil_run(tmp_path: Path, transport: str, out: Path, rerun: bool = True) -> dict:
+    """``hil run mission.toml --transport T --out OUT --no-plots`` (lockstep; ``rerun=False``:
+    ``--no-rerun``, for a test that weighs no ``.rrd``); its summary."""
     import hil.run
 
     rc = hil.run.run_command(str(tmp_path / "mission.toml"), transport, out=str(out),
-                             plots=False, progress=False)
+                             plots=False, progress=False, rerun=rerun)
     s = json.loads((out / "summary.json").read_text())
     assert rc == 0 and s["acceptance"]["passed"], s.get("error")
     return s
@@ -142,7 +143,7 @@ def test_a_compact_can_server_run_keeps_its_capture_readable(tmp_path, monkeypat
     sc = _scenario(tmp_path, 10.0)
     monkeypatch.setenv(COMPACT_ENV, "1")
     out = tmp_path / "run"
-    s = _hil_run(tmp_path, "can-server", out)
+    s = _hil_run(tmp_path, "can-server", out, rerun=False)  # its capture is the claim
     assert s["trajectory_sha256"] == _reference_sha(sc, "can")
     assert not (out / "bus.log").exists()
     frames = sum(1 for _ in can.LogReader(str(out / "bus.log.gz")))
