@@ -1,5 +1,6 @@
-"""`hil compare`: valid JSON for runs that never settle, verdicts worded from the numbers, and
-the generated sections of docs/reproduction.md spliced by one helper."""
+"""`hil compare`: Figs 5.7 and 6.6 reproduce the documented conclusions (flown once, shared),
+valid JSON for runs that never settle, verdicts worded from the numbers, and the generated
+sections of docs/reproduction.md spliced by one helper."""
 
 from __future__ import annotations
 
@@ -37,7 +38,33 @@ def test_compare_json_is_valid_json(tmp_path):
                                   "final_error": None, "overshoot": 0.5}
 
 
-def test_main_compare_writes_valid_json(tmp_path):
+@pytest.fixture(scope="module")
+def figs():
+    """Figs 5.7 and 6.6 flown once for this module (``hil compare``'s runs)."""
+    return compare.fig_5_7(), compare.fig_6_6()
+
+
+def test_hil_compare_reproduces_the_documented_conclusions(figs):
+    from hil.reports.reproduce import DOC_PATH
+
+    r57, r66 = figs
+    text = compare.render(r57, r66)
+    assert text in DOC_PATH.read_text(), "docs/reproduction.md is stale: run `hil compare`"
+    m = {r["metrics"]["label"]: r["metrics"] for r in r57 + r66}
+    # Fig 5.7 as the thesis designs it: the fixed-model switched control rings at 2.5 m/s
+    assert m["switched, u0 = 2.5"]["overshoot"] > 1.0
+    assert m["switched, model at measured u, u0 = 2.5"]["overshoot"] < 0.1
+    # Fig 6.6: eta below the (6.15) bound loses to the cascade; eta by the bound wins
+    assert m["SIMS, u0 = 2.5 + disturbance"]["iae"] > m["cascaded, u0 = 2.5 + disturbance"]["iae"]
+    assert m["SIMS, eta by (6.15), u0 = 2.5 + disturbance"]["iae"] < \
+        0.5 * m["cascaded, u0 = 2.5 + disturbance"]["iae"]
+
+
+def test_main_compare_writes_valid_json(tmp_path, figs, monkeypatch):
+    """``main_compare`` on Fig 6.6 alone (its runs: the module's, ``compare.fig_6_6()`` with
+    the same defaults; Fig 5.7 must not be flown)."""
+    monkeypatch.setattr(compare, "fig_6_6", lambda: figs[1])
+    monkeypatch.setattr(compare, "fig_5_7", lambda: pytest.fail("fig 5.7 flown for fig6.6"))
     assert compare.main_compare(str(tmp_path), "fig6.6", doc=False) == 0
     data = _strict_json((tmp_path / "compare.json").read_text())
     assert data["fig_5_7"] == [] and len(data["fig_6_6"]) == 5

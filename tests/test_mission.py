@@ -1,5 +1,6 @@
 """The whole mission: Table 7.2 with the Table 7.1 controllers, the alternatives, the figure
-scenarios, and the thesis's comparisons, in process."""
+scenarios and the thesis's design-model findings, in process (the comparisons of Figs 5.7
+and 6.6: tests/test_compare.py)."""
 
 from __future__ import annotations
 
@@ -66,9 +67,17 @@ def test_run_folder_has_plots_and_trajectory(table_run):
     assert (out / "summary.md").read_text().count("|") > 50
 
 
-def test_the_run_is_deterministic(table_run):
+@pytest.fixture(scope="module")
+def second_run():
+    """Table 7.2 flown a second time in this process (the determinism test's, and the f_q test's
+    run with the w terms: the default)."""
     sc = load_scenario(TABLE_7_2)
-    assert build_summary(run_inproc(sc), sc, "inproc")["trajectory_sha256"] == \
+    return sc, run_inproc(sc)
+
+
+def test_the_run_is_deterministic(table_run, second_run):
+    sc, tr = second_run
+    assert build_summary(tr, sc, "inproc")["trajectory_sha256"] == \
         table_run[2]["trajectory_sha256"]
 
 
@@ -111,15 +120,17 @@ def _with_fq_w_terms(on: bool):
     return replace(sc, autopilot=replace(sc.autopilot, depth_switched=spec))
 
 
-def test_the_thesis_f_q_passes_table_7_2_but_pitches_past_the_stall_limit():
+def test_the_thesis_f_q_passes_table_7_2_but_pitches_past_the_stall_limit(second_run):
     """DEPTH_FQ_W off (Sec 5.3's f_q, no w terms): the acceptance passes, but the pitch
     reaches the 36.6 deg docs/reproduction.md states (against theta_bar = 20 deg); with the w
-    terms (the default) it stays at theta_bar."""
+    terms (the default) it stays at theta_bar. The run with them is the module's second
+    Table 7.2 run: the scenario is checked to be the same."""
     text = (Path(__file__).resolve().parents[1] / "docs" / "reproduction.md").read_text()
     peaks = {}
+    assert _with_fq_w_terms(True) == second_run[0]  # the default: w terms on
     for on in (True, False):
         sc = _with_fq_w_terms(on)
-        tr = run_inproc(sc)
+        tr = second_run[1] if on else run_inproc(sc)
         s = build_summary(tr, sc, "inproc")
         assert s["acceptance"]["passed"], (on, [c for c in s["acceptance"]["checks"]
                                                 if not c["passed"]])
@@ -147,27 +158,19 @@ def test_cascade_with_the_thesis_tp_limit_cycles_against_the_servo_rate():
 
 
 def test_hil_run_exits_non_zero_when_acceptance_fails(tmp_path):
-    text = TABLE_7_2.read_text().replace("depth_error_end_m = 0.05", "depth_error_end_m = 1e-9")
-    path = tmp_path / "strict.toml"
-    path.write_text(text)
-    assert run_command(str(path), out=str(tmp_path / "o"), plots=False, progress=False) == 1
-
-
-def test_hil_compare_reproduces_the_documented_conclusions(tmp_path):
-    from hil.reports import compare
-    from hil.reports.reproduce import DOC_PATH
-
-    r57, r66 = compare.fig_5_7(), compare.fig_6_6()
-    text = compare.render(r57, r66)
-    assert text in DOC_PATH.read_text(), "docs/reproduction.md is stale: run `hil compare`"
-    m = {r["metrics"]["label"]: r["metrics"] for r in r57 + r66}
-    # Fig 5.7 as the thesis designs it: the fixed-model switched control rings at 2.5 m/s
-    assert m["switched, u0 = 2.5"]["overshoot"] > 1.0
-    assert m["switched, model at measured u, u0 = 2.5"]["overshoot"] < 0.1
-    # Fig 6.6: eta below the (6.15) bound loses to the cascade; eta by the bound wins
-    assert m["SIMS, u0 = 2.5 + disturbance"]["iae"] > m["cascaded, u0 = 2.5 + disturbance"]["iae"]
-    assert m["SIMS, eta by (6.15), u0 = 2.5 + disturbance"]["iae"] < \
-        0.5 * m["cascaded, u0 = 2.5 + disturbance"]["iae"]
+    """The exit code follows the acceptance, whatever the mission: the 10 s smoke scenario
+    passes as written (0) and fails with a depth bound no run meets (1)."""
+    text = (SCEN / "smoke_10s.toml").read_text()
+    strict = text.replace("depth_error_end_m = 0.1", "depth_error_end_m = 1e-9")
+    assert strict != text
+    for name, body, rc in (("as_is", text, 0), ("strict", strict, 1)):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(body)
+        assert run_command(str(path), out=str(tmp_path / name), plots=False,
+                           progress=False) == rc, name
+    s = json.loads((tmp_path / "strict" / "summary.json").read_text())
+    assert not s["acceptance"]["passed"]
+    assert [c for c in s["acceptance"]["checks"] if not c["passed"]]
 
 
 @pytest.mark.parametrize("path", sorted(SCEN.glob("*.toml")), ids=lambda p: p.stem)
