@@ -24,7 +24,9 @@ from hil.bench_baseline import ROOT, TRANSPORTS, worktree
 
 SHORT_S, LONG_S = 4.0, 14.0
 PROCESSES = {"hil.processes.plant": "plant", "hil.processes.autopilot": "autopilot",
-             "hil.transports.canhub": "hub"}
+             "hil.transports.canhub": "hub",
+             # the module names of revisions before the process shells moved (1337e44)
+             "plant_server.server": "plant", "autopilot.process": "autopilot"}
 
 _HARNESS = """
 import json, sys, tempfile

@@ -52,6 +52,7 @@ from hil.processes.common import (
     add_link_args,
     add_loop_args,
     check_loop_args,
+    exit_now,
     open_link,
     start_process,
 )
@@ -400,4 +401,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_now(main())  # no interpreter teardown (0.5-1 s): see exit_now

@@ -28,7 +28,7 @@ from protocol import kinds
 PROBE_US = 300.0
 
 __all__ = ["PROBE_US", "add_link_args", "add_loop_args", "answer_probe", "check_loop_args",
-           "hil_signing", "open_link", "say", "start_process", "wait_for"]
+           "exit_now", "hil_signing", "open_link", "say", "start_process", "wait_for"]
 
 
 def udp_port(text: str) -> int:
@@ -170,6 +170,30 @@ def start_process(args: argparse.Namespace, log: logging.Logger) -> None:
         set_ordinary()  # started in SCHED_FIFO by the orchestrator: not for this run
     quick_gil_handoff()  # rerun loads in a thread beside the loop's first ticks
     install_stop_handlers()
+
+
+def exit_now(rc: int) -> None:
+    """End the process with exit code ``rc`` without the interpreter's teardown: with rerun
+    and numpy loaded, freeing every module and object at exit takes 0.5-1 s per process here,
+    on every run, after every output is written (``hil run`` waits for it). What a normal exit
+    does that matters is done first: the other non-daemon threads joined, the atexit handlers
+    run (weakref finalizers, e.g. a PIL target's teardown; rerun's), logging and the standard
+    streams flushed; then ``os._exit``."""
+    import atexit
+    import threading
+
+    me = threading.current_thread()
+    for t in threading.enumerate():
+        if t is not me and not t.daemon:
+            t.join()
+    atexit._run_exitfuncs()
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed, or the reader gone
+            pass
+    os._exit(rc)
 
 
 def wait_for(path: Path, timeout_s: float) -> None:

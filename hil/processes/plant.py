@@ -29,7 +29,6 @@ import argparse
 import contextlib
 import logging
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -40,6 +39,7 @@ from hil.processes.common import (
     add_link_args,
     add_loop_args,
     check_loop_args,
+    exit_now,
     open_link,
     say,
     start_process,
@@ -351,4 +351,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_now(main())  # no interpreter teardown (0.5-1 s): see exit_now
