@@ -13,6 +13,13 @@ FW     := build/firmware
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 SKIPS  := build/skips.txt
 
+# Python writes the bytecode of what it imports (the venv's packages and ours) on first use and
+# reads it afterwards. With PYTHONDONTWRITEBYTECODE set (as in some CI and container
+# environments) every process would compile numpy, scipy, matplotlib, ... from source at each
+# start: pytest's collection took 20.8 s of CPU instead of 8.8 s, an import of matplotlib.pyplot
+# 3.4 s instead of 1.3 s. The install byte-compiles nothing (--no-compile, below).
+unexport PYTHONDONTWRITEBYTECODE
+
 # command:debian-package[,package...]: what `make tools` installs when the command is missing
 TOOLS := \
   cmake:cmake \
