@@ -153,13 +153,14 @@ def test_the_targets_64_by_32_division_is_exact():
     cap = 1 << 31
     pairs = [(0, 1), (1, 1), ((1 << 64) - 1, 1), ((1 << 64) - 1, (1 << 32) - 1), (cap, 1),
              (cap - 1, 1), ((1 << 63) + 12345, cap), (1 << 32, (1 << 32) - 1)]
-    for _ in range(200_000):
-        bits_d = int(rng.integers(1, 33))
-        d = int(rng.integers(1, 1 << bits_d, dtype=np.uint64)) or 1
-        bits_q = int(rng.integers(0, 34))
-        n = min((1 << 64) - 1, d * int(rng.integers(0, 1 << bits_q, dtype=np.uint64))
-                + int(rng.integers(0, d, dtype=np.uint64)))
-        pairs.append((n, d))
+    # per pair: a divisor of 1-32 bits, a quotient of 0-33 bits and a remainder below the
+    # divisor (drawn as arrays: the same distribution as one pair at a time, a fifth the CPU)
+    n_pairs, one = 200_000, np.uint64(1)
+    d = rng.integers(1, one << rng.integers(1, 33, n_pairs, dtype=np.uint64), dtype=np.uint64)
+    q = rng.integers(0, one << rng.integers(0, 34, n_pairs, dtype=np.uint64), dtype=np.uint64)
+    r = rng.integers(0, d, dtype=np.uint64)
+    pairs += [(min((1 << 64) - 1, di * qi + ri), di)  # Python ints: no wrap-around
+              for di, qi, ri in zip(d.tolist(), q.tolist(), r.tolist(), strict=True)]
     bad = [(n, d) for n, d in pairs if lib.ap_fix_udiv_cap(n, d) != min(n // d, cap)]
     assert bad == []
 
@@ -375,7 +376,7 @@ def test_killed_target_across_processes_is_a_failed_link_and_exit_3(images, tmp_
     env = {**os.environ, "TMPDIR": str(tmp_path)}
     cmd = [sys.executable, "-m", "hil.cli", "run", "hil/scenarios/smoke_10s.toml",
            "--controllers", "pil-fixed", "--transport", "can-server", "--mode", "realtime",
-           "--out", str(out)]
+           "--out", str(out), "--no-plots", "--no-rerun"]  # the records are the claim
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
@@ -414,7 +415,7 @@ def test_killed_target_in_hil_run_in_process_is_one_line_and_exit_3(images, tmp_
     out = tmp_path / "run"
     env = {**os.environ, "TMPDIR": str(tmp_path)}
     cmd = [sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--controllers", "pil-fixed",
-           "--out", str(out)]
+           "--out", str(out), "--no-plots"]  # the summary and the console are the claim
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
@@ -448,7 +449,7 @@ def test_no_qemu_left_after_ctrl_c_or_a_killed_hil_run(images, tmp_path, sig):
 
     env = {**os.environ, "TMPDIR": str(tmp_path)}
     cmd = [sys.executable, "-m", "hil.cli", "run", str(SCENARIO), "--controllers", "pil-fixed",
-           "--out", str(tmp_path / "run")]
+           "--out", str(tmp_path / "run"), "--no-plots"]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
     try:
