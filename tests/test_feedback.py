@@ -47,11 +47,22 @@ def _sha(cmds: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(cmds, dtype="<f8").tobytes()).hexdigest()
 
 
+_FLOWN: dict = {}
+
+
+def _fly(name: str, feedback: bool):
+    """gen_vectors.fly of set ``name``, once per module: the zero case and the Table 7.2
+    comparison below fly the same mission without feedback."""
+    if (name, feedback) not in _FLOWN:
+        _FLOWN[(name, feedback)] = gen_vectors.fly(gen_vectors.scenario_for(name), feedback)
+    return _FLOWN[(name, feedback)]
+
+
 @pytest.mark.parametrize("name", sorted(PRE_FEEDBACK_COMMANDS))
 def test_without_feedback_the_commands_are_those_from_before(name):
     """Zero case: Table 7.2 (and the alternatives) flown over the CAN link with
     ``measured=None`` give the pre-feedback golden commands bit for bit."""
-    _, cmds, _ = gen_vectors.fly(gen_vectors.scenario_for(name), feedback=False)
+    _, cmds, _ = _fly(name, False)
     assert _sha(cmds) == PRE_FEEDBACK_COMMANDS[name]
 
 
@@ -181,24 +192,37 @@ def test_measured_must_have_four_values():
 
 # --- C against Python ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("variant", ["c-double", "c-float", "c-fixed"])
-def test_c_step_values_with_feedback(variant):
-    """CAutopilot.step_values(t, s, measured) on the golden inputs: c-double gives Python's
-    outputs and limits bit for bit, every build the same limits; None is no feedback."""
+@pytest.fixture(scope="module")
+def python_ticks():
+    """The first 4000 golden inputs (t, state, measured) and, per tick, the Python Autopilot's
+    outputs and limits with that feedback and its outputs without: the same for every C build
+    below, so computed once."""
     head, data = gen_vectors.load("table_7_2")
     cols = head["cols"]
     c_x, c_fb = cols.index("x"), cols.index("fb_x_prop")
     sc = gen_vectors.scenario_for("table_7_2")
-    py, c = Autopilot(sc.autopilot, sc.schedule), CAutopilot(sc.autopilot, sc.schedule, variant)
-    c_none = CAutopilot(sc.autopilot, sc.schedule, variant)
-    py_none = Autopilot(sc.autopilot, sc.schedule)
-    n_limited = 0
+    py, py_none = Autopilot(sc.autopilot, sc.schedule), Autopilot(sc.autopilot, sc.schedule)
+    ticks = []
     for row in data[:4000]:
         t, s, m = float(row[0]), row[c_x:c_x + 12].tolist(), row[c_fb:c_fb + 4].tolist()
-        a, b = py.step_values(t, s, m), c.step_values(t, s, m)
-        assert c.telemetry.limited == py.telemetry.limited
-        n_limited += sum(py.telemetry.limited.values())
-        a0, b0 = py_none.step_values(t, s), c_none.step_values(t, s, None)
+        a = py.step_values(t, s, m)
+        ticks.append((t, s, m, a, dict(py.telemetry.limited), py_none.step_values(t, s)))
+    return sc, ticks
+
+
+@pytest.mark.parametrize("variant", ["c-double", "c-float", "c-fixed"])
+def test_c_step_values_with_feedback(variant, python_ticks):
+    """CAutopilot.step_values(t, s, measured) on the golden inputs: c-double gives Python's
+    outputs and limits bit for bit, every build the same limits; None is no feedback."""
+    sc, ticks = python_ticks
+    c = CAutopilot(sc.autopilot, sc.schedule, variant)
+    c_none = CAutopilot(sc.autopilot, sc.schedule, variant)
+    n_limited = 0
+    for t, s, m, a, limited, a0 in ticks:
+        b = c.step_values(t, s, m)
+        assert c.telemetry.limited == limited
+        n_limited += sum(limited.values())
+        b0 = c_none.step_values(t, s, None)
         assert not any(c_none.telemetry.limited.values())
         if variant == "c-double":
             assert a == b and a0 == b0
@@ -217,7 +241,7 @@ def test_table_7_2_with_feedback_passes_and_moves_little():
     from hil.trajectory import Trajectory
 
     sc = gen_vectors.scenario_for("table_7_2")
-    runs = {fb: gen_vectors.fly(sc, feedback=fb) for fb in (False, True)}
+    runs = {fb: _fly("table_7_2", fb) for fb in (False, True)}
     d = np.abs(runs[True][2] - runs[False][2]).max(axis=0)
     assert 0.0 < d[0] < 0.05 and d[2] < 0.01 and d[6] < 0.02 and d[4] < math.radians(0.1)
     _, cmds, states = runs[True]
