@@ -13,11 +13,16 @@ import math
 import numpy as np
 import pytest
 
-control = pytest.importorskip("control", reason="pip install -e '.[dev]' (python-control)")
+from autopilot import design
+from autopilot.vehicle_model import load_design_model
+from hil.reports.compare import step_metrics
 
-from autopilot import design  # noqa: E402
-from autopilot.vehicle_model import load_design_model  # noqa: E402
-from hil.reports.compare import step_metrics  # noqa: E402
+
+@pytest.fixture(scope="module")
+def control():
+    """python-control, imported by the tests that use it (its import costs ~4 s of CPU, which
+    pytest's collection would otherwise pay in every xdist worker and in the serial pass)."""
+    return pytest.importorskip("control", reason="pip install -e '.[dev]' (python-control)")
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +31,7 @@ def model():
 
 
 @pytest.mark.parametrize("poles", [(-1.0, -1.5), (-0.4, -2.0), (-0.8, -0.9)])
-def test_sims_placement_equals_acker_and_place(model, poles):
+def test_sims_placement_equals_acker_and_place(model, poles, control):
     A, B = model.lateral_AB()
     A, B = np.array(A), np.array(B).reshape(3, 1)
     wanted = [0.0, *poles]
@@ -37,7 +42,7 @@ def test_sims_placement_equals_acker_and_place(model, poles):
     np.testing.assert_allclose(K, K_place, rtol=1e-6, atol=1e-9)
 
 
-def test_ackermann_complex_pair_equals_acker(model):
+def test_ackermann_complex_pair_equals_acker(model, control):
     A, B = model.lateral_AB()
     A, B = np.array(A), np.array(B).reshape(3, 1)
     p = design.second_order_poles(0.7, 0.9)
@@ -48,7 +53,7 @@ def test_ackermann_complex_pair_equals_acker(model):
                                sorted(q.real for q in poles), atol=1e-9)
 
 
-def test_pitch_pd_placement_equals_acker(model):
+def test_pitch_pd_placement_equals_acker(model, control):
     pl = model.pitch_linear
     g = design.pitch_pd_from_specs(pl.A32, pl.A33, pl.B3, 5.0, 3.0)
     A = np.array([[0.0, 1.0], [pl.A32, pl.A33]])  # x = [theta, q]
@@ -61,7 +66,7 @@ def test_pitch_pd_placement_equals_acker(model):
 
 
 @pytest.mark.parametrize("os_percent,tp_s", [(5.0, 3.0), (20.0, 1.5), (1.0, 8.0)])
-def test_overshoot_and_peak_time_formulas_against_step_info(os_percent, tp_s):
+def test_overshoot_and_peak_time_formulas_against_step_info(os_percent, tp_s, control):
     zeta = design.zeta_from_overshoot(os_percent)
     wn = design.omega_n_from_peak_time(tp_s, zeta)
     sys2 = control.tf([wn * wn], [1.0, 2.0 * zeta * wn, wn * wn])
@@ -73,7 +78,7 @@ def test_overshoot_and_peak_time_formulas_against_step_info(os_percent, tp_s):
 
 @pytest.mark.parametrize("zeta,wn,y0,ref", [(0.6901, 1.2, 0.0, 10.0), (0.3, 0.8, 5.0, -5.0),
                                             (1.2, 0.9, 0.0, 1.0)])
-def test_compare_step_metrics_against_step_info(zeta, wn, y0, ref):
+def test_compare_step_metrics_against_step_info(zeta, wn, y0, ref, control):
     sys2 = control.tf([wn * wn], [1.0, 2.0 * zeta * wn, wn * wn])
     t = np.linspace(0.0, 60.0, 12001)
     _, y = control.step_response(sys2, T=t)
