@@ -33,6 +33,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "hil" / "scenarios"
 TRANSPORTS = ["can-server", "socketcan", "udp-multicast", "mavlink"]
 LINK = {"can-server": "can", "socketcan": "can", "udp-multicast": "can", "mavlink": "mavlink"}
+#: ``hil run --no-rerun`` for both processes, in the runs whose test reads no ``.rrd``: rerun
+#: is not loaded (about 2 s of CPU per process) and the run is otherwise the same
+#: (tests/test_no_rerun.py); the Table 7.2 runs and the depth-lost run keep their recordings
+NO_RERUN = ["--no-rerun"]
+QUIET = {"extra_plant": NO_RERUN, "extra_autopilot": NO_RERUN}
 
 
 def need(transport: str) -> None:
@@ -93,7 +98,7 @@ def test_python_can_remote_serves_the_bus_too(smoke, tmp_path):
     sc = _short(smoke, 3.0)
     ref = build_summary(run_inproc(sc, make_quantizing_link("can", sc)), sc, "inproc")
     _, s, crashed = run_processes(sc, "can-server", "lockstep", tmp_path, progress=False,
-                                  can_server="python-can-remote")
+                                  can_server="python-can-remote", **QUIET)
     assert not crashed and "python-can-remote" in s["transport_info"]["can_server"]
     assert s["trajectory_sha256"] == ref["trajectory_sha256"]
 
@@ -113,7 +118,8 @@ def test_realtime_run_paces_itself_and_passes(transport, smoke, tmp_path):
     sc = replace(sc, acceptance_base=replace(sc.acceptance_base, depth_error_end_m=0.5,
                                              heading_error_end_deg=5.0, roll_end_deg=2.0))
     t0 = time.monotonic()
-    tr, s, crashed = run_processes(sc, transport, "realtime", tmp_path, progress=False)
+    tr, s, crashed = run_processes(sc, transport, "realtime", tmp_path, progress=False,
+                                   **QUIET)
     wall = time.monotonic() - t0
     assert not crashed
     pj = json.loads((tmp_path / "plant.json").read_text())
@@ -136,7 +142,7 @@ def test_realtime_sensor_loss_enters_failsafe(smoke, tmp_path):
                                              heading_error_end_deg=90.0, roll_end_deg=90.0,
                                              surge_error_end_m_s=2.0))
     _, s, crashed = run_processes(sc, "can-server", "realtime", tmp_path, progress=False,
-                                  faults=["off:nav_depth:from_s=2"])
+                                  faults=["off:nav_depth:from_s=2"], **QUIET)
     assert not crashed
     aj = json.loads((tmp_path / "autopilot.json").read_text())
     ev = [e for e in aj["events"] if e["event"] == "failsafe"]
@@ -182,7 +188,7 @@ def test_sensor_loss_enters_failsafe_and_says_so_on_the_bus(depth_lost):
 def test_invalid_frames_are_counted_and_fail_safe(smoke, tmp_path):
     sc = _short(smoke, 5.0)
     tr, s, crashed = run_processes(sc, "can-server", "lockstep", tmp_path, progress=False,
-                                   faults=["corrupt:nav_attitude:from_s=2"])
+                                   faults=["corrupt:nav_attitude:from_s=2"], **QUIET)
     assert not crashed
     aj = json.loads((tmp_path / "autopilot.json").read_text())
     assert aj["node"]["rx"].get("bad_crc", 0) > 250
@@ -203,7 +209,8 @@ def test_lost_commands_are_asked_again_and_change_nothing(transport, smoke, tmp_
                           "inproc")
     fault = "drop:ap_thrustercmd:p=0.05" if transport != "mavlink" else "drop:ap_fincmd:p=0.05"
     _, s, crashed = run_processes(sc, transport, "lockstep", tmp_path / "lossy", progress=False,
-                                  faults=[fault], extra_plant=fast)
+                                  faults=[fault], extra_plant=[*fast, *NO_RERUN],
+                                  extra_autopilot=NO_RERUN)
     assert not crashed
     pj = json.loads((tmp_path / "lossy" / "plant.json").read_text())
     aj = json.loads((tmp_path / "lossy" / "autopilot.json").read_text())
@@ -243,7 +250,7 @@ def test_a_crashed_child_stops_the_run_and_leaves_nothing_behind(smoke, tmp_path
     killer = threading.Thread(target=crash, daemon=True)
     killer.start()  # run_processes stays in the main thread (it installs signal handlers)
     tr, s, crashed = run_processes(_short(smoke, 5.0), "can-server", "realtime", out,
-                                   progress=False)  # real time: 5 s of wall time to hit
+                                   progress=False, **QUIET)  # real time: 5 s of wall to hit
     killer.join(5)
     assert len(killed) == 1
     assert crashed and s["exit_codes"]["autopilot"] == -signal.SIGKILL
@@ -270,7 +277,7 @@ def test_sigterm_to_hil_run_stops_every_child(tmp_path):
     out = tmp_path / "term"
     p = subprocess.Popen([sys.executable, "-m", "hil.cli", "run",
                           str(SCEN / "table_7_2.toml"), "--transport", "can-server",
-                          "--out", str(out), "--no-plots", "--no-progress"],
+                          "--out", str(out), "--no-plots", "--no-progress", "--no-rerun"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
     deadline = time.monotonic() + 120  # three Python processes' start on a busy machine
     while (len(_children_of(str(out))) < 3 and time.monotonic() < deadline
@@ -315,7 +322,8 @@ def test_recordings_read_back_with_rerun(depth_lost, tmp_path):
     assert RrdReader(run / "plant.rrd").blueprints()  # the thesis layout
 
     _, s, crashed = run_processes(_short(load_scenario(SCEN / "smoke_10s.toml"), 5.0),
-                                  "mavlink", "lockstep", tmp_path / "mav", progress=False)
+                                  "mavlink", "lockstep", tmp_path / "mav", progress=False,
+                                  **QUIET)  # its capture is read, not its .rrd
     assert not crashed
     tlog = tmp_path / "mav" / "link.tlog"
     mavlogdump = Path(sys.executable).with_name("mavlogdump.py")
@@ -367,7 +375,8 @@ def test_a_ground_station_sees_the_submarine(smoke, tmp_path):
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
     try:
         _, s, crashed = run_processes(_short(smoke, 3.0), "mavlink", "lockstep", tmp_path,
-                                      progress=False, extra_autopilot=["--gcs-port", str(port)])
+                                      progress=False, extra_plant=NO_RERUN,
+                                      extra_autopilot=["--gcs-port", str(port), *NO_RERUN])
         assert not crashed
         seen = {}
         while (m := gcs.recv_match(blocking=True, timeout=0.5)) is not None:
@@ -387,7 +396,7 @@ def test_table_7_2_across_processes_with_each_c_build(variant, table, reference_
     """The firmware's controllers fly the mission across processes and pass the same
     acceptance; the double build gives Python's trajectory bit for bit."""
     _, s, crashed = run_processes(table, "can-server", "lockstep", tmp_path, variant,
-                                  progress=False)
+                                  progress=False, **QUIET)
     assert not crashed and s["implementation"] == variant
     assert s["acceptance"]["passed"], [c for c in s["acceptance"]["checks"] if not c["passed"]]
     if variant == "c-double":
@@ -404,7 +413,7 @@ def test_actuator_nodes_go_neutral_when_commands_stop(smoke, tmp_path):
                                              surge_error_end_m_s=2.0))
     tr, s, crashed = run_processes(sc, "can-server", "realtime", tmp_path, progress=False,
                                    faults=["off:ap_fincmd:from_s=2",
-                                           "off:ap_thrustercmd:from_s=2"])
+                                           "off:ap_thrustercmd:from_s=2"], **QUIET)
     assert not crashed
     pj = json.loads((tmp_path / "plant.json").read_text())
     assert pj["actuator_state"] == {"fin": 1, "thr": 1}  # TIMEOUT_NEUTRAL
@@ -437,7 +446,9 @@ def test_mavlink_faults_hit_only_the_message_they_name(smoke, tmp_path):
         # retransmit then means a missing answer, not a busy machine that held a process up
         _, s, crashed = run_processes(sc, "mavlink", "lockstep", out, progress=False,
                                       faults=[fault], extra_plant=["--lockstep-timeout-s", "5",
-                                                                   "--lockstep-retry-s", "5"])
+                                                                   "--lockstep-retry-s", "5",
+                                                                   *NO_RERUN],
+                                      extra_autopilot=NO_RERUN)
         assert not crashed
         pj = json.loads((out / "plant.json").read_text())
         aj = json.loads((out / "autopilot.json").read_text())
@@ -455,7 +466,8 @@ def test_realtime_at_150_hz_ends_on_the_plants_last_tick(smoke, tmp_path):
                  acceptance_base=replace(sc.acceptance_base, depth_error_end_m=5.0,
                                          heading_error_end_deg=90.0, roll_end_deg=10.0))
     t0 = time.monotonic()
-    _, s, crashed = run_processes(sc, "can-server", "realtime", tmp_path, progress=False)
+    _, s, crashed = run_processes(sc, "can-server", "realtime", tmp_path, progress=False,
+                                  **QUIET)
     wall = time.monotonic() - t0
     assert not crashed
     aj = json.loads((tmp_path / "autopilot.json").read_text())
