@@ -12,6 +12,7 @@ import struct
 __all__ = ["EXT_FLAG", "ID_MASK", "RECORD", "RTR_FLAG", "CandumpLog"]
 
 RECORD = struct.Struct("<dIB3x8s")
+_HEAD = struct.Struct("<dIB11x")  # a record without its data
 EXT_FLAG = 1 << 31
 RTR_FLAG = 1 << 30
 ID_MASK = 0x1FFFFFFF
@@ -44,6 +45,7 @@ class CandumpLog:
         self.hold_bytes = int(hold_bytes)
         self._held: list[bytes] = []
         self._held_size = 0
+        self._ids: dict[int, str] = {}  # arbitration id -> "can0 123#"
 
     def write(self, records: bytes) -> None:
         if self.hold_bytes:
@@ -62,15 +64,28 @@ class CandumpLog:
         self.fh.flush()
 
     def _format(self, records: bytes) -> None:
+        """The lines of ``records``. Per frame no number is formatted where it can be helped:
+        the data of every record hex-coded in one call (a record's 8 bytes are the 16 digits
+        at 48 i + 32), each tick's time once for its frames, each id once for the log."""
         if self.first is None and records:
             self.first = RECORD.unpack_from(records)[0] or 0.0
         first, ch, epoch = self.first, self.channel, self.epoch_s
         special = EXT_FLAG | RTR_FLAG
+        hexed = records.hex().upper()
+        ids = self._ids
         lines = []
         add = lines.append
-        for ts, aid, dlc, data in RECORD.iter_unpack(records):
+        last_ts, stamp = None, ""
+        o = 32 - 48
+        for ts, aid, dlc in _HEAD.iter_unpack(records):
+            o += 48
             if not aid & special and dlc == 8 and ts >= first:  # the TORK bus's frames
-                add(f"({ts + epoch:f}) {ch} {aid:03X}#{data.hex().upper()} R\n")
+                if ts != last_ts:
+                    last_ts, stamp = ts, f"({ts + epoch:f}) "
+                head = ids.get(aid)
+                if head is None:
+                    head = ids[aid] = f"{ch} {aid:03X}#"
+                add(stamp + head + hexed[o:o + 16] + " R\n")
                 continue
             if ts < first:
                 ts = first
@@ -80,7 +95,7 @@ class CandumpLog:
             if aid & RTR_FLAG:
                 add(head + "R R\n")
             else:
-                add(head + data[:min(dlc, 8)].hex().upper() + " R\n")
+                add(head + hexed[o:o + 2 * min(dlc, 8)] + " R\n")
         self.fh.write("".join(lines))
 
     def close(self) -> None:
