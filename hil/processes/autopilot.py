@@ -169,6 +169,9 @@ class AutopilotProcess:
         #: hil run --view: the timeline streamed while the run goes (hil.live), else None
         self.live = LiveFeed(self.timeline, self._flush_timeline, self.pilot.events)
         self._live_step = self.live.step if self.live.enabled else None
+        # rerun loaded before the loop in lockstep too: its loading thread beside the loop's
+        # first ticks made each wait for the GIL (see hil.processes.plant.PlantServer)
+        self.timeline.wait_loaded()
 
     @property
     def count(self) -> int:

@@ -144,6 +144,10 @@ class PlantServer:
         self.events: list[dict] = []
         self.t_loop0 = self.t_loop1 = time.monotonic()
         self.epoch_loop0: float | None = None
+        # rerun loaded before the loop in lockstep too (real time: run_realtime): its loading
+        # thread beside the loop's first ticks made each wait for the GIL, loop 0.82x -> 0.95x
+        # of 48a06b2's over MAVLink (60 s runs); meanwhile the autopilot starts (--start-after)
+        self.timeline.wait_loaded()
 
     n = property(lambda self: self.core.n, doc="the mission's tick count")
     rate = property(lambda self: self.core.rate, doc="the tick rate, Hz")
