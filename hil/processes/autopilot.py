@@ -74,6 +74,11 @@ log = logging.getLogger("autopilot")
 __all__ = ["AutopilotProcess", "build_parser", "main"]
 
 COMPUTE_TIMED_EVERY = 10  # lockstep: steps between compute-time samples (nan between)
+#: lockstep, before the plant's first frame: how much longer than ``--idle-timeout-s`` the
+#: autopilot waits for the plant's start-up (both start at once, in SCHED_FIFO; on one CPU,
+#: the user-mode Linux guest, the plant starts only once the autopilot waits, and under load
+#: its start-up took 34 s there, after which the autopilot had given the plant up)
+START_GRACE_S = 120.0
 
 
 def load_implementations() -> None:
@@ -107,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--sensor-timeout-s", type=float, default=0.25,
                     help="failsafe when a sensor kind is older than this (plus its period)")
     ap.add_argument("--idle-timeout-s", type=float, default=20.0,
-                    help="give up when nothing arrives for this long")
+                    help="give up when nothing arrives for this long (lockstep, before the "
+                    f"plant's first frame: {START_GRACE_S:g} s longer)")
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC")
     add_gcs_arguments(ap)  # --gcs URL, --gcs-port, --gcs-params (hil/gcs/)
     ap.add_argument("--out", required=True)
@@ -232,6 +238,7 @@ class AutopilotProcess:
         clock = time.monotonic
         last_rx = clock()
         heard = False
+        limit = idle + START_GRACE_S  # until the plant's first frame
         while True:
             cached = self.pilot.cached
             finished = cached is not None and cached.tick >= self.n - 1
@@ -243,7 +250,7 @@ class AutopilotProcess:
                     last_rx, heard = now - wait, False
                 if finished and now - last_rx >= 0.5:
                     return EXIT_OK
-                if now - last_rx > idle:
+                if now - last_rx > limit:
                     self.pilot.events.append({"event": "plant gone", "idle_s": now - last_rx})
                     if not finished:  # mid-run: the last word says why it stops
                         last = self.node.last_tick
@@ -251,7 +258,7 @@ class AutopilotProcess:
                         self._last_word(self.pilot.lockstep_lost(k, t_s, now - last_rx), k, t_s)
                     return EXIT_PLANT_GONE
                 continue
-            heard = True
+            heard, limit = True, idle
             receive = self.node.receive
             for p in pkts:  # each tick handled before the packets after it are looked at
                 ev = receive(p)
