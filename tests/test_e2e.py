@@ -56,14 +56,25 @@ def smoke():
     return load_scenario(SCEN / "smoke_10s.toml")
 
 
+class _InprocSha(dict):
+    """{link kind: the in-process run's trajectory_sha256 with that link's quantization},
+    each run flown when first asked for (the socketcan case, alone in the vcan guest, needs
+    the CAN one only: the MAVLink run was ~8 s of CPU there for nothing)."""
+
+    def __init__(self, table) -> None:
+        super().__init__()
+        self.table = table
+
+    def __missing__(self, kind: str) -> str:
+        tr = run_inproc(self.table, make_quantizing_link(kind, self.table))
+        sha = self[kind] = build_summary(tr, self.table, "inproc")["trajectory_sha256"]
+        return sha
+
+
 @pytest.fixture(scope="module")
 def reference_sha(table):
-    """In-process runs with each link's quantization."""
-    out = {}
-    for kind in ("can", "mavlink"):
-        tr = run_inproc(table, make_quantizing_link(kind, table))
-        out[kind] = build_summary(tr, table, "inproc")["trajectory_sha256"]
-    return out
+    """In-process runs with each link's quantization (flown on first use)."""
+    return _InprocSha(table)
 
 
 #: one xdist worker for the tests of ``reference_sha`` (two in-process Table 7.2 runs), so
