@@ -17,9 +17,11 @@ read them. Columns per tick k:
                             1 mm, 1 mm/s, 0.01 deg, 0.01 deg/s), as over any CAN transport
     fb_x_prop fb_k_prop fb_delta_s fb_delta_r    the actuator feedback it was given
                             (``measured`` of Autopilot.step_values): the plant's actuators as
-                            THR_Feedback and FIN_Feedback carry them, on their DBC cycle (20 ms:
-                            every second tick, held between), through the CAN codec (0.001 N,
-                            0.0001 N m, 0.01 deg), the fins unmixed (protocol.mixer.unmix)
+                            its node sends them on the same wire, THR_Feedback and FIN_Feedback
+                            on their DBC cycle (20 ms: every second tick, held between), through
+                            the CAN codec (0.001 N, 0.0001 N m, 0.01 deg), the fins unmixed
+                            (protocol.mixer.unmix_angles): what the autopilot's node holds
+                            (Wire.measured)
     x_prop k_prop delta_s delta_r        its outputs
     u_ref u_ref_dot depth_ref psi_ref theta_d sigma      its telemetry
     flags                   segment + 16 depth_mode + 64 sat_surge + 128 sat_roll
@@ -32,7 +34,8 @@ depth cascaded_pid, heading cascaded together, the first 60 s: the ramp, the 5 m
 the 60 deg turn). The recording is checked on the spot: a fresh Python Autopilot fed the
 recorded inputs (states and feedback) must give the run's commands bit for bit. The loop is
 hil/inproc.py's (plant sensors and actuators at t_k, the autopilot, the command through the
-link, the plant advanced), with the feedback frames added as the plant's nodes send them.
+link, the plant advanced), with the feedback the autopilot's node decoded from the plant
+node's frames (``Wire.measured``), as ``hil run --transport inproc --quantize can`` feeds it.
 
 Why the CAN link (docs/numerics.md, "The golden vectors and the plant's libm"): the plant calls
 libm at run time (sin, cos, expm1), whose builds differ in the last bit, but the autopilot
@@ -62,8 +65,6 @@ from autopilot import Autopilot  # noqa: E402
 from hil.links import make_quantizing_link  # noqa: E402
 from hil.scenario import Scenario, load_scenario  # noqa: E402
 from plant_server.plant import Plant  # noqa: E402
-from protocol import can_codec as cc  # noqa: E402
-from protocol.mixer import unmix  # noqa: E402
 
 VECTORS_DIR = ROOT / "tests" / "vectors"
 SCENARIO = ROOT / "hil" / "scenarios" / "table_7_2.toml"
@@ -83,31 +84,6 @@ ALTERNATIVES = {"surge": "p", "depth": "cascaded_pid", "heading": "cascaded"}
 SETS = {"table_7_2": ({}, None), "table_7_2_alternatives": (ALTERNATIVES, 60.0)}
 #: the codecs every tick goes through, both ways (make_quantizing_link)
 LINK = "can"
-
-
-class FeedbackNodes:
-    """The plant's fin and thruster nodes as the autopilot hears them: FIN_Feedback and
-    THR_Feedback with the actuators' outputs on their DBC cycle, each through the CAN codec's
-    quantization; between frames the latest is held. :meth:`at` gives ``measured``."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self.codec = cc.default_codec()
-        dt_ms = 1000.0 / rate_hz
-        self.period = {name: max(1, round(self.codec.info(name).cycle_time_ms / dt_ms))
-                       for name in ("FIN_Feedback", "THR_Feedback")}
-        self.measured = [math.nan] * 4
-
-    def at(self, k: int, a) -> list[float]:
-        """[X_prop K_prop delta_s delta_r] the autopilot holds at tick k, ``a`` the plant's
-        actuator outputs at t_k."""
-        if k % self.period["THR_Feedback"] == 0:
-            t = self.codec.quantize(cc.ThrusterFeedback(a.x_prop_n, a.k_prop_nm))
-            self.measured[0], self.measured[1] = t.x_prop_n, t.k_prop_nm
-        if k % self.period["FIN_Feedback"] == 0:
-            d = unmix(self.codec.quantize(cc.FinFeedback(
-                a.upper_rudder_rad, a.lower_rudder_rad, a.port_stern_rad, a.stbd_stern_rad)))
-            self.measured[2], self.measured[3] = d.delta_s_rad, d.delta_r_rad
-        return list(self.measured)
 
 
 def flags_of(tm) -> int:
@@ -147,29 +123,32 @@ def replay(sc: Scenario, seen: list[Seen]) -> np.ndarray:
 
 def fly(sc: Scenario, feedback: bool = True) -> tuple[list[Seen], np.ndarray, np.ndarray]:
     """Fly ``sc`` in process over the CAN link: (what the autopilot was given, its commands,
-    the plant's states t_0 .. t_n); ``feedback`` False: ``measured`` None (recorded as NaN)."""
+    the plant's states t_0 .. t_n); ``feedback`` False: ``measured`` None (recorded as NaN).
+    The feedback is the wire's own (:meth:`hil.links.Wire.measured`: the plant node's
+    THR_Feedback and FIN_Feedback frames as the autopilot's node decoded them)."""
     link = make_quantizing_link(LINK, sc)
-    nodes = FeedbackNodes(sc.autopilot.rate_hz)
     ap = Autopilot(sc.autopilot, sc.schedule)
     plant = Plant(sc.initial_state, options=sc.plant)
     dt = 1.0 / sc.autopilot.rate_hz
     n = int(round(sc.duration_s / dt))
     seen: list[Seen] = []
-    cmds = np.empty((n, 4))
-    states = np.empty((n + 1, 12))
-    states[0] = plant.state
+    cmds: list[tuple[float, float, float, float]] = []
+    states = [plant.state]
+    to_autopilot, to_plant, measured_of = link.to_autopilot, link.to_plant, link.measured
+    step, command, advance, isfinite = ap.step_values, plant.command, plant.advance, math.isfinite
+    no_feedback = [math.nan] * 4
     for k in range(n):
-        measured = nodes.at(k, plant.actuators)
-        t_seen, state = link.to_autopilot(k, k * dt, plant)
-        gamma = ap.step_values(t_seen, state, measured if feedback else None)
-        plant.command(link.to_plant(gamma))
-        plant.advance(dt)
-        seen.append((t_seen, list(state), measured if feedback else [math.nan] * 4))
-        cmds[k] = gamma
-        states[k + 1] = plant.state
-        if not all(map(math.isfinite, plant.state)):
+        t_seen, state = to_autopilot(k, k * dt, plant)  # a fresh list (AutopilotNode.state)
+        measured = measured_of() if feedback else None  # a fresh list too
+        gamma = step(t_seen, state, measured)
+        command(to_plant(gamma))
+        advance(dt)
+        seen.append((t_seen, state, measured if feedback else list(no_feedback)))
+        cmds.append(gamma)
+        states.append(plant.state)
+        if not all(map(isfinite, plant.state)):
             raise RuntimeError(f"the mission did not complete: non-finite state at tick {k}")
-    return seen, cmds, states
+    return seen, np.array(cmds, dtype=float).reshape(n, 4), np.array(states, dtype=float)
 
 
 #: set name -> (sha256 of the plant's states t_0 .. t_n, sha256 of repr(what the autopilot was
