@@ -128,11 +128,15 @@ check-generated: setup
 ## workers (pytest-xdist; the socketcan tests stay together on one worker, which boots the
 ## vcan guest once); then the tests marked `serial` (wall-clock bounds, real time) one at a time.
 ## Each pass prints its 10 slowest tests and writes its skips for `summary`.
+## --no-loadscope-reorder: xdist hands the groups out in the order tests/conftest.py sorts
+## them (the longest first); by default it re-sorts them by their number of tests, which put
+## the long groups of few tests (the vcan guest, the generated checks) at the end of the pass.
 PYTEST_JOBS ?= $(JOBS)
 PYTEST_DURATIONS ?= 10
 pytest: setup mavproxy-venv
 	TORK_PYTEST_SKIPS=build/pytest-skips.txt \
-	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup -m "not serial" --durations=$(PYTEST_DURATIONS)
+	  $(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup --no-loadscope-reorder -m "not serial" \
+	  --durations=$(PYTEST_DURATIONS)
 	TORK_PYTEST_SKIPS=build/pytest-skips-serial.txt \
 	  $(PY) -m pytest -q -m serial --durations=$(PYTEST_DURATIONS)
 

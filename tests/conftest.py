@@ -42,8 +42,9 @@ def pytest_collection_modifyitems(session, config, items):
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
-    # the longest groups first (xdist hands groups out in collection order), so that the pass
-    # does not end with one worker busy on a long group the other could have shared
+    # the longest groups first (xdist hands groups out in collection order under
+    # --no-loadscope-reorder, which `make pytest` passes), so that the pass does not end with
+    # one worker busy on a long group the other could have shared
     items.sort(key=lambda it: -LONG_GROUPS.get(_group(it), 0.0))  # stable: order kept within
 
 
