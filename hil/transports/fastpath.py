@@ -23,7 +23,9 @@ data frames); a datagram that is not a frame is counted, never raised.
 
 from __future__ import annotations
 
+import contextlib
 import select
+import socket
 import struct
 import time
 from collections.abc import Sequence
@@ -42,6 +44,14 @@ CAN_SFF_MASK = 0x7FF
 CAN_FRAME = struct.Struct("=IB3x8s")  # struct can_frame: id, len, pad, res0, len8_dlc, data
 CAN_HEAD = struct.Struct("=IB")
 TX_TIMEOUT_S = 1.0  # longest wait for a transmit queue that stays full
+#: socketcan: the receive queue asked for (SO_RCVBUFFORCE where allowed, else SO_RCVBUF up to
+#: rmem_max). The default 212992 bytes hold ~300 frames; a node that answers every frame
+#: (tests/test_socketcan.py's jammer, in SCHED_FIFO beside plant and autopilot on the guest's
+#: one CPU) can burst more than that while the loop waits its turn: the likely cause of the
+#: 3 frames that run lost once under load 13 (counter jumps; candump, with a 16 MB queue,
+#: had them). Memory is taken only for frames queued.
+RCVBUF_BYTES = 4 << 20
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
 
 
 def fast_path(bus: can.BusABC, interface: str | None) -> Any | None:
@@ -104,6 +114,10 @@ class _SocketcanPath(_DatagramPath):
     def __init__(self, bus) -> None:
         self.echoes = False  # True with receive_own_messages (set by CanTransport)
         fd = getattr(bus, "protocol", None) is can.CanProtocol.CAN_FD
+        for opt in (SO_RCVBUFFORCE, socket.SO_RCVBUF):  # the first that the kernel allows
+            with contextlib.suppress(OSError):
+                bus.socket.setsockopt(socket.SOL_SOCKET, opt, RCVBUF_BYTES)
+                break
         self.ms = MultiSocket(bus.socket, 72 if fd else CAN_FRAME.size, 64)
         self.error_frames = 0
         self.other_frames = 0  # remote or extended-id frames
