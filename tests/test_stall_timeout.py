@@ -74,10 +74,14 @@ def test_a_run_that_stops_advancing_times_out_after_the_stall_time():
 
 @pytest.mark.serial  # wall-clock stall times of 0.3-0.5 s: after the parallel pass
 def test_a_slow_run_that_advances_is_not_stopped():
-    script = ("import time\nfor i in range(1, 9):\n"
-              "    print(f'progress {i * 0.1:.1f}', flush=True); time.sleep(0.15)\n")
-    verdict, _ = _watch(script, stall_s=0.4)  # 1.2 s in all, longer than 3 stall times
+    # progress every 0.1 s against a 1 s stall time (10x: the child's start and exit on a busy
+    # machine fit in it; 0.15 s against 0.4 s failed once at load ~10), 3.2 s in all, longer
+    # than the start allowance of 3 stall times
+    script = ("import time\nfor i in range(1, 33):\n"
+              "    print(f'progress {i * 0.09:.2f}', flush=True); time.sleep(0.1)\n")
+    verdict, took = _watch(script, stall_s=1.0)
     assert verdict is False
+    assert took > 3.0
 
 
 def test_hil_run_exits_8_and_says_timed_out(tmp_path, capsys):
