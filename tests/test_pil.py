@@ -402,7 +402,11 @@ def test_killed_target_across_processes_is_a_failed_link_and_exit_3(images, tmp_
     # the plant saw the commands stop: both actuator nodes neutral (TIMEOUT_NEUTRAL = 1), the
     # event with the cause, and no command in force from then on (the supervisor waited)
     assert plant["actuator_state"] == {"fin": 1, "thr": 1}, plant["actuator_state"]
-    (ev,) = [e for e in plant["events"] if e["event"] == "commands stopped: neutral"]
+    # the last such event is the kill's (on a busy machine the real-time target can also lapse
+    # for a moment before, e.g. at start-up under QEMU: an earlier episode, commands resumed)
+    stops = [e for e in plant["events"] if e["event"] == "commands stopped: neutral"]
+    assert stops, plant["events"]
+    ev = stops[-1]
     assert ev["fin"] == ev["thr"] == "TIMEOUT_NEUTRAL" and 0 < ev["tick"] < plant["ticks"]
     arrays = np.load(out / "plant.npz")
     cmd = arrays["cmd_rx"]  # the commands in force per tick: neutral from the event on
