@@ -131,7 +131,10 @@ check-generated: setup
 ## --no-loadscope-reorder: xdist hands the groups out in the order tests/conftest.py sorts
 ## them (the longest first); by default it re-sorts them by their number of tests, which put
 ## the long groups of few tests (the vcan guest, the generated checks) at the end of the pass.
-PYTEST_JOBS ?= $(JOBS)
+## PYTEST_JOBS: one worker more than cores: the pass has real-time tests, browsers, QEMU and
+## the vcan guest that wait on the clock or on each other, and a third worker uses that CPU (in a
+## clean clone on this 2-core machine the parallel pass took 481 s with 2 workers, 403 s with 3)
+PYTEST_JOBS ?= $(shell echo $$(( $(JOBS) + 1 )))
 PYTEST_DURATIONS ?= 10
 pytest: setup mavproxy-venv
 	TORK_PYTEST_SKIPS=build/pytest-skips.txt \
