@@ -128,6 +128,9 @@ class AutopilotNode:
         if set_rate is not None:
             set_rate(rate_hz)
         self.cache = SensorCache()
+        #: the answer's encoder: the link's own shortcut of :meth:`_encode_answer` if it has
+        #: one (MAVLink: the same datagram without a fin command unmixed again)
+        self._answer = getattr(link, "encode_answer", None) or self._encode_answer
         self._last_time: float | None = None
         self.last_tick: Tick | None = None  # the latest tick marker
         self.tx_errors = 0
@@ -257,13 +260,18 @@ class AutopilotNode:
         tick = self.last_tick  # the tick answered, as received (or one made for it)
         if tick is None or tick.tick != k or tick.sim_time_s != t_s:
             tick = Tick(k, t_s)
+        answer = self._answer
         try:
-            return self.link.encode([mix(dr, ds), ThrusterCommand(x_prop, k_prop, echo)],
-                                    tick=tick, lockstep=lockstep)
+            return answer(x_prop, k_prop, ds, dr, echo, tick=tick, lockstep=lockstep)
         except ProtocolError:
             self.tx_errors += 1
-            return self.link.encode([mix(0.0, 0.0), ThrusterCommand(0.0, 0.0, echo)],
-                                    tick=tick, lockstep=lockstep)
+            return answer(0.0, 0.0, 0.0, 0.0, echo, tick=tick, lockstep=lockstep)
+
+    def _encode_answer(self, x_prop: float, k_prop: float, ds: float, dr: float, echo: int, *,
+                       tick: Tick, lockstep: bool) -> list[Packet]:
+        """The answer's messages, fin command first (the thruster command closes it)."""
+        return self.link.encode([mix(dr, ds), ThrusterCommand(x_prop, k_prop, echo)],
+                                tick=tick, lockstep=lockstep)
 
     def status(self, mode: int, cause: int, flags: int, overruns: int) -> list[Packet]:
         """The AP_Status heartbeat (TORK_AP_STATUS on MAVLink)."""

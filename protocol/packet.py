@@ -50,7 +50,10 @@ class LinkAdapter(Protocol):
     ``cycle_ms(kind)``: how often the link carries a :class:`protocol.kinds.Kind` (0: with
     every tick; None: not at all), the schedule a node publishes on. ``units(messages)``:
     ``messages`` grouped into what one packet carries (CAN: each alone; MAVLink: a datagram's
-    group), so a node that cannot encode one unit still sends the others."""
+    group), so a node that cannot encode one unit still sends the others. Optional:
+    ``encode_answer(x_prop, k_prop, delta_s, delta_r, tick_echo, tick=, lockstep=)``, the
+    packets of ``encode([mix(delta_r, delta_s), ThrusterCommand(x_prop, k_prop, tick_echo)])``
+    made the link's own shorter way (MAVLink carries the deflections unmixed)."""
     link: Link
     counts: dict[DecodeStatus, int]
 

@@ -46,13 +46,21 @@ class SampleAssembler:
             self._nav = m
         elif isinstance(m, Tick):
             st, nav = self._state, self._nav
-            self._state = self._nav = None
-            if (st is None or nav is None or st.sim_time_s != m.sim_time_s
-                    or nav.sim_time_s != m.sim_time_s or nav.tick != m.tick):
-                self.mismatches += 1
+            if not self.join(st, nav, m):
                 return None
             return PlantSample(m, st.attitude, st.rates, nav.velocity, nav.depth, nav.position)
         return None
+
+    def join(self, st: HilState | None, nav: HilNav | None, tick: Tick) -> bool:
+        """Whether ``st`` and ``nav`` belong to ``tick`` (same time, and HilNav's tick); a
+        mismatch is counted. The parts held are let go either way (a Tick closes them); a
+        datagram holding all three usable is joined with this directly (MavlinkLink)."""
+        self._state = self._nav = None
+        if (st is None or nav is None or st.sim_time_s != tick.sim_time_s
+                or nav.sim_time_s != tick.sim_time_s or nav.tick != tick.tick):
+            self.mismatches += 1
+            return False
+        return True
 
 
 def quantize_sample(s: PlantSample) -> PlantSample:

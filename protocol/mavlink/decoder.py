@@ -17,6 +17,7 @@ from protocol.messages import Decoded, DecodeStatus
 __all__ = ["MavlinkDecoder"]
 
 _BAD_CRC_UNVERIFIED = (Decoded(DecodeStatus.BAD_CRC, None, None), False)
+_new, _OK = tuple.__new__, DecodeStatus.OK
 
 
 class MavlinkDecoder:
@@ -84,7 +85,7 @@ class MavlinkDecoder:
         out = []
         for decoded, packet in checked:
             if decoded.status is DecodeStatus.OK:  # a message still to be sequenced
-                decoded = self._sequenced(decoded.message, packet)
+                decoded = self._sequenced(decoded, packet)
             self.counts[decoded.status] += 1
             out.append(decoded)
         return out
@@ -117,20 +118,19 @@ class MavlinkDecoder:
             message = to_message(fields)
         except (ValueError, TypeError, OverflowError):
             return Decoded(DecodeStatus.OUT_OF_RANGE, None, seq), True
-        return Decoded(DecodeStatus.OK, message, seq), True
+        return _new(Decoded, (_OK, message, seq)), True  # (a tuple made without __new__'s call)
 
-    def _sequenced(self, message: object, packet: bytes) -> Decoded:
-        """``message`` of the verified ``packet`` with its sequence status; updates the
-        sender's last sequence number and CRC."""
+    def _sequenced(self, decoded: Decoded, packet: bytes) -> Decoded:
+        """``decoded`` (OK, its counter the sequence number) of the verified ``packet`` with its
+        sequence status: itself when in sequence (or the sender's first); updates the sender's
+        last sequence number and CRC."""
         seq, key, crc = packet[4], (packet[5], packet[6]), packet[-2] | packet[-1] << 8
         last = self._last_seq.get(key)
         self._last_seq[key] = seq, crc
-        if last is None:
-            return Decoded(DecodeStatus.OK, message, seq)
-        delta = (seq - last[0]) % 256
-        if delta == 1:
-            return Decoded(DecodeStatus.OK, message, seq)
-        if delta == 0:
+        if last is None or (seq - last[0]) % 256 == 1:
+            return decoded
+        message = decoded[1]
+        if seq == last[0]:
             if crc == last[1]:
                 return Decoded(DecodeStatus.REPEATED_COUNTER, message, seq)
             self.seq_clashes += 1  # same number, another packet: not a repeat

@@ -29,13 +29,18 @@ from protocol.mavlink.values import usec_fast as _usec_fast
 from protocol.messages import (
     ApMode,
     ApStatus,
+    Attitude,
     BodyVelocity,
+    Depth,
     FailsafeCause,
     FinCommand,
     FinFeedback,
     HilActuatorFeedback,
     HilCommand,
     PlantSample,
+    Position,
+    Rates,
+    Tick,
 )
 from protocol.numbers import round_half_away
 
@@ -101,6 +106,15 @@ class MavlinkEncoder:
         out = self._sample_fast(s) if self.fast else None
         return out if out is not None else self._sample_reference(s)
 
+    def sample_of(self, tick: Tick, attitude: Attitude, rates: Rates, velocity: BodyVelocity,
+                  depth: Depth, position: Position) -> bytes:
+        """:meth:`sample` of the parts of a :class:`PlantSample` (made only if the reference
+        path runs)."""
+        out = (self._sample_parts_fast(tick, attitude, rates, velocity, depth, position)
+               if self.fast else None)
+        return out if out is not None else self._sample_reference(
+            PlantSample(tick, attitude, rates, velocity, depth, position))
+
     def command(self, c: HilCommand) -> bytes:
         """HIL_ACTUATOR_CONTROLS answering the tick at ``c.sim_time_s``."""
         out = self._command_fast(c) if self.fast else None
@@ -118,11 +132,15 @@ class MavlinkEncoder:
 
     # -- HIL link, the fast path: None (nothing sent) for anything not taken as is
     def _sample_fast(self, s: PlantSample) -> bytes | None:
-        tk, a, r, vel, pos = s.tick, s.attitude, s.rates, s.velocity, s.position
+        return self._sample_parts_fast(s.tick, s.attitude, s.rates, s.velocity, s.depth,
+                                       s.position)
+
+    def _sample_parts_fast(self, tk: Tick, a: Attitude, r: Rates, vel: BodyVelocity,
+                           dep: Depth, pos: Position) -> bytes | None:
         phi, theta, psi = a.phi_rad, a.theta_rad, a.psi_rad
         u, v, w = vel.u_m_s, vel.v_m_s, vel.w_m_s
         p, q, rr = r.p_rad_s, r.q_rad_s, r.r_rad_s
-        depth, x, y = s.depth.depth_m, pos.x_m, pos.y_m
+        depth, x, y = dep.depth_m, pos.x_m, pos.y_m
         tick, version = tk.tick, tk.version
         if not (u32_ok(tick) and type(version) is int and 0 <= version <= 255
                 and type(phi) is float and type(theta) is float and type(psi) is float

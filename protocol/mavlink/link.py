@@ -25,6 +25,7 @@ from protocol.mavlink.decoder import MavlinkDecoder
 from protocol.mavlink.encoder import MavlinkEncoder
 from protocol.mavlink.framing import HEADER_LEN, MAGIC_V2, message_id, message_ids
 from protocol.messages import (
+    USABLE,
     ApStatus,
     Decoded,
     DecodeStatus,
@@ -33,12 +34,11 @@ from protocol.messages import (
     HilCommand,
     HilNav,
     HilState,
-    PlantSample,
     ThrusterCommand,
     Tick,
     tick_echo_of,
 )
-from protocol.mixer import mix_angles, unmix_angles
+from protocol.mixer import mix, mix_angles, unmix_angles
 from protocol.numbers import round_half_away
 from protocol.packet import Link, Packet
 
@@ -56,6 +56,8 @@ _GROUP_OF = {name: group for group, names in DATAGRAMS for name in names}
 _NAME_OF = {k.message_type: k.name for k in KINDS if k.mavlink}
 _REMEMBERED_TICKS = 256
 _new, _MAV = tuple.__new__, Link.MAVLINK
+_OK, _JUMP = USABLE
+_INF = float("inf")
 
 
 class MavlinkLink:
@@ -124,19 +126,53 @@ class MavlinkLink:
             tick = messages[tick_at]  # the messages' own tick names the tick
         mav = self.encoder._mav
         seq = mav.seq
+        out = []
         try:
-            out = [build(self, messages, at, tick, lockstep) for build, at in datagrams]
+            for build, at in datagrams:  # (a loop, not a comprehension: one call less a tick)
+                out.append(build(self, messages, at, tick, lockstep))
         except Exception:
             mav.seq = seq  # all or none: no sequence number spent
             raise
+        return self._packets(out)
+
+    def _packets(self, out: list[bytes]) -> list[Packet]:
+        """The datagrams ``out`` as packets, signed when the link has a key."""
         if self.signing is not None:
             out = [self.signing.sign(d) for d in out]
+        if len(out) == 1:
+            d = out[0]
+            return [_new(Packet, (_MAV, message_id(d), d))]
         return [_new(Packet, (_MAV, message_id(d), d)) for d in out]
+
+    def encode_answer(self, x_prop_n: float, k_prop_nm: float, delta_s_rad: float,
+                      delta_r_rad: float, tick_echo: int, *, tick: Tick | None = None,
+                      lockstep: bool = True) -> list[Packet]:
+        """``encode([mix(delta_r, delta_s), ThrusterCommand(x_prop, k_prop, tick_echo)])``:
+        the same datagram and the same errors, without making the fin command that
+        HIL_ACTUATOR_CONTROLS unmixes again (floats only: anything else goes the general
+        way)."""
+        if (type(delta_s_rad) is not float or type(delta_r_rad) is not float
+                or not isinstance(tick, Tick)):
+            return self.encode([mix(delta_r_rad, delta_s_rad),
+                                ThrusterCommand(x_prop_n, k_prop_nm, tick_echo)],
+                               tick=tick, lockstep=lockstep)
+        if not (-_INF < delta_s_rad < _INF and -_INF < delta_r_rad < _INF):
+            mix(delta_r_rad, delta_s_rad)  # raises ProtocolError, as encode's mix would
+        # what _command makes of the mixed fins: the same values (finite, below 2**1023)
+        dr, ds = unmix_angles(delta_r_rad, delta_r_rad, delta_s_rad, delta_s_rad)
+        mav = self.encoder._mav
+        seq = mav.seq
+        try:
+            d = self.encoder.command(HilCommand(tick.sim_time_s, x_prop_n, k_prop_nm, ds, dr,
+                                                lockstep))
+        except Exception:
+            mav.seq = seq
+            raise
+        return self._packets([d])
 
     def _sample(self, m: Sequence, at: tuple[int, ...], tick, lockstep: bool) -> bytes:
         t = m[at[0]]
-        data = self.encoder.sample(PlantSample(t, m[at[1]], m[at[2]], m[at[3]], m[at[4]],
-                                               m[at[5]]))
+        data = self.encoder.sample_of(t, m[at[1]], m[at[2]], m[at[3]], m[at[4]], m[at[5]])
         published = self._published
         published[round_half_away(t.sim_time_s * 1e6)] = t.tick
         if len(published) > _REMEMBERED_TICKS:
@@ -167,9 +203,25 @@ class MavlinkLink:
         messages then its Tick (HilState and HilNav alone give nothing; a mismatch is counted
         in ``assembler.mismatches``); feedback as FinFeedback and ThrusterFeedback; a command
         as FinCommand and ThrusterCommand; packets without a message as they are."""
+        ds = self.decoder.feed(packet[2])
+        if len(ds) == 3:  # the sample datagram, usable, joined here as the assembler would
+            a, b, c = ds
+            st, tick = c[0], c[1]
+            state, nav = a[1], b[1]
+            if (type(state) is HilState and type(nav) is HilNav and type(tick) is Tick
+                    and (st is _OK or st is _JUMP) and (a[0] is _OK or a[0] is _JUMP)
+                    and (b[0] is _OK or b[0] is _JUMP)):
+                if not self.assembler.join(state, nav, tick):
+                    return []
+                cn = c[2]
+                return [_new(Decoded, (st, state.attitude, cn)),
+                        _new(Decoded, (st, state.rates, cn)),
+                        _new(Decoded, (st, nav.velocity, cn)),
+                        _new(Decoded, (st, nav.depth, cn)),
+                        _new(Decoded, (st, nav.position, cn)), c]
         out: list[Decoded] = []
         push = self.assembler.push
-        for d in self.decoder.feed(packet[2]):
+        for d in ds:
             t = type(d.message)
             if t is HilState or t is HilNav:
                 push(d)
@@ -183,9 +235,8 @@ class MavlinkLink:
                 elif d.status is DecodeStatus.REPEATED_COUNTER:
                     out.append(d)
             elif t is HilActuatorFeedback:
-                m = d.message
-                out += [Decoded(d.status, m.fins, d.counter),
-                        Decoded(d.status, m.thruster, d.counter)]
+                m, st, c = d.message, d.status, d.counter
+                out += [_new(Decoded, (st, m.fins, c)), _new(Decoded, (st, m.thruster, c))]
             elif t is HilCommand:
                 out += self._decoded_command(d, d.message)
             elif t is ApStatus or d.message is None:  # the status; a packet without a message
@@ -199,9 +250,10 @@ class MavlinkLink:
             if k is None:
                 return [Decoded(DecodeStatus.OUT_OF_RANGE, None, d.counter)]
             echo = tick_echo_of(k)
+        st, c = d[0], d[2]
         fins = FinCommand(*mix_angles(m.delta_r_rad, m.delta_s_rad))
-        return [Decoded(d.status, fins, d.counter),
-                Decoded(d.status, ThrusterCommand(m.x_prop_n, m.k_prop_nm, echo), d.counter)]
+        return [_new(Decoded, (st, fins, c)),
+                _new(Decoded, (st, ThrusterCommand(m.x_prop_n, m.k_prop_nm, echo), c))]
 
     def components(self, packet: Packet) -> tuple[str, ...]:
         """The fault components the datagram's messages carry (kind table)."""
