@@ -145,8 +145,8 @@ def _frame_source(frame: Frame) -> list[str]:
         values.append(f"v{i}")
     enc += [f"        return {info.frame_id}, (w | _crc((w >> 8).to_bytes(7, 'little'), {crc0}))"
             f".to_bytes(8, 'little')"]
-    dec.append(f"        return _Decoded(_OK, {info.message_type.__name__}("
-               f"{', '.join(values)}), c)")
+    dec.append(f"        return _new(_Decoded, (_OK, {info.message_type.__name__}("
+               f"{', '.join(values)}), c))")
     head = [f"def {factory_name(frame)}(_crc):",
             f'    """{info.name} (0x{info.frame_id:03X}, data ID 0x{info.data_id:04X}): '
             "encode and decode with the CRC function _crc.\"\"\""]
@@ -184,7 +184,8 @@ def module_source(frames: Iterable[Frame], dbc_sha256: str | None = None) -> str
         "from protocol.messages import DecodeStatus",
     ]
     lines += [f"from protocol.messages import {name}" for name in sorted(set(types) | set(enums))]
-    lines += ["", "_OK = DecodeStatus.OK", "_from_bytes = int.from_bytes"]
+    lines += ["", "_OK = DecodeStatus.OK", "_from_bytes = int.from_bytes",
+              "_new = tuple.__new__  # a Decoded made without its __new__'s Python call"]
     lines += [f"_M_{name} = dict({name}._value2member_map_)" for name in enums]
     for f in frames:
         lines += ["", ""] + _frame_source(f)

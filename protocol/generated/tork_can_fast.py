@@ -39,6 +39,7 @@ from protocol.messages import Tick
 
 _OK = DecodeStatus.OK
 _from_bytes = int.from_bytes
+_new = tuple.__new__  # a Decoded made without its __new__'s Python call
 _M_ActuatorState = dict(ActuatorState._value2member_map_)
 _M_ApMode = dict(ApMode._value2member_map_)
 _M_FailsafeCause = dict(FailsafeCause._value2member_map_)
@@ -112,7 +113,7 @@ def sim_tick(_crc):
         if not 0 <= r <= 15:
             return _OUT_OF_RANGE[c]
         v2 = r
-        return _Decoded(_OK, Tick(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, Tick(v0, v1, v2), c))
 
     return encode, decode
 
@@ -220,7 +221,7 @@ def ap_fincmd(_crc):
         if not -4000 <= r <= 4000:
             return _OUT_OF_RANGE[c]
         v3 = _radians(r * 0.01)
-        return _Decoded(_OK, FinCommand(v0, v1, v2, v3), c)
+        return _new(_Decoded, (_OK, FinCommand(v0, v1, v2, v3), c))
 
     return encode, decode
 
@@ -298,7 +299,7 @@ def ap_thrustercmd(_crc):
         if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v2 = r
-        return _Decoded(_OK, ThrusterCommand(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, ThrusterCommand(v0, v1, v2), c))
 
     return encode, decode
 
@@ -386,7 +387,7 @@ def nav_attitude(_crc):
         if not -18000 <= r <= 17999:
             return _OUT_OF_RANGE[c]
         v2 = _radians(r * 0.01)
-        return _Decoded(_OK, Attitude(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, Attitude(v0, v1, v2), c))
 
     return encode, decode
 
@@ -472,7 +473,7 @@ def nav_rates(_crc):
         if not -32000 <= r <= 32000:
             return _OUT_OF_RANGE[c]
         v2 = _radians(r * 0.01)
-        return _Decoded(_OK, Rates(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, Rates(v0, v1, v2), c))
 
     return encode, decode
 
@@ -558,7 +559,7 @@ def nav_velocity(_crc):
         if not -20000 <= r <= 20000:
             return _OUT_OF_RANGE[c]
         v2 = r * 0.001
-        return _Decoded(_OK, BodyVelocity(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, BodyVelocity(v0, v1, v2), c))
 
     return encode, decode
 
@@ -600,7 +601,7 @@ def nav_depth(_crc):
         if not -10000 <= r <= 1000000:
             return _OUT_OF_RANGE[c]
         v0 = r * 0.001
-        return _Decoded(_OK, Depth(v0), c)
+        return _new(_Decoded, (_OK, Depth(v0), c))
 
     return encode, decode
 
@@ -664,7 +665,7 @@ def nav_position(_crc):
         if not -8000000 <= r <= 8000000:
             return _OUT_OF_RANGE[c]
         v1 = r * 0.001
-        return _Decoded(_OK, Position(v0, v1), c)
+        return _new(_Decoded, (_OK, Position(v0, v1), c))
 
     return encode, decode
 
@@ -772,7 +773,7 @@ def fin_feedback(_crc):
         if not -4000 <= r <= 4000:
             return _OUT_OF_RANGE[c]
         v3 = _radians(r * 0.01)
-        return _Decoded(_OK, FinFeedback(v0, v1, v2, v3), c)
+        return _new(_Decoded, (_OK, FinFeedback(v0, v1, v2, v3), c))
 
     return encode, decode
 
@@ -836,7 +837,7 @@ def thr_feedback(_crc):
         if not -65000 <= r <= 65000:
             return _OUT_OF_RANGE[c]
         v1 = r * 0.0001
-        return _Decoded(_OK, ThrusterFeedback(v0, v1), c)
+        return _new(_Decoded, (_OK, ThrusterFeedback(v0, v1), c))
 
     return encode, decode
 
@@ -916,7 +917,7 @@ def ap_status(_crc):
         if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v3 = r
-        return _Decoded(_OK, ApStatus(v0, v1, v2, v3), c)
+        return _new(_Decoded, (_OK, ApStatus(v0, v1, v2, v3), c))
 
     return encode, decode
 
@@ -980,7 +981,7 @@ def fin_status(_crc):
         if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v2 = r
-        return _Decoded(_OK, FinStatus(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, FinStatus(v0, v1, v2), c))
 
     return encode, decode
 
@@ -1044,7 +1045,7 @@ def thr_status(_crc):
         if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v2 = r
-        return _Decoded(_OK, ThrusterStatus(v0, v1, v2), c)
+        return _new(_Decoded, (_OK, ThrusterStatus(v0, v1, v2), c))
 
     return encode, decode
 
@@ -1150,7 +1151,7 @@ def nav_status(_crc):
         if not 0 <= r <= 1:
             return _OUT_OF_RANGE[c]
         v5 = r == 1
-        return _Decoded(_OK, NavStatus(v0, v1, v2, v3, v4, v5), c)
+        return _new(_Decoded, (_OK, NavStatus(v0, v1, v2, v3, v4, v5), c))
 
     return encode, decode
 
@@ -1200,7 +1201,7 @@ def sim_status(_crc):
         if not 0 <= r <= 65535:
             return _OUT_OF_RANGE[c]
         v1 = r
-        return _Decoded(_OK, SimStatus(v0, v1), c)
+        return _new(_Decoded, (_OK, SimStatus(v0, v1), c))
 
     return encode, decode
 
